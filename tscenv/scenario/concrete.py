@@ -1,0 +1,157 @@
+"""Concrete scenarios: the solver's output as plain numpy data, one Bezier curve per actor and slice."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tscenv.errors import FormatError
+from tscenv.spec.vehicle import VehicleParams
+
+FORMAT = "tscenv.concrete/1"
+""" Format tag of a concrete scenario file """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SliceCurve:
+    """The trajectory of one actor on one time slice: a Bezier curve of the rear-axle centre."""
+
+    points: NDArray[np.float64]
+    """ Control points, shape (degree + 1, 2), road frame [m] """
+    reverse: bool = False
+    """ Whether the actor drives backwards on this slice """
+    heading_interval_deg: tuple[float, float] = (0.0, 0.0)
+    """ The heading interval the solver used on this slice [deg] """
+
+    def __post_init__(self) -> None:
+        points = np.asarray(self.points, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 2 or points.shape[0] < 3:
+            raise FormatError(
+                f"slice control points must have shape (degree + 1, 2) with degree >= 2, "
+                f"got {points.shape}"
+            )
+        if not np.all(np.isfinite(points)):
+            raise FormatError("slice control points must be finite numbers")
+        points.setflags(write=False)
+        object.__setattr__(self, "points", points)
+        lo, hi = (float(v) for v in self.heading_interval_deg)
+        object.__setattr__(self, "heading_interval_deg", (lo, hi))
+
+    @property
+    def degree(self) -> int:
+        """Degree n of the curve."""
+        return int(self.points.shape[0] - 1)
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the JSON object of this slice."""
+        return {
+            "points": [[float(x), float(y)] for x, y in self.points],
+            "reverse": bool(self.reverse),
+            "heading_interval_deg": [self.heading_interval_deg[0], self.heading_interval_deg[1]],
+        }
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ActorTrajectory:
+    """One actor's parameters and its spline trajectory over all slices."""
+
+    params: VehicleParams
+    """ The actor's dimensions and limits """
+    slices: tuple[SliceCurve, ...]
+    """ One curve per slice, in time order """
+    static: bool = False
+    """ A parked obstacle that never moves (its slices are constant curves) """
+
+    def __post_init__(self) -> None:
+        if not self.slices:
+            raise FormatError("an actor needs at least one slice")
+        degrees = {c.degree for c in self.slices}
+        if len(degrees) != 1:
+            raise FormatError(f"all slices of an actor must have one degree, got {sorted(degrees)}")
+        object.__setattr__(self, "slices", tuple(self.slices))
+
+    @property
+    def degree(self) -> int:
+        """Degree n of every slice curve."""
+        return self.slices[0].degree
+
+    def control_points(self) -> NDArray[np.float64]:
+        """Return all control points, shape (n_slices, degree + 1, 2)."""
+        return np.stack([c.points for c in self.slices])
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the JSON object of this actor."""
+        data: dict[str, Any] = {
+            "params": self.params.to_json_dict(),
+            "slices": [c.to_json_dict() for c in self.slices],
+        }
+        if self.static:
+            data["static"] = True
+        return data
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ConcreteScenario:
+    """A fully timed scenario: every actor's trajectory, plus where it came from."""
+
+    id: str
+    """ Unique identifier, ``<abstract>-<index:07d>`` by convention """
+    abstract: str
+    """ Name of the abstract scenario (the YAML file's stem) """
+    degree: int
+    """ Bezier degree n of every slice """
+    slice_duration: float
+    """ Length Delta of every slice [s] """
+    n_slices: int
+    """ Number N of slices """
+    actors: Mapping[str, ActorTrajectory]
+    """ Trajectories by actor name (``ego`` and ``other`` in the bundled scenarios) """
+    seed: int = 0
+    """ Solver seed that produced the scenario """
+    index: int = 0
+    """ Position in the enumeration """
+    scene_of_slice: tuple[str, ...] = ()
+    """ Name of the scene active on each slice """
+    class_key: str = ""
+    """ Joint value of the projection features: the scenario's class """
+    features: Mapping[str, Any] = field(default_factory=dict)
+    """ Feature values (e.g. a bin [lo, hi]) by feature name """
+    road: Mapping[str, Any] = field(default_factory=dict)
+    """ The RoadSpec as parsed, in JSON form """
+    extra: Mapping[str, Any] = field(default_factory=dict)
+    """ Any further top-level fields, kept on a round trip """
+
+    def __post_init__(self) -> None:
+        if self.degree < 2:
+            raise FormatError(f"degree must be >= 2, got {self.degree}")
+        if not (math.isfinite(self.slice_duration) and self.slice_duration > 0):
+            raise FormatError(f"slice_duration must be positive, got {self.slice_duration!r}")
+        if self.n_slices < 1:
+            raise FormatError(f"n_slices must be >= 1, got {self.n_slices}")
+        if not self.actors:
+            raise FormatError("a scenario needs at least one actor")
+        for name, actor in self.actors.items():
+            if len(actor.slices) != self.n_slices:
+                raise FormatError(
+                    f"actor {name!r} has {len(actor.slices)} slices, the scenario {self.n_slices}"
+                )
+            if actor.degree != self.degree:
+                raise FormatError(
+                    f"actor {name!r} has degree {actor.degree}, the scenario {self.degree}"
+                )
+        if self.scene_of_slice and len(self.scene_of_slice) != self.n_slices:
+            raise FormatError(
+                f"scene_of_slice has {len(self.scene_of_slice)} entries, expected {self.n_slices}"
+            )
+        object.__setattr__(self, "actors", dict(self.actors))
+        object.__setattr__(self, "scene_of_slice", tuple(self.scene_of_slice))
+
+    @property
+    def duration(self) -> float:
+        """Total duration N * Delta [s]."""
+        return self.n_slices * self.slice_duration

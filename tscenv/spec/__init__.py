@@ -1,0 +1,5 @@
+"""Stage 1: user-written specifications, parsed and validated into frozen dataclasses (no z3)."""
+
+from tscenv.spec.vehicle import GRAVITY, KMH, HeadingInterval, VehicleParams
+
+__all__ = ["GRAVITY", "KMH", "HeadingInterval", "VehicleParams"]
