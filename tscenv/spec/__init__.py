@@ -1,5 +1,9 @@
 """Stage 1: user-written specifications, parsed and validated into frozen dataclasses (no z3)."""
 
+from tscenv.spec.config import AccBound, EncodingConfig, SolverConfig
 from tscenv.spec.vehicle import GRAVITY, KMH, HeadingInterval, VehicleParams
 
-__all__ = ["GRAVITY", "KMH", "HeadingInterval", "VehicleParams"]
+__all__ = [
+    "AccBound",
+    "EncodingConfig",
+    "SolverConfig","GRAVITY", "KMH", "HeadingInterval", "VehicleParams"]

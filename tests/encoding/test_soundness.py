@@ -1,0 +1,92 @@
+"""Soundness: every trajectory z3 finds for a random single-vehicle problem passes the verifier."""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from tscenv.errors import SolverTimeout, UnsatisfiableError
+from tscenv.solve.single import Manoeuvre, solve_manoeuvre
+from tscenv.spec.config import EncodingConfig, SolverConfig
+from tscenv.spec.vehicle import HeadingInterval, VehicleParams
+from tscenv.verify import verify_scenario
+
+SOLVER = SolverConfig(timeout=20.0)
+
+
+@st.composite
+def vehicles(draw: st.DrawFn) -> VehicleParams:
+    return VehicleParams(
+        wheelbase=draw(st.floats(2.0, 4.0)),
+        front_overhang=draw(st.floats(0.3, 1.2)),
+        rear_overhang=draw(st.floats(0.3, 1.2)),
+        width=draw(st.floats(1.5, 2.5)),
+        max_steering=math.radians(draw(st.floats(20.0, 50.0))),
+        a_max=draw(st.floats(0.5, 3.0)),
+        a_min=-draw(st.floats(2.0, 8.0)),
+        a_lat_max=draw(st.floats(1.0, 6.0)),
+    )
+
+
+@st.composite
+def interval_sets(draw: st.DrawFn) -> tuple[HeadingInterval, ...]:
+    # A straight interval to start on, plus curved and straight ones around random centres.
+    base = draw(st.floats(-180.0, 180.0))
+    out = [HeadingInterval.from_degrees(base, base)]
+    for _ in range(draw(st.integers(1, 3))):
+        centre = base + draw(st.floats(-60.0, 60.0))
+        half = draw(st.sampled_from([0.0, 2.0, 10.0, 25.0, 45.0]))
+        if abs(centre) + half > 179.0:
+            centre = math.copysign(179.0 - half, centre)
+        out.append(HeadingInterval.from_degrees(centre - half, centre + half))
+    return tuple(out)
+
+
+@st.composite
+def manoeuvres(draw: st.DrawFn) -> Manoeuvre:
+    params = draw(vehicles())
+    intervals = draw(interval_sets())
+    reverse = draw(st.booleans())
+    limit = params.v_max_reverse if reverse else params.v_max
+    speed = draw(st.floats(0.0, limit))
+    heading = intervals[0].lo
+    n_slices = draw(st.integers(1, 5))
+    delta = draw(st.sampled_from([0.5, 1.0, 2.0, 3.0]))
+    # A target box around a point reachable by holding the speed, shifted sideways at random.
+    travel = speed * n_slices * delta * (-1.0 if reverse else 1.0)
+    side = draw(st.floats(-10.0, 10.0))
+    cx = travel * math.cos(heading) - side * math.sin(heading)
+    cy = travel * math.sin(heading) + side * math.cos(heading)
+    half = draw(st.floats(1.0, 15.0))
+    return Manoeuvre(
+        params=params,
+        intervals=intervals,
+        n_slices=n_slices,
+        slice_duration=delta,
+        start=(0.0, 0.0, heading, speed),
+        reverse_start=reverse,
+        final_reference=((cx - half, cx + half), (cy - half, cy + half)),
+        final_speed=draw(st.one_of(st.none(), st.floats(0.0, limit))),
+    )
+
+
+@settings(
+    max_examples=500,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    derandomize=True,
+)
+@given(m=manoeuvres(), degree=st.sampled_from([2, 3]), acc=st.sampled_from(["paper", "tight"]))
+def test_every_solution_passes_the_verifier(m: Manoeuvre, degree: int, acc: str) -> None:
+    config = EncodingConfig(degree=degree, acc_bound="paper" if acc == "paper" else "tight")
+    try:
+        sc = solve_manoeuvre(m, encoding=config, solver=SOLVER)
+    except (UnsatisfiableError, SolverTimeout):
+        # Nothing emitted, nothing to check (UNSAT answers are tested by known cases). Rejecting the
+        # example keeps the 500 counted examples all SAT; hypothesis fails if too many are rejected.
+        assume(False)
+        return
+    report = verify_scenario(sc)
+    assert report.ok, report.summary()

@@ -1,0 +1,222 @@
+"""Construction 2 of the paper: the linear encoding of one actor's single-track dynamics over N slices.
+
+One actor gets, per slice i, the control points of its rear-axle Bezier curve, one Boolean per
+heading interval (exactly one holds), a reverse flag, Bernstein bounds on its speed (degree n - 1)
+and longitudinal acceleration (degree n - 2), and an outer bounding box. Per interval I and
+direction, ``Phi_H``, ``Phi_BB``, ``Phi_valid``, ``Phi_v`` and ``Phi_acc`` hold; ``Phi_cont`` joins
+the slices. The corrections of DESIGN.md are applied: the standard Bernstein basis, exact
+derivative control points of their natural degree (no elevation is needed inside Construction 2),
+``X'' = 0`` on curved slices and the optional tight acceleration bound.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import z3
+
+from tscenv.encoding.constants import IntervalConstants, interval_constants
+from tscenv.encoding.expr import apply_matrix, const, linear
+from tscenv.geometry.bezier import derivative_matrix
+from tscenv.spec.config import EncodingConfig
+from tscenv.spec.vehicle import HeadingInterval, VehicleParams
+
+BOX_NAMES = ("xmin", "xmax", "ymin", "ymax")
+""" Names of the four bounding-box extents, relative to the reference point """
+
+
+@dataclass(frozen=True, slots=True)
+class SliceVars:
+    """The z3 terms of one actor on one slice; names read ``ego.s3.p1.x``."""
+
+    x: tuple[z3.ArithRef, ...]
+    """ x of the control points p_0 .. p_n [m] """
+    y: tuple[z3.ArithRef, ...]
+    """ y of the control points p_0 .. p_n [m] """
+    heading: tuple[z3.BoolRef, ...]
+    """ One Boolean per heading interval: the interval that holds on this slice """
+    reverse: z3.BoolRef
+    """ True when the actor drives backwards on this slice """
+    v_lo: tuple[z3.ArithRef, ...]
+    """ Bernstein coefficients (degree n - 1) of a lower bound on the speed [m/s] """
+    v_hi: tuple[z3.ArithRef, ...]
+    """ Bernstein coefficients (degree n - 1) of an upper bound on the speed [m/s] """
+    a_lo: tuple[z3.ArithRef, ...]
+    """ Bernstein coefficients (degree n - 2) of a lower bound on d(speed)/dt [m/s^2] """
+    a_hi: tuple[z3.ArithRef, ...]
+    """ Bernstein coefficients (degree n - 2) of an upper bound on d(speed)/dt [m/s^2] """
+    box: tuple[z3.ArithRef, z3.ArithRef, z3.ArithRef, z3.ArithRef]
+    """ Outer bounding box (xmin, xmax, ymin, ymax) of the body, relative to p(t) [m] """
+
+
+class ActorEncoding:
+    """Variables and Construction 2 constraints of one actor.
+
+    Args:
+        name: The actor's name, the prefix of every z3 symbol.
+        params: Dimensions and limits.
+        intervals: The heading-interval set; every slice lies in one of them.
+        n_slices: Number N of slices.
+        slice_duration: Slice length Delta [s].
+        config: Degree and acceleration bound.
+        ctx: The z3 context that owns every term.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        params: VehicleParams,
+        intervals: Sequence[HeadingInterval],
+        *,
+        n_slices: int,
+        slice_duration: float,
+        config: EncodingConfig,
+        ctx: z3.Context,
+    ) -> None:
+        if not intervals:
+            raise ValueError(f"actor {name!r} needs at least one heading interval")
+        self.name = name
+        self.params = params
+        self.n_slices = n_slices
+        self.degree = config.degree
+        self.delta = Fraction(slice_duration)
+        self.ctx = ctx
+        self.constants: tuple[IntervalConstants, ...] = tuple(
+            interval_constants(params, interval, config) for interval in intervals
+        )
+        self.slices: tuple[SliceVars, ...] = self._make_vars()
+
+    def _real(self, label: str) -> z3.ArithRef:
+        return z3.Real(f"{self.name}.{label}", self.ctx)
+
+    def _make_vars(self) -> tuple[SliceVars, ...]:
+        n = self.degree
+        points = [
+            [(self._real(f"s{i}.p{k}.x"), self._real(f"s{i}.p{k}.y")) for k in range(n)]
+            for i in range(self.n_slices)
+        ]
+        end = (self._real(f"s{self.n_slices - 1}.p{n}.x"), self._real(f"s{self.n_slices - 1}.p{n}.y"))
+        slices = []
+        for i in range(self.n_slices):
+            # Phi_cont's first part, p_n = p'_0, by sharing the variable.
+            last = points[i + 1][0] if i + 1 < self.n_slices else end
+            pts = [*points[i], last]
+            slices.append(
+                SliceVars(
+                    x=tuple(p[0] for p in pts),
+                    y=tuple(p[1] for p in pts),
+                    heading=tuple(
+                        z3.Bool(f"{self.name}.s{i}.h{j}", self.ctx) for j in range(len(self.constants))
+                    ),
+                    reverse=z3.Bool(f"{self.name}.s{i}.rev", self.ctx),
+                    v_lo=tuple(self._real(f"s{i}.vl{k}") for k in range(n)),
+                    v_hi=tuple(self._real(f"s{i}.vu{k}") for k in range(n)),
+                    a_lo=tuple(self._real(f"s{i}.al{k}") for k in range(n - 1)),
+                    a_hi=tuple(self._real(f"s{i}.au{k}") for k in range(n - 1)),
+                    box=(
+                        self._real(f"s{i}.bb.xmin"),
+                        self._real(f"s{i}.bb.xmax"),
+                        self._real(f"s{i}.bb.ymin"),
+                        self._real(f"s{i}.bb.ymax"),
+                    ),
+                )
+            )
+        return tuple(slices)
+
+    def constraints(self) -> list[z3.BoolRef]:
+        """Return Phi of Construction 2 for every slice, and Phi_cont between slices."""
+        out: list[z3.BoolRef] = []
+        for i in range(self.n_slices):
+            out.extend(self.slice_constraints(i))
+        for i in range(self.n_slices - 1):
+            out.extend(self.continuity(i))
+        return out
+
+    def slice_constraints(self, i: int) -> list[z3.BoolRef]:
+        """Return the disjunction over I of Phi_fwd(I) / Phi_rws(I) on slice ``i``."""
+        sv = self.slices[i]
+        out: list[z3.BoolRef] = [z3.PbEq([(h, 1) for h in sv.heading], 1)]
+        for j, constants in enumerate(self.constants):
+            shared = self._interval_shared(sv, constants)
+            out.append(z3.Implies(sv.heading[j], z3.And(shared)))
+            for sign, guard in ((1, z3.Not(sv.reverse)), (-1, sv.reverse)):
+                directed = self._interval_directed(sv, constants, sign)
+                out.append(z3.Implies(z3.And(sv.heading[j], guard), z3.And(directed)))
+        return out
+
+    def _rotated(
+        self, sv: SliceVars, c: IntervalConstants, order: int
+    ) -> tuple[list[z3.ArithRef], list[z3.ArithRef]]:
+        """Return X(I) and Y(I) control points of the ``order``-th derivative (Construction 1)."""
+        matrix = derivative_matrix(self.degree, order)
+        dx = apply_matrix(matrix, sv.x, self.ctx)
+        dy = apply_matrix(matrix, sv.y, self.ctx)
+        big_x = [linear(((c.cos, a), (c.sin, b)), self.ctx) for a, b in zip(dx, dy, strict=True)]
+        big_y = [linear(((-c.sin, a), (c.cos, b)), self.ctx) for a, b in zip(dx, dy, strict=True)]
+        return big_x, big_y
+
+    def _interval_shared(self, sv: SliceVars, c: IntervalConstants) -> list[z3.BoolRef]:
+        """Phi_BB(I) and the direction-free part of Phi_valid(I)."""
+        xmin, xmax, ymin, ymax = c.box
+        out = [sv.box[0] <= const(xmin, self.ctx), sv.box[1] >= const(xmax, self.ctx)]
+        out += [sv.box[2] <= const(ymin, self.ctx), sv.box[3] >= const(ymax, self.ctx)]
+        if not c.straight:
+            ddx, ddy = self._rotated(sv, c, 2)
+            lat = const(Fraction(self.params.a_lat_max) * self.delta**2, self.ctx)
+            out += [e == 0 for e in ddx]  # X''(I) = 0: constant speed on curved slices
+            out += [z3.And(e <= lat, -e <= lat) for e in ddy]  # |Y''| / D^2 <= a_lat_max
+        return out
+
+    def _interval_directed(
+        self, sv: SliceVars, c: IntervalConstants, sign: int
+    ) -> list[z3.BoolRef]:
+        """Phi_H, Phi_valid, Phi_v, Phi_acc for direction ``sign`` (+1 forward, -1 reverse)."""
+        ctx, delta = self.ctx, self.delta
+        dx, dy = self._rotated(sv, c, 1)
+        ddx, ddy = self._rotated(sv, c, 2)
+        fwd = [e if sign > 0 else -e for e in dx]  # X'(I), or -X'(I) in Phi_rws
+        v_limit = const(self.params.v_max if sign > 0 else self.params.v_max_reverse, ctx)
+        inv_d = const(1 / delta, ctx)
+        inv_d2 = const(1 / delta**2, ctx)
+        out: list[z3.BoolRef] = []
+        if c.straight:
+            for k, e in enumerate(fwd):
+                out += [e >= 0, dy[k] == 0]
+                out += [sv.v_lo[k] == inv_d * e, sv.v_hi[k] == inv_d * e]
+            for k, e in enumerate(ddx):
+                acc = inv_d2 * (e if sign > 0 else -e)
+                out += [sv.a_lo[k] == acc, sv.a_hi[k] == acc]
+        else:
+            tan_eta, tan_half = const(c.tan_eta, ctx), const(c.tan_half_eta, ctx)
+            for k, e in enumerate(fwd):
+                out += [e >= const(c.min_dx, ctx), dy[k] <= tan_eta * e, -dy[k] <= tan_eta * e]
+                out += [sv.v_lo[k] <= inv_d * e]
+                out += [sv.v_hi[k] >= inv_d * (e + tan_half * dy[k])]
+                out += [sv.v_hi[k] >= inv_d * (e - tan_half * dy[k])]
+            factor = const(c.acc_factor / delta**2, ctx)
+            for k, e in enumerate(ddy):
+                out += [sv.a_lo[k] <= -factor * e, sv.a_lo[k] <= factor * e]
+                out += [sv.a_hi[k] >= factor * e, sv.a_hi[k] >= -factor * e]
+        out += [v <= v_limit for v in sv.v_hi]
+        out += [a >= const(self.params.a_min, ctx) for a in sv.a_lo]
+        out += [a <= const(self.params.a_max, ctx) for a in sv.a_hi]
+        return out
+
+    def continuity(self, i: int) -> list[z3.BoolRef]:
+        """Phi_cont between slices ``i`` and ``i + 1`` (C1; heading and direction kept at stops)."""
+        a, b = self.slices[i], self.slices[i + 1]
+        n = self.degree
+        end_dx, end_dy = a.x[n] - a.x[n - 1], a.y[n] - a.y[n - 1]
+        out = [end_dx == b.x[1] - b.x[0], end_dy == b.y[1] - b.y[0]]
+        stopped = z3.And(end_dx == 0, end_dy == 0)
+        out.append(z3.Implies(z3.Not(stopped), a.reverse == b.reverse))
+        same_heading = [
+            z3.And(a.heading[j], b.heading[k])
+            for j, cj in enumerate(self.constants)
+            for k, ck in enumerate(self.constants)
+            if cj.straight and ck.straight and (cj.cos, cj.sin) == (ck.cos, ck.sin)
+        ]
+        out.append(z3.Implies(stopped, z3.Or(same_heading) if same_heading else z3.BoolVal(False, self.ctx)))
+        return out

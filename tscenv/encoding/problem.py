@@ -1,0 +1,80 @@
+"""An encoding under construction: one z3 context, its actors and named groups of constraints."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import z3
+
+from tscenv.encoding.dynamics import ActorEncoding
+from tscenv.spec.config import EncodingConfig
+from tscenv.spec.vehicle import HeadingInterval, VehicleParams
+
+
+class Encoding:
+    """The constraint system of one scenario at a fixed number of slices.
+
+    Constraints are kept in named groups (``dynamics:ego``, ``scene:follow``, ...) so that an unsat
+    core can name them. Every encoding owns a fresh z3 context, so runs never share state.
+
+    Args:
+        n_slices: Number N of slices.
+        slice_duration: Slice length Delta [s].
+        config: Degree and acceleration bound.
+    """
+
+    def __init__(self, *, n_slices: int, slice_duration: float, config: EncodingConfig) -> None:
+        if n_slices < 1:
+            raise ValueError(f"n_slices must be >= 1, got {n_slices}")
+        if not slice_duration > 0:
+            raise ValueError(f"slice_duration must be positive, got {slice_duration}")
+        self.ctx = z3.Context()
+        self.n_slices = n_slices
+        self.slice_duration = slice_duration
+        self.config = config
+        self.actors: dict[str, ActorEncoding] = {}
+        self.groups: dict[str, list[z3.BoolRef]] = {}
+
+    def add_actor(
+        self, name: str, params: VehicleParams, intervals: Sequence[HeadingInterval]
+    ) -> ActorEncoding:
+        """Create an actor's variables and add its Construction 2 constraints as ``dynamics:NAME``."""
+        if name in self.actors:
+            raise ValueError(f"actor {name!r} already exists")
+        actor = ActorEncoding(
+            name,
+            params,
+            intervals,
+            n_slices=self.n_slices,
+            slice_duration=self.slice_duration,
+            config=self.config,
+            ctx=self.ctx,
+        )
+        self.actors[name] = actor
+        self.add(f"dynamics:{name}", actor.constraints())
+        return actor
+
+    def add(self, group: str, constraints: Iterable[z3.BoolRef]) -> None:
+        """Append constraints to the named group."""
+        self.groups.setdefault(group, []).extend(constraints)
+
+    def assertions(self) -> list[z3.BoolRef]:
+        """Return every constraint, in group order."""
+        return [c for group in self.groups.values() for c in group]
+
+    def size(self) -> tuple[int, int]:
+        """Return (number of variables, number of top-level assertions)."""
+        goal = z3.Goal(ctx=self.ctx)
+        goal.add(*self.assertions())
+        symbols: set[str] = set()
+        stack = list(goal)
+        seen: set[int] = set()
+        while stack:
+            expr = stack.pop()
+            if expr.get_id() in seen:
+                continue
+            seen.add(expr.get_id())
+            if z3.is_const(expr) and expr.decl().kind() == z3.Z3_OP_UNINTERPRETED:
+                symbols.add(expr.decl().name())
+            stack.extend(expr.children())
+        return len(symbols), sum(len(g) for g in self.groups.values())

@@ -1,0 +1,1 @@
+"""Stage 8: episodes, metrics, reports and plots."""

@@ -1,0 +1,139 @@
+"""Figures of concrete scenarios: paths, the solver's bounding-box envelopes, bodies and speeds."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.patches import Polygon, Rectangle
+
+from tscenv.geometry.body import bbox_extremes, body_polygon
+from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario
+from tscenv.scenario.state import actor_state
+
+COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+""" One colour per actor, in the scenario's actor order """
+
+
+def draw_road(ax: Axes, road: Mapping[str, Any], xlim: tuple[float, float]) -> None:
+    """Draw the road of a concrete scenario's ``road`` object (lanes, edges, markings)."""
+    kind = road.get("type")
+    if kind == "straight":
+        width = float(road.get("lane_width", 3.0))
+        lanes = int(road.get("lanes", 2))
+        lo, hi = -width, (lanes - 1) * width
+        ax.add_patch(Rectangle((xlim[0], lo), xlim[1] - xlim[0], hi - lo, color="0.92", zorder=0))
+        ax.plot(xlim, [lo, lo], color="0.3", lw=1.5, zorder=1)
+        ax.plot(xlim, [hi, hi], color="0.3", lw=1.5, zorder=1)
+        for k in range(1, lanes):
+            y = lo + k * width
+            ax.plot(xlim, [y, y], color="0.5", lw=1.0, ls=(0, (6, 6)), zorder=1)
+
+
+def slice_envelopes(
+    traj: ActorTrajectory,
+) -> list[tuple[float, float, float, float]]:
+    """Return per slice the box (xmin, xmax, ymin, ymax) the body provably stays in.
+
+    It is the hull of the control points widened by the body's bounding-box extremes over the
+    slice's heading interval: the conservative approximation the encoding reasons with.
+    """
+    out = []
+    for curve in traj.slices:
+        lo, hi = (math.radians(v) for v in curve.heading_interval_deg)
+        box = bbox_extremes(traj.params, lo, hi)
+        pts = curve.points
+        out.append(
+            (
+                float(pts[:, 0].min()) + box.xmin,
+                float(pts[:, 0].max()) + box.xmax,
+                float(pts[:, 1].min()) + box.ymin,
+                float(pts[:, 1].max()) + box.ymax,
+            )
+        )
+    return out
+
+
+def plot_scenario(
+    sc: ConcreteScenario,
+    path: str | Path,
+    *,
+    snapshots: int = 5,
+    title: str | None = None,
+) -> Path:
+    """Draw ``sc`` as the paper's Figure 6 does, plus speed over time, and save it as PNG.
+
+    Args:
+        sc: The concrete scenario.
+        path: Output file (PNG).
+        snapshots: Number of instants at which the real bodies are drawn.
+        title: Figure title; defaults to the scenario id.
+
+    Returns:
+        The path written.
+    """
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    t = np.linspace(0.0, sc.duration, 40 * sc.n_slices + 1)
+    states = {name: actor_state(traj, sc.slice_duration, t) for name, traj in sc.actors.items()}
+    xs = np.concatenate([s.x for s in states.values()])
+    ys = np.concatenate([s.y for s in states.values()])
+    span_x = (float(xs.min()) - 10.0, float(xs.max()) + 10.0)
+    fig, (ax, ax_v) = plt.subplots(
+        2, 1, figsize=(12, 7), gridspec_kw={"height_ratios": [2.2, 1]}, constrained_layout=True
+    )
+    draw_road(ax, sc.road, span_x)
+    snap_times = np.linspace(0.0, sc.duration, snapshots)
+    for (name, traj), color in zip(sc.actors.items(), COLORS, strict=False):
+        for xmin, xmax, ymin, ymax in slice_envelopes(traj):
+            ax.add_patch(
+                Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color=color, alpha=0.12, lw=0)
+            )
+        st = states[name]
+        ax.plot(st.x, st.y, color=color, lw=1.8, label=name)
+        snap = actor_state(traj, sc.slice_duration, snap_times)
+        for x, y, h in zip(snap.x, snap.y, snap.heading, strict=True):
+            corners = body_polygon(traj.params, float(x), float(y), float(h))
+            ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=color, lw=1.2))
+        ax_v.plot(st.t, st.signed_speed, color=color, label=name)
+    ax.set_xlim(*span_x)
+    ax.set_ylim(float(ys.min()) - 6.0, float(ys.max()) + 6.0)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="upper left")
+    ax.set_title(title or f"{sc.id}: paths, bounding-box envelope per slice (shaded), bodies")
+    for k in range(sc.n_slices + 1):
+        ax_v.axvline(k * sc.slice_duration, color="0.85", lw=0.8, zorder=0)
+    _label_scenes(ax_v, sc.scene_of_slice, sc.slice_duration)
+    ax_v.set_xlabel("t [s]")
+    ax_v.set_ylabel("signed speed [m/s]")
+    ax_v.legend(loc="upper right")
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _label_scenes(ax: Axes, scenes: Sequence[str], delta: float) -> None:
+    """Write each run of equal scene names above the speed plot."""
+    start = 0
+    for i in range(1, len(scenes) + 1):
+        if i == len(scenes) or scenes[i] != scenes[start]:
+            ax.text(
+                (start + i) / 2 * delta,
+                1.01,
+                scenes[start],
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="bottom",
+                fontsize=8,
+            )
+            start = i

@@ -1,0 +1,49 @@
+"""Tunables of the encoding and of the solver, as frozen dataclasses validated on construction."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from tscenv.errors import SpecError
+
+AccBound = Literal["paper", "tight"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EncodingConfig:
+    """How trajectories are encoded (section 4 of the paper, with DESIGN.md's corrections)."""
+
+    degree: int = 2
+    """ Bezier degree n of every slice (n >= 2) """
+    acc_bound: AccBound = "tight"
+    """ Bound on |acc| on curved slices: ``paper`` |Y''| / D^2, or ``tight`` sin(eta) |Y''| / D^2 """
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
+            raise SpecError(f"must be an integer >= 2, got {self.degree!r}", key="degree")
+        if self.acc_bound not in ("paper", "tight"):
+            raise SpecError(
+                f"must be 'paper' or 'tight', got {self.acc_bound!r}", key="acc_bound"
+            )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SolverConfig:
+    """Knobs of one solver run."""
+
+    seed: int = 0
+    """ z3 random seed: the same seed gives the same models """
+    timeout: float = 60.0
+    """ Wall-clock limit per check [s]; reaching it raises SolverTimeout, never 'unsat' """
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise SpecError(f"must be a non-negative integer, got {self.seed!r}", key="seed")
+        if not self.timeout > 0:
+            raise SpecError(f"must be positive, got {self.timeout!r}", key="timeout")
+
+    @property
+    def timeout_ms(self) -> int:
+        """The timeout in whole milliseconds, as z3 takes it."""
+        return max(1, round(self.timeout * 1000))
