@@ -8,7 +8,7 @@ same algebra to solver expressions without rounding.
 from __future__ import annotations
 
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 from math import comb
 
 import numpy as np
@@ -43,7 +43,7 @@ def evaluate(points: ArrayLike, s: ArrayLike) -> FloatArray:
     for r in range(p.shape[0] - 1, 0, -1):
         work = (1.0 - flat[:, :, None]) * work[:, :r] + flat[:, :, None] * work[:, 1 : r + 1]
     out = work[:, 0].reshape(*s_arr.shape, p.shape[1])
-    return out[..., 0] if scalar else out
+    return np.asarray(out[..., 0] if scalar else out, dtype=np.float64)
 
 
 def derivative(points: ArrayLike, order: int = 1) -> FloatArray:
@@ -74,7 +74,7 @@ def hull_bounds(points: ArrayLike) -> tuple[FloatArray, FloatArray]:
     return p.min(axis=0), p.max(axis=0)
 
 
-@lru_cache(maxsize=None)
+@cache
 def elevation_matrix(n: int, times: int = 1) -> tuple[tuple[Fraction, ...], ...]:
     """Exact matrix E with q = E p mapping degree-n control points p to degree n + ``times``.
 
@@ -87,7 +87,8 @@ def elevation_matrix(n: int, times: int = 1) -> tuple[tuple[Fraction, ...], ...]
     for j in range(m + 1):
         rows.append(
             tuple(
-                Fraction(comb(n, k) * comb(times, j - k), comb(m, j)) if 0 <= j - k <= times
+                Fraction(comb(n, k) * comb(times, j - k), comb(m, j))
+                if 0 <= j - k <= times
                 # A zero where the binomial C(times, j - k) vanishes.
                 else Fraction(0)
                 for k in range(n + 1)
@@ -96,9 +97,11 @@ def elevation_matrix(n: int, times: int = 1) -> tuple[tuple[Fraction, ...], ...]
     return tuple(rows)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derivative_matrix(n: int, order: int = 1) -> tuple[tuple[int, ...], ...]:
     """Exact integer matrix D with d = D p: the ``order``-th derivative's control points."""
+    if n < 0 or not 0 <= order <= n:
+        raise ValueError(f"a degree-{n} curve has no derivative of order {order}")
     rows: list[list[int]] = [[int(i == j) for j in range(n + 1)] for i in range(n + 1)]
     degree = n
     for _ in range(order):
