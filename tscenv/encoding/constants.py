@@ -17,6 +17,7 @@ constant                  used in                                     safe direc
                                                                       ``paper``, sin(eta)
                                                                       for ``tight``)
 ``box``                   Phi_BB: outer bounding box over I           outward
+``inner``                 lower bound of max x etc. over I (atoms)    inward
 ========================  ==========================================  ==================
 
 ``min_dx`` is computed from the already rounded ``tan_eta``: Lemma 2 bounds |Y''| with the cone
@@ -30,7 +31,7 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 
-from tscenv.geometry.body import outer_box_rational
+from tscenv.geometry.body import inner_box_rational, outer_box_rational
 from tscenv.geometry.rational import sin_up, tan_down, tan_up
 from tscenv.geometry.rotation import covering_interval
 from tscenv.spec.config import EncodingConfig
@@ -39,6 +40,12 @@ from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
 RESOLUTION = 10**9
 """ Denominator to which derived constants are rounded (1e-9 of their unit) """
+
+HEADING_SLACK = 1e-7
+""" Widening of a curved interval's eta [rad], so that its cone, tan(eta) rounded down, still
+contains the interval the user asked for: two intervals that meet at a heading (0 and [0, 45])
+must both admit it, or no slice could pass from one to the other. Headings may therefore exceed
+a curved interval by up to this angle (6e-6 deg) """
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -67,6 +74,8 @@ class IntervalConstants:
     """ Factor f of |acc| <= f |Y''| / D^2 on curved slices, rounded up """
     box: tuple[Fraction, Fraction, Fraction, Fraction]
     """ Outer bounding box (xmin, xmax, ymin, ymax) of the body over the interval [m] """
+    inner: tuple[Fraction, Fraction, Fraction, Fraction]
+    """ Box (xmin, xmax, ymin, ymax) the body's AABB reaches at every heading of the interval [m] """
 
     @property
     def degrees(self) -> tuple[float, float]:
@@ -90,24 +99,27 @@ def interval_constants(
     cover = covering_interval(interval.lo, interval.hi)
     straight = cover.eta == 0.0
     n = config.degree
+    eta = 0.0 if straight else cover.eta + HEADING_SLACK
+    lo, hi = cover.center - eta, cover.center + eta
     if straight:
         tan_eta = tan_half = min_dx = acc_factor = Fraction(0)
     else:
-        tan_eta = tan_down(cover.eta)
-        tan_half = tan_up(cover.eta / 2.0)
+        tan_eta = tan_down(eta)
+        tan_half = tan_up(eta / 2.0)
         exact_min = 2 * (n - 1) * Fraction(params.wheelbase) * tan_eta / tan_down(params.max_steering)
         min_dx = Fraction(math.ceil(exact_min * RESOLUTION), RESOLUTION)
-        acc_factor = Fraction(1) if config.acc_bound == "paper" else min(Fraction(1), sin_up(cover.eta))
+        acc_factor = Fraction(1) if config.acc_bound == "paper" else min(Fraction(1), sin_up(eta))
     return IntervalConstants(
         interval=interval,
         cos=cover.rotation.cos,
         sin=cover.rotation.sin,
-        lo=cover.lo,
-        hi=cover.hi,
+        lo=lo,
+        hi=hi,
         straight=straight,
         tan_eta=tan_eta,
         tan_half_eta=tan_half,
         min_dx=min_dx,
         acc_factor=acc_factor,
-        box=outer_box_rational(params, cover.lo, cover.hi),
+        box=outer_box_rational(params, lo, hi),
+        inner=inner_box_rational(params, lo, hi),
     )

@@ -49,6 +49,8 @@ class SliceVars:
     """ Bernstein coefficients (degree n - 2) of an upper bound on d(speed)/dt [m/s^2] """
     box: tuple[z3.ArithRef, z3.ArithRef, z3.ArithRef, z3.ArithRef]
     """ Outer bounding box (xmin, xmax, ymin, ymax) of the body, relative to p(t) [m] """
+    inner: tuple[z3.ArithRef, z3.ArithRef, z3.ArithRef, z3.ArithRef]
+    """ Inner bounds: upper bound of xmin, lower bound of xmax, upper of ymin, lower of ymax [m] """
 
 
 class ActorEncoding:
@@ -62,6 +64,8 @@ class ActorEncoding:
         slice_duration: Slice length Delta [s].
         config: Degree and acceleration bound.
         ctx: The z3 context that owns every term.
+        reverse: Whether the actor may drive backwards; if not, every reverse flag is false and
+            Phi_rws is left out.
     """
 
     def __init__(
@@ -74,6 +78,7 @@ class ActorEncoding:
         slice_duration: float,
         config: EncodingConfig,
         ctx: z3.Context,
+        reverse: bool = True,
     ) -> None:
         if not intervals:
             raise ValueError(f"actor {name!r} needs at least one heading interval")
@@ -83,6 +88,7 @@ class ActorEncoding:
         self.degree = config.degree
         self.delta = Fraction(slice_duration)
         self.ctx = ctx
+        self.may_reverse = reverse
         self.constants: tuple[IntervalConstants, ...] = tuple(
             interval_constants(params, interval, config) for interval in intervals
         )
@@ -121,6 +127,12 @@ class ActorEncoding:
                         self._real(f"s{i}.bb.ymin"),
                         self._real(f"s{i}.bb.ymax"),
                     ),
+                    inner=(
+                        self._real(f"s{i}.bb.xmin_hi"),
+                        self._real(f"s{i}.bb.xmax_lo"),
+                        self._real(f"s{i}.bb.ymin_hi"),
+                        self._real(f"s{i}.bb.ymax_lo"),
+                    ),
                 )
             )
         return tuple(slices)
@@ -138,10 +150,15 @@ class ActorEncoding:
         """Return the disjunction over I of Phi_fwd(I) / Phi_rws(I) on slice ``i``."""
         sv = self.slices[i]
         out: list[z3.BoolRef] = [z3.PbEq([(h, 1) for h in sv.heading], 1)]
+        directions: list[tuple[int, z3.BoolRef]] = [(1, z3.Not(sv.reverse))]
+        if self.may_reverse:
+            directions.append((-1, sv.reverse))
+        else:
+            out.append(z3.Not(sv.reverse))
         for j, constants in enumerate(self.constants):
             shared = self._interval_shared(sv, constants)
             out.append(z3.Implies(sv.heading[j], z3.And(shared)))
-            for sign, guard in ((1, z3.Not(sv.reverse)), (-1, sv.reverse)):
+            for sign, guard in directions:
                 directed = self._interval_directed(sv, constants, sign)
                 out.append(z3.Implies(z3.And(sv.heading[j], guard), z3.And(directed)))
         return out
@@ -158,10 +175,13 @@ class ActorEncoding:
         return big_x, big_y
 
     def _interval_shared(self, sv: SliceVars, c: IntervalConstants) -> list[z3.BoolRef]:
-        """Phi_BB(I) and the direction-free part of Phi_valid(I)."""
+        """Phi_BB(I) (outer and inner bounds) and the direction-free part of Phi_valid(I)."""
         xmin, xmax, ymin, ymax = c.box
         out = [sv.box[0] <= const(xmin, self.ctx), sv.box[1] >= const(xmax, self.ctx)]
         out += [sv.box[2] <= const(ymin, self.ctx), sv.box[3] >= const(ymax, self.ctx)]
+        ixmin, ixmax, iymin, iymax = c.inner
+        out += [sv.inner[0] >= const(ixmin, self.ctx), sv.inner[1] <= const(ixmax, self.ctx)]
+        out += [sv.inner[2] >= const(iymin, self.ctx), sv.inner[3] <= const(iymax, self.ctx)]
         if not c.straight:
             ddx, ddy = self._rotated(sv, c, 2)
             lat = const(Fraction(self.params.a_lat_max) * self.delta**2, self.ctx)

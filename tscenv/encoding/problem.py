@@ -36,9 +36,17 @@ class Encoding:
         self.groups: dict[str, list[z3.BoolRef]] = {}
 
     def add_actor(
-        self, name: str, params: VehicleParams, intervals: Sequence[HeadingInterval]
+        self,
+        name: str,
+        params: VehicleParams,
+        intervals: Sequence[HeadingInterval],
+        *,
+        reverse: bool = True,
     ) -> ActorEncoding:
-        """Create an actor's variables and add its Construction 2 constraints as ``dynamics:NAME``."""
+        """Create an actor's variables and add its Construction 2 constraints as ``dynamics:NAME``.
+
+        With ``reverse`` false the actor only drives forwards (Phi_rws is left out).
+        """
         if name in self.actors:
             raise ValueError(f"actor {name!r} already exists")
         actor = ActorEncoding(
@@ -49,6 +57,7 @@ class Encoding:
             slice_duration=self.slice_duration,
             config=self.config,
             ctx=self.ctx,
+            reverse=reverse,
         )
         self.actors[name] = actor
         self.add(f"dynamics:{name}", actor.constraints())

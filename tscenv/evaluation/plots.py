@@ -19,23 +19,61 @@ from tscenv.geometry.body import bbox_extremes, body_polygon
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario
 from tscenv.scenario.state import actor_state
 
+ELONGATED = 8.0
+""" Width / height ratio beyond which the map is drawn with a stretched y axis """
+
 COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 """ One colour per actor, in the scenario's actor order """
 
 
 def draw_road(ax: Axes, road: Mapping[str, Any], xlim: tuple[float, float]) -> None:
-    """Draw the road of a concrete scenario's ``road`` object (lanes, edges, markings)."""
+    """Draw the road of a concrete scenario's ``road`` object: surface, edges, markings, bays."""
     kind = road.get("type")
-    if kind == "straight":
-        width = float(road.get("lane_width", 3.0))
-        lanes = int(road.get("lanes", 2))
+    regions = {k: [float(v) for v in box] for k, box in road.get("regions", {}).items()}
+    width = float(road.get("lane_width", 3.0))
+    lanes = int(road.get("lanes", 2))
+    surface = {"color": "0.9", "zorder": 0, "lw": 0}
+    marking = {"color": "0.55", "lw": 1.0, "ls": (0, (6, 6)), "zorder": 1}
+    if kind in ("straight", "parking"):
+        x0, x1 = (xlim if "road" not in regions else regions["road"][:2])
         lo, hi = -width, (lanes - 1) * width
-        ax.add_patch(Rectangle((xlim[0], lo), xlim[1] - xlim[0], hi - lo, color="0.92", zorder=0))
-        ax.plot(xlim, [lo, lo], color="0.3", lw=1.5, zorder=1)
-        ax.plot(xlim, [hi, hi], color="0.3", lw=1.5, zorder=1)
+        ax.add_patch(Rectangle((x0, lo), x1 - x0, hi - lo, **surface))
+        ax.plot([x0, x1], [hi, hi], color="0.3", lw=1.5, zorder=1)
         for k in range(1, lanes):
-            y = lo + k * width
-            ax.plot(xlim, [y, y], color="0.5", lw=1.0, ls=(0, (6, 6)), zorder=1)
+            ax.plot([x0, x1], [lo + k * width] * 2, **marking)
+        if kind == "parking":
+            bays = sorted((k, b) for k, b in regions.items() if k.startswith("bay"))
+            for name, (bx0, bx1, by0, by1) in bays:
+                ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **surface))
+                ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, fill=False, ec="0.5", lw=0.8))
+                ax.text((bx0 + bx1) / 2, by0 + 0.3, name, ha="center", fontsize=7, color="0.4")
+            ax.plot([x0, x1], [lo - float(road.get("bay_width", 2.5))] * 2, color="0.3", lw=1.5)
+        else:
+            ax.plot([x0, x1], [lo, lo], color="0.3", lw=1.5, zorder=1)
+        return
+    if kind == "crossing":
+        for name in ("horizontal", "vertical"):
+            bx0, bx1, by0, by1 = regions[name]
+            ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **surface))
+        h = lanes * width
+        r = float(road.get("corner_radius", 6.0))
+        arc = np.linspace(0.0, np.pi / 2, 30)
+        for sx in (-1.0, 1.0):
+            for sy in (-1.0, 1.0):
+                cx, cy = sx * (h + r), sy * (h + r)
+                # The fillet: from the corner along both edges, closed by the arc (centre cx, cy).
+                xs = cx - sx * r * np.cos(arc)
+                ys = cy - sy * r * np.sin(arc)
+                pts = np.column_stack([np.r_[sx * h, xs], np.r_[sy * h, ys]])
+                ax.add_patch(Polygon(pts, closed=True, **surface))
+                ax.plot(xs, ys, color="0.3", lw=1.5, zorder=1)
+        far = float(road.get("arm_length", 60.0)) + h
+        for sign in (-1.0, 1.0):
+            ax.plot([sign * h, sign * far], [0.0, 0.0], **marking)
+            ax.plot([0.0, 0.0], [sign * h, sign * far], **marking)
+            for e in (-1.0, 1.0):
+                ax.plot([sign * (h + r), sign * far], [e * h, e * h], color="0.3", lw=1.5)
+                ax.plot([e * h, e * h], [sign * (h + r), sign * far], color="0.3", lw=1.5)
 
 
 def slice_envelopes(
@@ -104,9 +142,13 @@ def plot_scenario(
             corners = body_polygon(traj.params, float(x), float(y), float(h))
             ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=color, lw=1.2))
         ax_v.plot(st.t, st.signed_speed, color=color, label=name)
+    span_y = (float(ys.min()) - 6.0, float(ys.max()) + 6.0)
     ax.set_xlim(*span_x)
-    ax.set_ylim(float(ys.min()) - 6.0, float(ys.max()) + 6.0)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_ylim(*span_y)
+    if (span_x[1] - span_x[0]) <= ELONGATED * (span_y[1] - span_y[0]):
+        ax.set_aspect("equal", adjustable="box")
+    else:
+        ax.text(0.99, 0.02, "y axis stretched", transform=ax.transAxes, ha="right", fontsize=8)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(loc="upper left")

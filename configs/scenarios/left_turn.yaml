@@ -1,0 +1,1 @@
+../../tscenv/data/scenarios/left_turn.yaml

@@ -1,0 +1,1 @@
+../../tscenv/data/scenarios/overtake.yaml

@@ -1,0 +1,1 @@
+../../tscenv/data/scenarios/right_turn.yaml

@@ -1,0 +1,213 @@
+"""A whole abstract scenario at N slices: actors, road, collisions, time constraints and BMC scenes.
+
+The scene sequence follows section 3 of the paper: Booleans ``scene.NAME.sI`` with parts (a)
+(a scene is active only if it or its predecessor was active on the previous slice), (b) (the
+first scene starts) and (c) (the last scene ends), plus exactly one active scene per slice, and
+``s_j^i -> phi_j^i``. Constraint groups are named so that an unsat core reads as a diagnosis.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import z3
+
+from tscenv.encoding.dynamics import ActorEncoding
+from tscenv.encoding.expr import const, linear
+from tscenv.encoding.problem import Encoding
+from tscenv.encoding.scenes import AnyActor, SceneEncoder, StaticActor
+from tscenv.geometry.road import drivable_polygons
+from tscenv.geometry.rotation import rational_rotation
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import All, Linear, atoms_of
+
+
+class ScenarioEncoding(Encoding):
+    """The encoding of ``spec`` with ``n_slices`` slices.
+
+    Args:
+        spec: The abstract scenario.
+        n_slices: Number N of slices (at least the number of scenes).
+    """
+
+    def __init__(self, spec: ScenarioSpec, n_slices: int) -> None:
+        super().__init__(
+            n_slices=n_slices, slice_duration=spec.time.slice_duration, config=spec.encoding
+        )
+        self.spec = spec
+        self.static: dict[str, StaticActor] = {}
+        everyone: dict[str, AnyActor] = {}
+        for a in spec.actors:
+            if a.static is None:
+                everyone[a.name] = self.add_actor(a.name, a.params, a.intervals, reverse=a.reverse)
+            else:
+                pose = a.static
+                self.static[a.name] = everyone[a.name] = StaticActor(
+                    a.name, a.params, pose.x, pose.y, pose.heading
+                )
+        self.scenes = SceneEncoder(
+            everyone, spec.all_regions(), degree=spec.encoding.degree, ctx=self.ctx
+        )
+        self.active: list[list[z3.BoolRef]] = [
+            [z3.Bool(f"scene.{s.name}.s{i}", self.ctx) for s in spec.scenes]
+            for i in range(n_slices)
+        ]
+        self._initial_states()
+        self._road()
+        self._collisions()
+        self._time_constraints()
+        self._always()
+        self._sequence()
+
+    # ------------------------------------------------------------------------------------
+
+    def _initial_states(self) -> None:
+        for a in self.spec.moving:
+            actor = self.actors[a.name]
+            sv, init, ctx = actor.slices[0], a.initial, self.ctx
+            out: list[z3.BoolRef] = []
+            if init.x is not None:
+                out.append(sv.x[0] == const(init.x, ctx))
+            if init.y is not None:
+                out.append(sv.y[0] == const(init.y, ctx))
+            if init.heading is not None:
+                out.append(self._heading_at_start(actor, init.heading))
+            if init.speed is not None:
+                lo, hi = init.speed
+                out += [sv.v_lo[0] >= const(lo, ctx)]
+                out += [sv.v_hi[0] <= const(hi, ctx)]
+            if out:
+                self.add(f"initial:{a.name}", out)
+
+    def _heading_at_start(self, actor: ActorEncoding, heading: float) -> z3.BoolRef:
+        """The direction of p'(0) is ``heading`` (a straight interval at it, or a moving start)."""
+        sv = actor.slices[0]
+        rot = rational_rotation(heading)
+        dx, dy = sv.x[1] - sv.x[0], sv.y[1] - sv.y[0]
+        c, s = const(rot.cos, self.ctx), const(rot.sin, self.ctx)
+        # Velocity parallel to (c, s) and pointing along it (or against it when reversing).
+        along = c * dx + s * dy
+        parallel = -s * dx + c * dy == 0
+        straight_here = [
+            sv.heading[j]
+            for j, k in enumerate(actor.constants)
+            if k.straight and (k.cos, k.sin) == (rot.cos, rot.sin)
+        ]
+        moving = z3.If(sv.reverse, along < 0, along > 0)
+        standing = z3.Or(straight_here) if straight_here else z3.BoolVal(False, self.ctx)
+        return z3.And(parallel, z3.Or(moving, standing))
+
+    def _road(self) -> None:
+        if not self.spec.on_road:
+            return
+        polygons = drivable_polygons(self.spec.road)
+        for a in self.spec.moving:
+            self.add(
+                f"road:{a.name}",
+                [
+                    z3.Or([self.scenes.in_polygon(a.name, p, i) for p in polygons])
+                    for i in range(self.n_slices)
+                ],
+            )
+
+    def _collisions(self) -> None:
+        if self.spec.collisions:
+            return
+        names = [a.name for a in self.spec.actors]
+        for x, a in enumerate(names):
+            for b in names[x + 1 :]:
+                if a in self.static and b in self.static:
+                    continue
+                self.add(
+                    f"no collision:{a}/{b}",
+                    [self.scenes.no_overlap(a, b, i) for i in range(self.n_slices)],
+                )
+
+    def _time_constraints(self) -> None:
+        for c in self.spec.constraints:
+            self.add(f"constraint: {c.text}", [self.timed(c)])
+
+    def timed(self, c: Linear) -> z3.BoolRef:
+        """A linear relation between attributes at slice boundaries (``other.v@0 >= 10``)."""
+        n, delta = self.config.degree, self.spec.time.slice_duration
+
+        def place(t: float | None) -> tuple[int, int]:
+            assert t is not None
+            k = self.n_slices if math.isinf(t) else round(t / delta)
+            return (k, 0) if k < self.n_slices else (self.n_slices - 1, n)
+
+        def side(sign: int) -> z3.BoolRef:
+            # sign * (sum + constant) >= 0 with every term at its own instant.
+            symbolic: list[tuple[Fraction, z3.ArithRef]] = []
+            offset = Fraction(sign) * Fraction(c.constant)
+            for term in c.terms:
+                i, k = place(term.time)
+                coefficient = Fraction(sign) * Fraction(term.coefficient)
+                lower, upper = self.scenes.bounds(term.actor, term.attribute, i)
+                if term.attribute == "v":
+                    lower, upper = self._speed_at(term.actor, i, k)
+                chosen = (lower if coefficient > 0 else upper)[k]
+                if isinstance(chosen, Fraction):
+                    offset += coefficient * chosen
+                else:
+                    symbolic.append((coefficient, chosen))
+            return linear(symbolic, self.ctx, offset=offset) >= 0 if symbolic else z3.BoolVal(offset >= 0, self.ctx)
+
+        if c.op == ">=":
+            return side(1)
+        if c.op == "<=":
+            return side(-1)
+        return z3.And(side(1), side(-1))
+
+    def _speed_at(self, name: str, i: int, k: int) -> tuple[list[z3.ArithRef | Fraction], list[z3.ArithRef | Fraction]]:
+        """Speed bounds at the start (k = 0) or end (k = n) of slice ``i``, indexed like positions."""
+        actor = self.actors.get(name)
+        n = self.config.degree
+        if actor is None:
+            zero = [Fraction(0)] * (n + 1)
+            return list(zero), list(zero)
+        sv = actor.slices[i]
+        lo = sv.v_lo[0] if k == 0 else sv.v_lo[-1]
+        hi = sv.v_hi[0] if k == 0 else sv.v_hi[-1]
+        return [lo] * (n + 1), [hi] * (n + 1)
+
+    def _always(self) -> None:
+        for f in self.spec.always:
+            label = " and ".join(a.text for a in atoms_of(f))
+            self.add(f"always: {label}", [self.scenes.formula(f, i) for i in range(self.n_slices)])
+
+    def _sequence(self) -> None:
+        """Parts (a), (b), (c) of section 3, exactly one scene per slice, and s_j^i -> phi_j^i."""
+        s, n_scenes = self.active, len(self.spec.scenes)
+        seq: list[z3.BoolRef] = []
+        for i in range(self.n_slices - 1):
+            seq.append(z3.Implies(s[i + 1][0], s[i][0]))
+            for j in range(1, n_scenes):
+                seq.append(z3.Implies(s[i + 1][j], z3.Or(s[i][j], s[i][j - 1])))
+        seq += [s[0][0]] + [z3.Not(s[0][j]) for j in range(1, n_scenes)]
+        seq.append(s[-1][-1])
+        seq += [z3.PbEq([(b, 1) for b in row], 1) for row in s]
+        self.add("scene order", seq)
+        for j, scene in enumerate(self.spec.scenes):
+            items = scene.formula.items if isinstance(scene.formula, All) else (scene.formula,)
+            for item in items:
+                label = " and ".join(a.text for a in atoms_of(item))
+                if len(atoms_of(item)) > 1:
+                    label = f"any of ({label.replace(' and ', ', ')})"
+                self.add(
+                    f"scene {scene.name}: {label}",
+                    [z3.Implies(s[i][j], self.scenes.formula(item, i)) for i in range(self.n_slices)],
+                )
+
+    def scene_of_slice(self, model: z3.ModelRef) -> list[str]:
+        """Return the active scene's name on every slice of ``model``."""
+        out = []
+        for row in self.active:
+            names = [
+                self.spec.scenes[j].name
+                for j, b in enumerate(row)
+                if z3.is_true(model.eval(b, model_completion=True))
+            ]
+            out.append(names[0])
+        return out

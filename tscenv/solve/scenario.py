@@ -1,0 +1,120 @@
+"""Solve an abstract scenario: iterative deepening over N, extraction, unsat cores that name scenes."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from tscenv.encoding.scenario import ScenarioEncoding
+from tscenv.errors import SpecError, UnsatisfiableError
+from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
+from tscenv.solve.extract import actor_trajectory
+from tscenv.solve.solver import check
+from tscenv.spec.config import SolverConfig
+from tscenv.spec.scenario import ScenarioSpec
+
+
+@dataclass(frozen=True, slots=True)
+class SolveResult:
+    """A concrete scenario and what it took to find it."""
+
+    scenario: ConcreteScenario
+    seconds: float
+    """ Total wall-clock time over every N tried [s] """
+    tried: tuple[int, ...]
+    """ Every N tried, in order (the last one is SAT) """
+    variables: int
+    """ Variables of the SAT encoding """
+    assertions: int
+    """ Top-level assertions of the SAT encoding """
+
+
+def slice_range(spec: ScenarioSpec, slices: int | None = None) -> range:
+    """Return the N to try: ``slices`` alone, or from max(min, #scenes) to max."""
+    n_scenes = len(spec.scenes)
+    if slices is not None:
+        if slices < n_scenes:
+            raise SpecError(
+                f"--slices {slices} is fewer than the {n_scenes} scenes; every scene needs a slice"
+            )
+        return range(slices, slices + 1)
+    lo = max(spec.time.min_slices, n_scenes)
+    if lo > spec.time.max_slices:
+        raise SpecError(
+            f"time.slices allows at most {spec.time.max_slices} slices, fewer than the "
+            f"{n_scenes} scenes",
+            file=spec.source,
+            key="time.slices",
+        )
+    return range(lo, spec.time.max_slices + 1)
+
+
+def solve_scenario(
+    spec: ScenarioSpec, config: SolverConfig | None = None, *, slices: int | None = None
+) -> SolveResult:
+    """Find one concrete scenario of ``spec``, adding slices until SAT.
+
+    Raises:
+        UnsatisfiableError: No N in the range admits a scenario; ``core`` names the scene atoms
+            and constraints of a minimised unsat core at the largest N.
+        SolverTimeout: z3 gave up at some N (never reported as unsatisfiable).
+    """
+    config = config or SolverConfig()
+    tried: list[int] = []
+    start = time.perf_counter()
+    last: UnsatisfiableError | None = None
+    candidates = slice_range(spec, slices)
+    for n in candidates:
+        tried.append(n)
+        enc = ScenarioEncoding(spec, n)
+        try:
+            result = check(enc, config, core=n == candidates[-1])
+        except UnsatisfiableError as exc:
+            last = exc
+            continue
+        sc = concrete_from_model(enc, result.model, seed=config.seed)
+        n_vars, n_asserts = enc.size()
+        return SolveResult(sc, time.perf_counter() - start, tuple(tried), n_vars, n_asserts)
+    assert last is not None
+    core = ", ".join(last.core) or "(no core)"
+    raise UnsatisfiableError(
+        f"{spec.name} is unsatisfiable with up to {tried[-1]} slices "
+        f"(tried N = {tried[0]}..{tried[-1]}); a minimal conflicting set: {core}",
+        core=last.core,
+        n_slices=tried[-1],
+    )
+
+
+def concrete_from_model(
+    enc: ScenarioEncoding, model: object, *, seed: int = 0, index: int = 0, class_key: str = ""
+) -> ConcreteScenario:
+    """Read the concrete scenario of ``model`` (moving actors, parked obstacles, scenes)."""
+    spec = enc.spec
+    actors: dict[str, ActorTrajectory] = {}
+    for a in spec.actors:
+        if a.static is None:
+            actors[a.name] = actor_trajectory(enc.actors[a.name], model)  # type: ignore[arg-type]
+            continue
+        pose = a.static
+        points = np.tile([pose.x, pose.y], (spec.encoding.degree + 1, 1))
+        heading = math.degrees(pose.heading)
+        curve = SliceCurve(points=points, reverse=False, heading_interval_deg=(heading, heading))
+        actors[a.name] = ActorTrajectory(
+            params=a.params, slices=(curve,) * enc.n_slices, static=True
+        )
+    return ConcreteScenario(
+        id=f"{spec.name}-{index:07d}",
+        abstract=spec.name,
+        seed=seed,
+        index=index,
+        degree=spec.encoding.degree,
+        slice_duration=spec.time.slice_duration,
+        n_slices=enc.n_slices,
+        scene_of_slice=tuple(enc.scene_of_slice(model)),  # type: ignore[arg-type]
+        class_key=class_key,
+        actors=actors,
+        road=spec.road.to_json_dict(),
+    )

@@ -1,0 +1,195 @@
+"""The abstract scenario: road, actors, time, scenes and time constraints, validated as a whole."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from tscenv.errors import SpecError
+from tscenv.spec.config import EncodingConfig
+from tscenv.spec.road import Box, RoadSpec
+from tscenv.spec.scene import (
+    Formula,
+    InRegion,
+    Linear,
+    actors_of,
+    atoms_of,
+)
+from tscenv.spec.vehicle import HeadingInterval, VehicleParams
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StaticPose:
+    """Where a static obstacle stands: its rear-axle reference point and heading."""
+
+    x: float
+    """ Reference point x [m] """
+    y: float
+    """ Reference point y [m] """
+    heading: float = 0.0
+    """ Heading [rad] """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InitialState:
+    """Optional fixed parts of a moving actor's state at t = 0."""
+
+    x: float | None = None
+    """ Reference point x [m] """
+    y: float | None = None
+    """ Reference point y [m] """
+    heading: float | None = None
+    """ Heading [rad]; must lie in one of the actor's straight intervals or inside a curved one """
+    speed: tuple[float, float] | None = None
+    """ Speed range [m/s] """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ActorSpec:
+    """One named actor: a vehicle with its limits and heading intervals, or a static obstacle."""
+
+    name: str
+    params: VehicleParams = field(default_factory=VehicleParams)
+    intervals: tuple[HeadingInterval, ...] = ()
+    """ Heading-interval set (moving actors) """
+    static: StaticPose | None = None
+    """ Pose of a parked obstacle; None for a moving actor """
+    initial: InitialState = field(default_factory=InitialState)
+    """ Fixed parts of the state at t = 0 """
+    reverse: bool = False
+    """ Whether the actor may drive backwards (the parking manoeuvre needs it) """
+
+    def __post_init__(self) -> None:
+        if self.static is None and not self.intervals:
+            raise SpecError(
+                f"actor {self.name!r} needs heading_intervals_deg (or a static pose)",
+                key=f"actors.{self.name}",
+            )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TimeSpec:
+    """Slice length and the number of slices (fixed, or a range for iterative deepening)."""
+
+    slice_duration: float
+    """ Slice length Delta [s] """
+    min_slices: int
+    """ Fewest slices tried """
+    max_slices: int
+    """ Most slices tried """
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.slice_duration) and self.slice_duration > 0):
+            raise SpecError(
+                f"must be a positive number of seconds, got {self.slice_duration!r}",
+                key="time.slice_duration",
+            )
+        if not 1 <= self.min_slices <= self.max_slices:
+            raise SpecError(
+                f"need 1 <= min <= max, got min {self.min_slices}, max {self.max_slices}",
+                key="time.slices",
+            )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SceneSpec:
+    """One scene: a name and a monotone formula that holds on every slice the scene is active."""
+
+    name: str
+    formula: Formula
+    line: int | None = None
+    """ Line of the scene in its YAML file """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ScenarioSpec:
+    """An abstract scenario: what every concrete instance must satisfy."""
+
+    name: str
+    """ Scenario name (the YAML file's stem) """
+    road: RoadSpec
+    actors: tuple[ActorSpec, ...]
+    time: TimeSpec
+    scenes: tuple[SceneSpec, ...]
+    always: tuple[Formula, ...] = ()
+    """ Formulas that hold on every slice """
+    constraints: tuple[Linear, ...] = ()
+    """ Linear relations at given times (``other.v@0 >= 10``) """
+    regions: dict[str, Box] = field(default_factory=dict)
+    """ User-defined regions, by name, beside the road's own """
+    encoding: EncodingConfig = field(default_factory=EncodingConfig)
+    on_road: bool = True
+    """ Every moving actor's body stays on the drivable area """
+    collisions: bool = False
+    """ Whether actors may overlap (False: no overlap of any pair, on every slice) """
+    source: str | None = None
+    """ File the spec was read from """
+
+    def __post_init__(self) -> None:
+        names = [a.name for a in self.actors]
+        if len(set(names)) != len(names):
+            raise SpecError(f"actor names must be unique, got {names}", file=self.source)
+        if not self.scenes:
+            raise SpecError("a scenario needs at least one scene", file=self.source, key="scenes")
+        scene_names = [s.name for s in self.scenes]
+        if len(set(scene_names)) != len(scene_names):
+            raise SpecError(f"scene names must be unique, got {scene_names}", file=self.source)
+        if not any(a.static is None for a in self.actors):
+            raise SpecError("a scenario needs at least one moving actor", file=self.source)
+        regions = self.all_regions()
+        formulas: list[tuple[str, int | None, Formula]] = [
+            (f"scene {s.name!r}", s.line, s.formula) for s in self.scenes
+        ]
+        formulas += [("always", None, f) for f in self.always]
+        formulas += [("constraints", None, c) for c in self.constraints]
+        for where, line, formula in formulas:
+            for atom in atoms_of(formula):
+                for actor in actors_of(atom):
+                    if actor not in names:
+                        raise SpecError(
+                            f"{where}: atom {atom.text!r} names unknown actor {actor!r}; "
+                            f"actors: {', '.join(names)}",
+                            file=self.source,
+                            line=line,
+                        )
+                if isinstance(atom, InRegion) and atom.region not in regions:
+                    raise SpecError(
+                        f"{where}: atom {atom.text!r} names unknown lane or region "
+                        f"{atom.region!r}; this {self.road.kind} road has: "
+                        f"{', '.join(sorted(regions))}",
+                        file=self.source,
+                        line=line,
+                    )
+        for c in self.constraints:
+            for term in c.terms:
+                if term.time is None or math.isinf(term.time):
+                    continue
+                k = term.time / self.time.slice_duration
+                if term.time < 0 or abs(k - round(k)) > 1e-9:
+                    raise SpecError(
+                        f"constraint {c.text!r}: time {term.time:g} s must be a slice boundary "
+                        f"(a multiple of {self.time.slice_duration:g} s) or 'end'",
+                        file=self.source,
+                    )
+                if round(k) > self.time.min_slices:
+                    raise SpecError(
+                        f"constraint {c.text!r}: time {term.time:g} s lies beyond the shortest "
+                        f"horizon ({self.time.min_slices} slices); use 'end' for the last instant",
+                        file=self.source,
+                    )
+
+    def all_regions(self) -> dict[str, Box]:
+        """Return the road's regions and the user-defined ones."""
+        return {**self.road.regions(), **self.regions}
+
+    def actor(self, name: str) -> ActorSpec:
+        """Return the actor called ``name``."""
+        for a in self.actors:
+            if a.name == name:
+                return a
+        raise KeyError(name)
+
+    @property
+    def moving(self) -> tuple[ActorSpec, ...]:
+        """The actors that move (not static obstacles)."""
+        return tuple(a for a in self.actors if a.static is None)

@@ -1,0 +1,354 @@
+"""The scene language: atoms over actor attributes, monotone combinations, and their text syntax.
+
+An atom is written as a call, ``in_lane(ego, right)``, or as a linear relation over actor
+attributes, ``ego.front - other.rear >= 2``. Attributes: ``x``, ``y`` (the rear-axle reference
+point), ``front``, ``rear``, ``left``, ``right`` (the body's bounding-box extremes in the road
+frame: max x, min x, max y, min y) and ``v`` (speed). In time constraints every attribute carries a
+time, ``other.v@0`` or ``ego.x@end``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Literal, Union
+
+from tscenv.errors import SpecError
+
+ATTRIBUTES = ("x", "y", "front", "rear", "left", "right", "v")
+""" Attributes a linear atom may use """
+
+Axis = Literal["x", "y", "-x", "-y"]
+AXES: tuple[Axis, ...] = ("x", "y", "-x", "-y")
+
+
+@dataclass(frozen=True, slots=True)
+class Term:
+    """``coefficient * actor.attribute`` (at ``time`` seconds, or the end for ``math.inf``)."""
+
+    coefficient: float
+    actor: str
+    attribute: str
+    time: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Linear:
+    """``sum(terms) + constant  op  0`` with op one of ``>=``, ``<=``, ``==``."""
+
+    terms: tuple[Term, ...]
+    constant: float
+    op: Literal[">=", "<=", "=="]
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class InRegion:
+    """The actor's whole body lies in the named region (a lane is a region)."""
+
+    actor: str
+    region: str
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class AheadOf:
+    """``a``'s trailing edge is at least ``gap`` ahead of ``b``'s leading edge along ``axis``."""
+
+    a: str
+    b: str
+    gap: float
+    axis: Axis
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class TimeGap:
+    """``b`` is ahead of ``a`` along x and gap >= seconds * (a.v - b.v) (Example 2 of the paper)."""
+
+    a: str
+    b: str
+    seconds: float
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Headway:
+    """``b`` is ahead of ``a`` along x and gap >= seconds * a.v (Example 1's time headway)."""
+
+    a: str
+    b: str
+    seconds: float
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Speed:
+    """The actor's speed stays within [lo, hi] m/s."""
+
+    actor: str
+    lo: float
+    hi: float
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Stopped:
+    """The actor stands still during the whole slice."""
+
+    actor: str
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Reversing:
+    """The actor drives backwards (it moves, and only backwards) during the slice."""
+
+    actor: str
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class NoOverlap:
+    """The two actors' bodies do not overlap."""
+
+    a: str
+    b: str
+    text: str
+
+
+Atom = Union[Linear, InRegion, AheadOf, TimeGap, Headway, Speed, Stopped, Reversing, NoOverlap]
+
+
+@dataclass(frozen=True, slots=True)
+class All:
+    """Every item holds."""
+
+    items: tuple[Formula, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Any:
+    """At least one item holds."""
+
+    items: tuple[Formula, ...]
+
+
+Formula = Union[Atom, All, Any]
+
+
+def atoms_of(formula: Formula) -> list[Atom]:
+    """Return the atoms of ``formula`` in order."""
+    if isinstance(formula, (All, Any)):
+        return [a for item in formula.items for a in atoms_of(item)]
+    return [formula]
+
+
+def actors_of(atom: Atom) -> tuple[str, ...]:
+    """Return the actors an atom mentions."""
+    if isinstance(atom, Linear):
+        return tuple(dict.fromkeys(t.actor for t in atom.terms))
+    if isinstance(atom, (AheadOf, TimeGap, Headway, NoOverlap)):
+        return (atom.a, atom.b)
+    return (atom.actor,)
+
+
+# --------------------------------------------------------------------------- text syntax
+
+_TOKEN = re.compile(
+    r"\s*(?:(?P<num>\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)"
+    r"|(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<op>>=|<=|==|[-+*(),.@=<>]))"
+)
+
+_CALLS: dict[str, tuple[str, ...]] = {
+    "in_lane": ("actor", "lane"),
+    "in_region": ("actor", "region"),
+    "ahead_of": ("a", "b", "gap?", "axis?"),
+    "time_gap": ("a", "b", "seconds"),
+    "headway": ("a", "b", "seconds"),
+    "speed": ("actor", "min", "max"),
+    "stopped": ("actor",),
+    "reversing": ("actor",),
+    "no_overlap": ("a", "b"),
+}
+""" Call atoms and their parameters (``?`` marks optional ones) """
+
+
+def _tokens(text: str) -> list[str]:
+    out, pos = [], 0
+    text = text.strip()
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None or m.end() == pos:
+            raise SpecError(f"cannot read {text[pos:]!r} in atom {text!r}")
+        out.append(m.group().strip())
+        pos = m.end()
+    return out
+
+
+def parse_atom(text: str, *, timed: bool = False) -> Atom:
+    """Parse one atom from its text.
+
+    Args:
+        text: ``in_lane(ego, right)``, ``ego.front - other.rear >= 2``, ...
+        timed: Whether attributes carry times (``ego.x@0``); required in time constraints and
+            forbidden in scenes, which hold over whole slices.
+
+    Raises:
+        SpecError: The text is not an atom; the message says what is allowed.
+    """
+    if not isinstance(text, str) or not text.strip():
+        raise SpecError(f"an atom must be a non-empty string, got {text!r}")
+    tokens = _tokens(text)
+    if len(tokens) >= 2 and tokens[1] == "(" and tokens[0] in _CALLS and not timed:
+        return _parse_call(tokens, text.strip())
+    if len(tokens) >= 2 and tokens[1] == "(":
+        allowed = ", ".join(sorted(_CALLS))
+        where = "time constraints allow only linear relations" if timed else f"known: {allowed}"
+        raise SpecError(f"unknown atom {tokens[0]!r} in {text.strip()!r}; {where}")
+    return _parse_linear(tokens, text.strip(), timed)
+
+
+def _parse_call(tokens: list[str], text: str) -> Atom:
+    name = tokens[0]
+    if tokens[-1] != ")":
+        raise SpecError(f"missing ')' in {text!r} (inside [a, b] YAML splits at commas: quote the atom or write one atom per '- ' line)")
+    args: list[str] = []
+    current: list[str] = []
+    for tok in tokens[2:-1]:
+        if tok == ",":
+            args.append("".join(current))
+            current = []
+        else:
+            current.append(tok)
+    if current:
+        args.append("".join(current))
+    params = _CALLS[name]
+    required = [p for p in params if not p.endswith("?")]
+    if not len(required) <= len(args) <= len(params):
+        raise SpecError(
+            f"{name} takes ({', '.join(p.rstrip('?') for p in params)}), got {len(args)} "
+            f"argument(s) in {text!r}"
+        )
+
+    def number(i: int) -> float:
+        try:
+            value = float(args[i])
+        except ValueError:
+            raise SpecError(f"{name}: {params[i].rstrip('?')} must be a number, got {args[i]!r} in {text!r}") from None
+        if not math.isfinite(value):
+            raise SpecError(f"{name}: {params[i].rstrip('?')} must be finite in {text!r}")
+        return value
+
+    if name in ("in_lane", "in_region"):
+        return InRegion(args[0], args[1], text)
+    if name == "ahead_of":
+        gap = number(2) if len(args) > 2 else 0.0
+        axis = args[3] if len(args) > 3 else "x"
+        if axis not in AXES:
+            raise SpecError(f"ahead_of: axis must be one of {', '.join(AXES)}, got {axis!r} in {text!r}")
+        return AheadOf(args[0], args[1], gap, axis, text)  # type: ignore[arg-type]
+    if name in ("time_gap", "headway"):
+        seconds = number(2)
+        if seconds < 0:
+            raise SpecError(f"{name}: seconds must be >= 0, got {seconds} in {text!r}")
+        cls = TimeGap if name == "time_gap" else Headway
+        return cls(args[0], args[1], seconds, text)
+    if name == "speed":
+        lo, hi = number(1), number(2)
+        if not 0 <= lo <= hi:
+            raise SpecError(f"speed: need 0 <= min <= max, got [{lo}, {hi}] in {text!r}")
+        return Speed(args[0], lo, hi, text)
+    if name == "stopped":
+        return Stopped(args[0], text)
+    if name == "reversing":
+        return Reversing(args[0], text)
+    return NoOverlap(args[0], args[1], text)
+
+
+def _parse_linear(tokens: list[str], text: str, timed: bool) -> Linear:
+    ops = [i for i, t in enumerate(tokens) if t in (">=", "<=", "==", ">", "<", "=")]
+    if len(ops) != 1:
+        raise SpecError(
+            f"{text!r} is neither a call atom nor one linear relation 'lhs >= rhs' "
+            f"(operators >=, <={', ==' if timed else ''})"
+        )
+    op = tokens[ops[0]]
+    if op in (">", "<", "="):
+        raise SpecError(
+            f"operator {op!r} in {text!r} is not allowed; use >= or <= (scenes that follow each "
+            "other share an instant, so relations must be non-strict)"
+        )
+    if op == "==" and not timed:
+        raise SpecError(f"'==' in {text!r} is allowed only in time constraints; scenes use >= or <=")
+    left, c_left = _parse_sum(tokens[: ops[0]], text, timed)
+    right, c_right = _parse_sum(tokens[ops[0] + 1 :], text, timed)
+    terms = left + tuple(Term(-t.coefficient, t.actor, t.attribute, t.time) for t in right)
+    if not terms:
+        raise SpecError(f"{text!r} mentions no actor attribute")
+    return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
+
+
+def _parse_sum(tokens: list[str], text: str, timed: bool) -> tuple[tuple[Term, ...], float]:
+    terms: list[Term] = []
+    constant = 0.0
+    i, sign = 0, 1.0
+    if not tokens:
+        raise SpecError(f"empty side of the relation in {text!r}")
+    expect_term = True
+    while i < len(tokens):
+        tok = tokens[i]
+        if tok in ("+", "-"):
+            sign = sign * (-1.0 if tok == "-" else 1.0)
+            i += 1
+            expect_term = True
+            continue
+        if not expect_term:
+            raise SpecError(f"expected + or - before {tok!r} in {text!r}")
+        coefficient = 1.0
+        if _is_number(tok):
+            if i + 1 < len(tokens) and tokens[i + 1] == "*":
+                coefficient = float(tok)
+                i += 2
+            else:
+                constant += sign * float(tok)
+                i += 1
+                sign, expect_term = 1.0, False
+                continue
+        if i + 2 >= len(tokens) or tokens[i + 1] != ".":
+            raise SpecError(f"expected actor.attribute at {' '.join(tokens[i:]) or 'end'!r} in {text!r}")
+        actor, attribute = tokens[i], tokens[i + 2]
+        if attribute not in ATTRIBUTES:
+            raise SpecError(
+                f"unknown attribute {attribute!r} in {text!r}; allowed: {', '.join(ATTRIBUTES)}"
+            )
+        i += 3
+        time: float | None = None
+        if i < len(tokens) and tokens[i] == "@":
+            if not timed:
+                raise SpecError(
+                    f"{actor}.{attribute}@... in {text!r}: scenes hold over whole slices and take "
+                    "no times; put timed relations under 'constraints'"
+                )
+            if i + 1 >= len(tokens):
+                raise SpecError(f"missing time after '@' in {text!r}")
+            stamp = tokens[i + 1]
+            if stamp == "end":
+                time = math.inf
+            elif _is_number(stamp):
+                time = float(stamp)
+            else:
+                raise SpecError(f"time {stamp!r} in {text!r} must be a number of seconds or 'end'")
+            i += 2
+        elif timed:
+            raise SpecError(f"{actor}.{attribute} in {text!r} needs a time: {actor}.{attribute}@0")
+        terms.append(Term(sign * coefficient, actor, attribute, time))
+        sign, expect_term = 1.0, False
+    if expect_term:
+        raise SpecError(f"{text!r} ends with an operator")
+    return tuple(terms), constant
+
+
+def _is_number(tok: str) -> bool:
+    return bool(tok) and (tok[0].isdigit() or (tok[0] == "." and len(tok) > 1))
