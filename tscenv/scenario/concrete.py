@@ -1,4 +1,4 @@
-"""Concrete scenarios: the solver's output as plain numpy data, one Bezier curve per actor and slice."""
+"""Concrete scenarios: the solver's output as numpy data, one Bezier curve per actor and slice."""
 
 from __future__ import annotations
 
@@ -16,6 +16,23 @@ from tscenv.spec.vehicle import VehicleParams
 FORMAT = "tscenv.concrete/1"
 """ Format tag of a concrete scenario file """
 
+TOP_LEVEL_FIELDS = (
+    "format",
+    "id",
+    "abstract",
+    "seed",
+    "index",
+    "degree",
+    "slice_duration",
+    "n_slices",
+    "scene_of_slice",
+    "class_key",
+    "features",
+    "actors",
+    "road",
+)
+""" The known top-level fields, in the order they are written """
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SliceCurve:
@@ -27,6 +44,8 @@ class SliceCurve:
     """ Whether the actor drives backwards on this slice """
     heading_interval_deg: tuple[float, float] = (0.0, 0.0)
     """ The heading interval the solver used on this slice [deg] """
+    extra: Mapping[str, Any] = field(default_factory=dict)
+    """ Any further fields of the slice's JSON object, kept on a round trip """
 
     def __post_init__(self) -> None:
         points = np.asarray(self.points, dtype=np.float64)
@@ -41,6 +60,20 @@ class SliceCurve:
         object.__setattr__(self, "points", points)
         lo, hi = (float(v) for v in self.heading_interval_deg)
         object.__setattr__(self, "heading_interval_deg", (lo, hi))
+        object.__setattr__(self, "extra", dict(self.extra))
+
+    def __eq__(self, other: object) -> bool:
+        # The generated __eq__ would compare the arrays element-wise and fail on bool().
+        if not isinstance(other, SliceCurve):
+            return NotImplemented
+        return (
+            np.array_equal(self.points, other.points)
+            and self.reverse == other.reverse
+            and self.heading_interval_deg == other.heading_interval_deg
+            and self.extra == other.extra
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
     @property
     def degree(self) -> int:
@@ -50,6 +83,7 @@ class SliceCurve:
     def to_json_dict(self) -> dict[str, Any]:
         """Return the JSON object of this slice."""
         return {
+            **to_json_value(self.extra, "slice"),
             "points": [[float(x), float(y)] for x, y in self.points],
             "reverse": bool(self.reverse),
             "heading_interval_deg": [self.heading_interval_deg[0], self.heading_interval_deg[1]],
@@ -66,6 +100,8 @@ class ActorTrajectory:
     """ One curve per slice, in time order """
     static: bool = False
     """ A parked obstacle that never moves (its slices are constant curves) """
+    extra: Mapping[str, Any] = field(default_factory=dict)
+    """ Any further fields of the actor's JSON object, kept on a round trip """
 
     def __post_init__(self) -> None:
         if not self.slices:
@@ -74,6 +110,7 @@ class ActorTrajectory:
         if len(degrees) != 1:
             raise FormatError(f"all slices of an actor must have one degree, got {sorted(degrees)}")
         object.__setattr__(self, "slices", tuple(self.slices))
+        object.__setattr__(self, "extra", dict(self.extra))
 
     @property
     def degree(self) -> int:
@@ -86,8 +123,12 @@ class ActorTrajectory:
 
     def to_json_dict(self) -> dict[str, Any]:
         """Return the JSON object of this actor."""
+        params = self.params.to_json_dict()
+        # math.degrees alone can be one ulp off the value that reads back as max_steering.
+        params["max_steering_deg"] = exact_steering_degrees(self.params.max_steering)
         data: dict[str, Any] = {
-            "params": self.params.to_json_dict(),
+            **to_json_value(self.extra, "actor"),
+            "params": params,
             "slices": [c.to_json_dict() for c in self.slices],
         }
         if self.static:
@@ -155,3 +196,89 @@ class ConcreteScenario:
     def duration(self) -> float:
         """Total duration N * Delta [s]."""
         return self.n_slices * self.slice_duration
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the ``tscenv.concrete/1`` JSON object: known fields first, then ``extra``.
+
+        Raises:
+            FormatError: A field of ``extra`` shadows a known field, or a value is not JSON.
+        """
+        clash = sorted(set(self.extra) & set(TOP_LEVEL_FIELDS))
+        if clash:
+            raise FormatError(f"extra field(s) {clash} shadow fields of {FORMAT}")
+        data: dict[str, Any] = {
+            "format": FORMAT,
+            "id": self.id,
+            "abstract": self.abstract,
+            "seed": int(self.seed),
+            "index": int(self.index),
+            "degree": int(self.degree),
+            "slice_duration": float(self.slice_duration),
+            "n_slices": int(self.n_slices),
+            "scene_of_slice": list(self.scene_of_slice),
+            "class_key": self.class_key,
+            "features": to_json_value(self.features, "features"),
+            "actors": {name: a.to_json_dict() for name, a in self.actors.items()},
+            "road": to_json_value(self.road, "road"),
+        }
+        for key in sorted(self.extra):
+            data[key] = to_json_value(self.extra[key], key)
+        return data
+
+
+def exact_steering_degrees(radians: float) -> float:
+    """Return a degree value that ``math.radians`` maps back to exactly ``radians``.
+
+    ``math.degrees`` alone can be one ulp off, which would change ``max_steering`` on a round trip.
+    Not every float is ``math.radians`` of a float; for those (never the case for a value read from
+    YAML or a file, which is converted from degrees) the nearest degree value is returned, one ulp
+    off at most after reading back.
+    """
+    guess = math.degrees(radians)
+    candidates = [guess]
+    up = down = guess
+    for _ in range(4):
+        up, down = math.nextafter(up, math.inf), math.nextafter(down, -math.inf)
+        candidates += [up, down]
+    for candidate in candidates:
+        if math.radians(candidate) == radians:
+            return candidate
+    return guess
+
+
+def to_json_value(value: Any, path: str) -> Any:
+    """Return ``value`` as plain JSON data (dict, list, str, int, finite float, bool, None).
+
+    numpy scalars and arrays and tuples are converted.
+
+    Raises:
+        FormatError: The value (or a part of it, named by its dotted path) is not JSON.
+    """
+    if value is None or isinstance(value, (bool, str, int)):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise FormatError(
+                f"field {path!r}: {value!r} cannot be written (floats must be finite)"
+            )
+        return value
+    if isinstance(value, np.ndarray):
+        return to_json_value(value.tolist(), path)
+    if isinstance(value, np.generic):
+        return to_json_value(value.item(), path)
+    if isinstance(value, Mapping):
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise FormatError(f"field {path!r}: object keys must be strings, got {key!r}")
+            out[key] = to_json_value(item, f"{path}.{key}")
+        return out
+    if isinstance(value, (list, tuple)):
+        return [to_json_value(item, f"{path}[{i}]") for i, item in enumerate(value)]
+    raise FormatError(f"field {path!r}: a {type(value).__name__} cannot be written as JSON")
+
+
+def _actor_to_json(name: str, actor: ActorTrajectory) -> dict[str, Any]:
+    data = actor.to_json_dict()
+    data["params"]["max_steering_deg"] = exact_steering_degrees(actor.params.max_steering)
+    return {key: to_json_value(value, f"actors.{name}.{key}") for key, value in data.items()}

@@ -1,0 +1,87 @@
+"""Entry points of the verifier: one scenario, or a library of them."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import iter_library, read_scenario
+from tscenv.verify.config import VerifyConfig
+from tscenv.verify.dynamics import check_actor
+from tscenv.verify.overlap import check_overlaps
+from tscenv.verify.report import LibraryReport, VerifyReport, Violation
+from tscenv.verify.sampling import sample_actor
+
+
+def verify_scenario(
+    sc: ConcreteScenario, config: VerifyConfig | None = None, *, source: str = ""
+) -> VerifyReport:
+    """Check every actor's trajectory against the single-track model and every pair for overlap.
+
+    Args:
+        sc: The scenario.
+        config: Sampling density and tolerances (default ``VerifyConfig()``).
+        source: Where the scenario came from, for the report.
+
+    Returns:
+        The report; ``report.ok`` is true when no check failed.
+    """
+    config = config or VerifyConfig()
+    m = config.samples_per_slice
+    actors = [sample_actor(name, traj, sc.slice_duration, m) for name, traj in sc.actors.items()]
+    violations: list[Violation] = []
+    max_ratio: dict[str, float] = {}
+    for samples in actors:
+        result = check_actor(samples, config)
+        violations += result.violations
+        for key, value in result.max_ratio.items():
+            max_ratio[key] = max(max_ratio.get(key, 0.0), value)
+    min_gap = None
+    if config.check_overlap and len(actors) > 1:
+        overlaps, min_gap = check_overlaps(actors, config)
+        violations += overlaps
+    violations.sort(key=lambda v: (v.time, v.actor, v.other, v.quantity))
+    return VerifyReport(
+        scenario_id=sc.id,
+        violations=tuple(violations),
+        max_ratio=max_ratio,
+        min_gap=min_gap,
+        n_samples=sc.n_slices * m,
+        n_actors=len(actors),
+        source=source,
+    )
+
+
+def verify_library(
+    items: Iterable[ConcreteScenario | str | os.PathLike[str]] | str | os.PathLike[str],
+    config: VerifyConfig | None = None,
+    *,
+    allow_truncated_tail: bool = False,
+) -> LibraryReport:
+    """Verify scenarios given as objects or as files (``.json``: one scenario; else JSON Lines).
+
+    Raises:
+        FormatError: A file is not valid ``tscenv.concrete/1``.
+        OSError: A file cannot be read.
+    """
+    if isinstance(items, (str, os.PathLike)):
+        items = [items]
+    reports = []
+    for item in items:
+        if isinstance(item, ConcreteScenario):
+            reports.append(verify_scenario(item, config))
+            continue
+        for sc in load_scenarios(item, allow_truncated_tail=allow_truncated_tail):
+            reports.append(verify_scenario(sc, config, source=str(item)))
+    return LibraryReport(reports=tuple(reports))
+
+
+def load_scenarios(
+    path: str | os.PathLike[str], *, allow_truncated_tail: bool = False
+) -> list[ConcreteScenario]:
+    """Read a ``.json`` file (one scenario) or a JSON Lines library (any other name)."""
+    if Path(path).suffix.lower() == ".json":
+        return [read_scenario(path)]
+    return list(iter_library(path, allow_truncated_tail=allow_truncated_tail))

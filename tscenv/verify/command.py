@@ -1,0 +1,131 @@
+"""The ``tscenv verify`` sub-command: check scenario files, print margins and violations.
+
+Exit status: 0 when every scenario passes, 1 when any check fails, 2 when an input cannot be read
+(the message names the file and line; readable inputs are still verified and reported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+from typing import TextIO
+
+from tscenv.errors import TscenvError
+from tscenv.scenario.io import TruncatedLibraryWarning
+from tscenv.verify.checker import load_scenarios, verify_scenario
+from tscenv.verify.config import VerifyConfig
+from tscenv.verify.report import LibraryReport, VerifyReport
+
+EXIT_OK = 0
+""" Every scenario passed """
+EXIT_VIOLATION = 1
+""" At least one check failed """
+EXIT_UNREADABLE = 2
+""" An input file (or an argument) could not be used """
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``tscenv verify`` to ``parser``.
+
+    Destinations: ``files`` (list of Path), ``samples`` (int), ``json_report`` (Path or None),
+    ``max_violations`` (int), ``allow_truncated_tail`` (bool), ``no_overlap`` (bool).
+    """
+    parser.add_argument(
+        "files",
+        nargs="+",
+        type=Path,
+        metavar="LIBRARY",
+        help="scenario files: .json holds one scenario, any other name is a JSON Lines library",
+    )
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=VerifyConfig().samples_per_slice,
+        help="samples per slice, both ends included (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--json",
+        dest="json_report",
+        type=Path,
+        default=None,
+        metavar="REPORT.json",
+        help="also write the full report (margins and every violation) as JSON",
+    )
+    parser.add_argument(
+        "--max-violations",
+        type=int,
+        default=20,
+        help="violations to list in the table (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--allow-truncated-tail",
+        action="store_true",
+        help="skip a cut-off last line of a library (an interrupted run) instead of failing",
+    )
+    parser.add_argument(
+        "--no-overlap",
+        action="store_true",
+        help="do not check that the actors' bodies stay apart",
+    )
+
+
+def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Run ``tscenv verify`` with parsed ``args``; return the exit status."""
+    out = out or sys.stdout
+    err = err or sys.stderr
+    try:
+        config = VerifyConfig(
+            samples_per_slice=args.samples, check_overlap=not getattr(args, "no_overlap", False)
+        )
+    except TscenvError as exc:
+        print(f"tscenv verify: error: --samples {exc}", file=err)
+        return EXIT_UNREADABLE
+    unreadable = 0
+    reports: list[VerifyReport] = []
+    for path in args.files:
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", TruncatedLibraryWarning)
+                scenarios = load_scenarios(
+                    path, allow_truncated_tail=getattr(args, "allow_truncated_tail", False)
+                )
+        except TscenvError as exc:
+            print(f"tscenv verify: error: {exc}", file=err)
+            unreadable += 1
+            continue
+        except OSError as exc:
+            print(f"tscenv verify: error: {path}: cannot read: {exc.strerror or exc}", file=err)
+            unreadable += 1
+            continue
+        for warning in caught:
+            print(f"tscenv verify: warning: {warning.message}", file=err)
+        reports += [verify_scenario(sc, config, source=str(path)) for sc in scenarios]
+    library = LibraryReport(reports=tuple(reports))
+    print(library.summary(max_violations=args.max_violations), file=out)
+    if unreadable:
+        print(f"{unreadable} input file(s) could not be read", file=out)
+    if args.json_report is not None:
+        data = library.to_json_dict()
+        data["unreadable_files"] = unreadable
+        try:
+            args.json_report.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+        except OSError as exc:
+            print(f"tscenv verify: error: {args.json_report}: cannot write: {exc}", file=err)
+            return EXIT_UNREADABLE
+    if unreadable:
+        return EXIT_UNREADABLE
+    return EXIT_OK if library.ok else EXIT_VIOLATION
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the sub-command standalone (``python -m tscenv.verify.command``)."""
+    parser = argparse.ArgumentParser(prog="tscenv verify", description=__doc__)
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,219 @@
+"""Single-track dynamics checks on the samples of one actor, and continuity at slice boundaries.
+
+Checked at every sample (paper Definition 2, with the limits of the actor's ``VehicleParams``):
+speed against ``v_max`` (``v_max_reverse`` on reverse slices); the heading, the direction of the
+velocity (+ pi on reverse slices), inside the slice's heading interval, reported as ``direction``
+when the motion would fit the opposite reverse flag; |curvature| <= tan(max_steering) / L;
+lateral acceleration |k| v^2 <= a_lat_max; d(speed)/dt in [a_min, a_max]. At every boundary: C0
+and C1 continuity, no change of the reverse flag while moving, and no change of heading while
+standing still (the model cannot turn on the spot). A static actor must not move at all.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tscenv.verify.config import VerifyConfig
+from tscenv.verify.report import Violation
+from tscenv.verify.sampling import ActorSamples, FloatArray, derivative_points, wrap_angle
+
+RATIO_QUANTITIES = ("speed", "heading", "curvature", "lateral_acceleration", "acceleration")
+""" Quantities whose largest value / limit ratio a report shows """
+
+
+@dataclass(slots=True, kw_only=True)
+class ActorCheck:
+    """What the checks found on one actor."""
+
+    violations: list[Violation] = field(default_factory=list)
+    """ One record per actor, slice and quantity (the worst sample) """
+    max_ratio: dict[str, float] = field(default_factory=dict)
+    """ Largest value / limit per quantity, after subtracting the numeric tolerance """
+
+
+def check_actor(samples: ActorSamples, config: VerifyConfig) -> ActorCheck:
+    """Run every per-sample and per-boundary check on one actor."""
+    result = ActorCheck()
+    _check_samples(samples, config, result)
+    _check_boundaries(samples, config, result)
+    if samples.static:
+        _check_static(samples, config, result)
+    return result
+
+
+def _check_samples(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
+    p, rtol, vtol, atol = (
+        samples.params,
+        config.rel_tol,
+        config.velocity_tol,
+        config.acceleration_tol,
+    )
+    vel, acc = samples.velocity, samples.acceleration
+    speed = samples.speed
+    moving = speed > config.min_speed
+    v = np.where(moving, speed, 1.0)  # a safe divisor; results at stopped samples are masked
+    acc_norm = np.hypot(acc[..., 0], acc[..., 1])
+    shape = speed.shape
+    rev = np.broadcast_to(samples.reverse[:, None], shape)
+
+    v_limit = np.where(rev, p.v_max_reverse, p.v_max)
+    _record(out, samples, "speed", speed, v_limit, vtol, np.ones(shape, dtype=bool), rtol)
+
+    lo, hi = samples.interval[:, :1], samples.interval[:, 1:]
+    centre, eta = np.broadcast_to((lo + hi) / 2, shape), np.broadcast_to((hi - lo) / 2, shape)
+    heading_tol = config.heading_tol + vtol / v
+    dev = np.abs(wrap_angle(samples.motion_heading() - centre))
+    flipped = np.abs(wrap_angle(samples.motion_heading() + math.pi - centre))
+    fits_flipped = flipped - heading_tol <= eta * (1 + rtol)
+    _record(out, samples, "heading", dev, eta, heading_tol, moving & ~fits_flipped, rtol)
+    _record(out, samples, "direction", dev, eta, heading_tol, moving & fits_flipped, rtol)
+    wide = moving & (eta > 0)  # the heading margin |theta - centre| / eta needs eta > 0
+    if wide.any():
+        certain = np.maximum(dev - heading_tol, 0.0)[wide] / eta[wide]
+        out.max_ratio["heading"] = max(out.max_ratio.get("heading", 0.0), float(certain.max()))
+
+    cross = np.abs(vel[..., 0] * acc[..., 1] - vel[..., 1] * acc[..., 0])
+    k = cross / v**3
+    k_tol = config.curvature_tol + (acc_norm * vtol + v * atol) / v**3 + 3 * k * vtol / v
+    _record(out, samples, "curvature", k, p.max_curvature, k_tol, moving, rtol)
+
+    lat = cross / v
+    lat_tol = atol + (acc_norm + lat) * vtol / v
+    _record(out, samples, "lateral_acceleration", lat, p.a_lat_max, lat_tol, moving, rtol)
+
+    tangential = np.sum(vel * acc, axis=-1) / v
+    tan_tol = atol + (acc_norm + np.abs(tangential)) * vtol / v
+    speeding_up = moving & (tangential > 0)
+    _record(out, samples, "acceleration", tangential, p.a_max, tan_tol, speeding_up, rtol)
+    # Braking is compared as negated values: -a <= -a_min.
+    braking = moving & (tangential <= 0)
+    _record(out, samples, "braking", -tangential, -p.a_min, tan_tol, braking, rtol, sign=-1.0)
+    # At a standstill the direction of travel is unknown; the magnitude must fit either limit.
+    stop_limit = max(p.a_max, -p.a_min)
+    _record(out, samples, "acceleration", acc_norm, stop_limit, atol, ~moving, rtol)
+    out.max_ratio["acceleration"] = max(
+        out.max_ratio.pop("acceleration", 0.0), out.max_ratio.pop("braking", 0.0)
+    )
+
+
+def _record(
+    out: ActorCheck,
+    samples: ActorSamples,
+    quantity: str,
+    value: FloatArray,
+    limit: FloatArray | float,
+    tol: FloatArray | float,
+    mask: NDArray[np.bool_],
+    rtol: float,
+    *,
+    sign: float = 1.0,
+) -> None:
+    """Flag ``value > limit (1 + rtol) + tol`` where ``mask``; keep the max ratio per quantity."""
+    shape = value.shape
+    limit_arr = np.broadcast_to(np.asarray(limit, dtype=np.float64), shape)
+    tol_arr = np.broadcast_to(np.asarray(tol, dtype=np.float64), shape)
+    certain = np.maximum(value - tol_arr, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(limit_arr > 0, certain / limit_arr, np.where(certain > 0, np.inf, 0.0))
+    if (quantity in RATIO_QUANTITIES and quantity != "heading") or quantity == "braking":
+        best = float(np.max(ratio[mask])) if mask.any() else 0.0
+        out.max_ratio[quantity] = max(out.max_ratio.get(quantity, 0.0), best)
+    excess = np.where(mask, value - tol_arr - limit_arr * (1.0 + rtol), -np.inf)
+    name = "acceleration" if quantity == "braking" else quantity
+    for i in np.flatnonzero(np.any(excess > 0, axis=1)):
+        j = int(np.argmax(excess[i]))
+        first = int(np.argmax(excess[i] > 0))
+        out.violations.append(
+            Violation(
+                actor=samples.name,
+                slice=int(i),
+                time=float(samples.t[i, first]),
+                quantity=name,
+                value=sign * float(value[i, j]),
+                limit=sign * float(limit_arr[i, j]),
+                count=int(np.sum(excess[i] > 0)),
+            )
+        )
+
+
+def _check_boundaries(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
+    rtol = config.rel_tol
+    speed = samples.speed
+    for i in range(samples.points.shape[0] - 1):
+        time = float(samples.t[i + 1, 0])
+        end, start = samples.points[i, -1], samples.points[i + 1, 0]
+        gap = float(np.hypot(*(end - start)))
+        if gap > config.position_tol + rtol * float(np.max(np.abs(end))):
+            out.violations.append(_boundary(samples, i, time, "continuity_c0", gap, 0.0))
+        v_end, v_start = samples.velocity[i, -1], samples.velocity[i + 1, 0]
+        jump = float(np.hypot(*(v_end - v_start)))
+        if jump > config.velocity_tol + rtol * float(np.hypot(*v_end)):
+            out.violations.append(_boundary(samples, i, time, "continuity_c1", jump, 0.0))
+        boundary_speed = max(float(speed[i, -1]), float(speed[i + 1, 0]))
+        if boundary_speed > config.min_speed:
+            if samples.reverse[i] != samples.reverse[i + 1]:
+                out.violations.append(
+                    _boundary(samples, i, time, "direction_flip", boundary_speed, config.min_speed)
+                )
+            continue
+        left = _standstill_heading(samples, i, at_end=True, config=config)
+        right = _standstill_heading(samples, i + 1, at_end=False, config=config)
+        if left is not None and right is not None:
+            turn = abs(float(wrap_angle(np.asarray(left[0] - right[0]))))
+            if turn > config.heading_tol + left[1] + right[1]:
+                out.violations.append(_boundary(samples, i, time, "standstill_turn", turn, 0.0))
+
+
+def _boundary(
+    samples: ActorSamples, i: int, time: float, quantity: str, value: float, limit: float
+) -> Violation:
+    """A boundary violation, recorded on the slice that starts there."""
+    return Violation(
+        actor=samples.name, slice=i + 1, time=time, quantity=quantity, value=value, limit=limit
+    )
+
+
+def _standstill_heading(
+    samples: ActorSamples, i: int, *, at_end: bool, config: VerifyConfig
+) -> tuple[float, float] | None:
+    """Heading of a stopped vehicle at the start or end of slice i, with its tolerance [rad].
+
+    A single-angle heading interval gives it directly. Otherwise it is the limit of the heading
+    of motion: near a zero of p' at s0, p'(s) ~ p^(m)(s0) (s - s0)^(m - 1) / (m - 1)! for the
+    first derivative order m >= 2 that does not vanish, so the direction of travel after s0 is
+    that of p^(m)(s0) and before s0 that times (-1)^(m - 1). None if the slice never moves.
+    """
+    lo, hi = samples.interval[i]
+    if lo == hi:
+        return float(lo), 0.0
+    d = derivative_points(samples.points[i])
+    for m in range(2, samples.points.shape[1]):
+        d = derivative_points(d)
+        value = d[-1] if at_end else d[0]
+        size = float(np.hypot(*value))
+        if size > config.position_tol:
+            direction = value * ((-1.0) ** (m - 1) if at_end else 1.0)
+            flip = math.pi if samples.reverse[i] else 0.0
+            return math.atan2(direction[1], direction[0]) + flip, config.position_tol / size
+    return None
+
+
+def _check_static(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
+    anchor = samples.points[0, 0]
+    moved = np.hypot(*(samples.points - anchor).transpose(2, 0, 1)).max(axis=1)
+    tol = config.position_tol + config.rel_tol * float(np.max(np.abs(anchor)))
+    for i in np.flatnonzero(moved > tol):
+        out.violations.append(
+            Violation(
+                actor=samples.name,
+                slice=int(i),
+                time=float(samples.t[i, 0]),
+                quantity="static_motion",
+                value=float(moved[i]),
+                limit=0.0,
+            )
+        )

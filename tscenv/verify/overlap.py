@@ -1,0 +1,92 @@
+"""Body overlap of two actors: real rotated rectangles, separating axis theorem, vectorised.
+
+A body spans ``[-rear_overhang, wheelbase + front_overhang]`` along the heading and
+``[-width/2, width/2]`` across it, around the rear-axle reference point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.config import VerifyConfig
+from tscenv.verify.report import Violation
+from tscenv.verify.sampling import ActorSamples, FloatArray
+
+
+def body_corners(position: FloatArray, heading: FloatArray, params: VehicleParams) -> FloatArray:
+    """Return the four corners of the body, shape ``heading.shape + (4, 2)``, counter-clockwise.
+
+    Args:
+        position: Rear-axle positions, shape ``heading.shape + (2,)`` [m].
+        heading: Headings [rad].
+        params: The vehicle's dimensions.
+    """
+    back, front = -params.rear_overhang, params.wheelbase + params.front_overhang
+    half = params.width / 2.0
+    along = np.array([back, front, front, back])
+    across = np.array([-half, -half, half, half])
+    c, s = np.cos(heading)[..., None], np.sin(heading)[..., None]
+    x = position[..., 0:1] + along * c - across * s
+    y = position[..., 1:2] + along * s + across * c
+    return np.stack([x, y], axis=-1)
+
+
+def separation(corners_a: FloatArray, corners_b: FloatArray) -> FloatArray:
+    """Largest gap between two rectangles' projections over their four edge normals.
+
+    Positive: the bodies are apart by at least that much (a lower bound of their distance). Zero:
+    they touch. Negative: they overlap, and minus the value is the penetration depth (the
+    shortest push along a separating axis that parts them).
+
+    Args:
+        corners_a: Corners of rectangle A, shape (..., 4, 2), in order around the rectangle.
+        corners_b: Corners of rectangle B, same shape.
+    """
+    best = np.full(corners_a.shape[:-2], -np.inf)
+    for corners in (corners_a, corners_b):
+        for edge in (0, 1):
+            direction = corners[..., edge + 1, :] - corners[..., edge, :]
+            norm = np.linalg.norm(direction, axis=-1, keepdims=True)
+            axis = direction / np.where(norm > 0, norm, 1.0)
+            pa = np.einsum("...kd,...d->...k", corners_a, axis)
+            pb = np.einsum("...kd,...d->...k", corners_b, axis)
+            gap = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
+            best = np.maximum(best, gap)
+    return best
+
+
+def check_overlaps(
+    actors: list[ActorSamples], config: VerifyConfig
+) -> tuple[list[Violation], float | None]:
+    """Flag every sample time where two bodies overlap by more than ``position_tol``.
+
+    Touching is allowed. Returns the violations (one per pair and slice: the first
+    overlapping time and the deepest penetration)
+    and the smallest gap over all pairs and samples (None with fewer than two actors).
+    """
+    corners = [body_corners(a.position, a.body_heading(config.min_speed), a.params) for a in actors]
+    violations: list[Violation] = []
+    smallest: float | None = None
+    for ia in range(len(actors)):
+        for ib in range(ia + 1, len(actors)):
+            gap = separation(corners[ia], corners[ib])
+            low = float(gap.min())
+            smallest = low if smallest is None else min(smallest, low)
+            depth = -gap
+            for i in np.flatnonzero(np.any(depth > config.position_tol, axis=1)):
+                j = int(np.argmax(depth[i]))
+                first = int(np.argmax(depth[i] > config.position_tol))
+                violations.append(
+                    Violation(
+                        actor=actors[ia].name,
+                        other=actors[ib].name,
+                        slice=int(i),
+                        time=float(actors[ia].t[i, first]),
+                        quantity="overlap",
+                        value=float(depth[i, j]),
+                        limit=0.0,
+                        count=int(np.sum(depth[i] > config.position_tol)),
+                    )
+                )
+    return violations, smallest

@@ -1,0 +1,225 @@
+"""What the verifier found: violation records, per-scenario and library reports with margins."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+RATIO_LABELS = {
+    "speed": "speed / v_max",
+    "heading": "|heading - centre| / eta (eta > 0 only)",
+    "curvature": "|curvature| / (tan(max_steering) / L)",
+    "lateral_acceleration": "|lateral acc| / a_lat_max",
+    "acceleration": "d(speed)/dt / a_max or a_min",
+}
+""" How the summary names each margin ratio """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Violation:
+    """One failed check, summarised over the samples of one actor, slice and quantity.
+
+    ``time`` is the first sample that broke the limit, ``value`` the worst one on the slice.
+
+    Quantities: ``speed``, ``heading``, ``direction`` (motion opposite to the reverse flag),
+    ``curvature``, ``lateral_acceleration``, ``acceleration`` (d(speed)/dt against a_max when
+    speeding up, a_min when braking), ``continuity_c0`` [m], ``continuity_c1`` [m/s],
+    ``direction_flip`` (reverse flag changed at boundary speed ``value``), ``standstill_turn``
+    (heading changed while stopped [rad]), ``static_motion`` [m] and ``overlap`` (penetration
+    depth of two bodies [m], the second actor in ``other``). Angles are in radians.
+    """
+
+    actor: str
+    """ Actor name """
+    slice: int
+    """ 0-based slice (for a boundary check: the slice that starts there) """
+    time: float
+    """ Time of the first sample that broke the limit [s] """
+    quantity: str
+    """ What was checked """
+    value: float
+    """ The worst value found on the slice, in SI units """
+    limit: float
+    """ The limit it broke, same unit """
+    other: str = ""
+    """ The second actor of an ``overlap`` """
+    count: int = 1
+    """ How many samples of this slice broke the limit """
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the violation as a JSON object."""
+        return asdict(self)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VerifyReport:
+    """The result of verifying one concrete scenario."""
+
+    scenario_id: str
+    """ The scenario's ``id`` """
+    violations: tuple[Violation, ...] = ()
+    """ Every failed check, in time order """
+    max_ratio: Mapping[str, float] = field(default_factory=dict)
+    """ Largest value / limit per quantity over all actors and samples (<= 1 passes) """
+    min_gap: float | None = None
+    """ Smallest separating-axis gap between two bodies, a lower bound of their distance
+    (negative: overlap depth) [m]; None with fewer than two actors or overlap checks off """
+    n_samples: int = 0
+    """ Samples evaluated per actor (N * samples_per_slice) """
+    n_actors: int = 0
+    """ Number of actors checked """
+    source: str = ""
+    """ Where the scenario was read from, if from a file """
+
+    @property
+    def ok(self) -> bool:
+        """Whether every check passed."""
+        return not self.violations
+
+    def summary(self, max_violations: int = 20) -> str:
+        """Return a human-readable summary: verdict, margins and the first violations."""
+        verdict = "OK" if self.ok else f"FAILED ({len(self.violations)} violations)"
+        where = f" [{self.source}]" if self.source else ""
+        lines = [
+            f"scenario {self.scenario_id}{where}: {verdict}; {self.n_actors} actors x "
+            f"{self.n_samples} samples"
+        ]
+        lines += format_margins(self.max_ratio, self.min_gap)
+        if self.violations:
+            lines.append(
+                format_violations([(self.scenario_id, v) for v in self.violations], max_violations)
+            )
+        return "\n".join(lines)
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the report as a JSON object."""
+        return {
+            "scenario_id": self.scenario_id,
+            "source": self.source,
+            "ok": self.ok,
+            "n_actors": self.n_actors,
+            "n_samples": self.n_samples,
+            "max_ratio": {k: _finite_or_none(v) for k, v in self.max_ratio.items()},
+            "min_gap": self.min_gap,
+            "violations": [v.to_json_dict() for v in self.violations],
+        }
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LibraryReport:
+    """The results of verifying many scenarios, with the margins over all of them."""
+
+    reports: tuple[VerifyReport, ...] = ()
+    """ One report per scenario, in input order """
+
+    @property
+    def n_checked(self) -> int:
+        """Number of scenarios verified."""
+        return len(self.reports)
+
+    @property
+    def n_passed(self) -> int:
+        """Number of scenarios without violations."""
+        return sum(r.ok for r in self.reports)
+
+    @property
+    def n_failed(self) -> int:
+        """Number of scenarios with at least one violation."""
+        return self.n_checked - self.n_passed
+
+    @property
+    def ok(self) -> bool:
+        """Whether every scenario passed."""
+        return all(r.ok for r in self.reports)
+
+    @property
+    def failed(self) -> tuple[VerifyReport, ...]:
+        """The reports with violations."""
+        return tuple(r for r in self.reports if not r.ok)
+
+    @property
+    def max_ratio(self) -> dict[str, float]:
+        """Largest value / limit per quantity over every scenario."""
+        out: dict[str, float] = {}
+        for report in self.reports:
+            for key, value in report.max_ratio.items():
+                out[key] = max(out.get(key, 0.0), value)
+        return out
+
+    @property
+    def min_gap(self) -> float | None:
+        """Smallest gap between two bodies over every scenario [m]."""
+        values = [r.min_gap for r in self.reports if r.min_gap is not None]
+        return min(values) if values else None
+
+    def summary(self, max_violations: int = 20) -> str:
+        """Return counts, margins over the library and the first violations as a table."""
+        samples = sum(r.n_samples * r.n_actors for r in self.reports)
+        lines = [
+            f"checked {self.n_checked} scenarios ({samples} actor samples): "
+            f"{self.n_passed} passed, {self.n_failed} failed"
+        ]
+        if self.reports:
+            lines += format_margins(self.max_ratio, self.min_gap)
+        rows = [(r.scenario_id, v) for r in self.failed for v in r.violations]
+        if rows:
+            lines.append(format_violations(rows, max_violations))
+        return "\n".join(lines)
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the library report as a JSON object."""
+        return {
+            "n_checked": self.n_checked,
+            "n_passed": self.n_passed,
+            "n_failed": self.n_failed,
+            "ok": self.ok,
+            "max_ratio": {k: _finite_or_none(v) for k, v in self.max_ratio.items()},
+            "min_gap": self.min_gap,
+            "reports": [r.to_json_dict() for r in self.reports],
+        }
+
+
+def format_margins(max_ratio: Mapping[str, float], min_gap: float | None) -> list[str]:
+    """Return the margin lines of a summary."""
+    lines = ["margins (largest value / limit; <= 1 passes):"]
+    for key, label in RATIO_LABELS.items():
+        if key in max_ratio:
+            lines.append(f"  {label:<42} {max_ratio[key]:.6g}")
+    if min_gap is not None:
+        lines.append(f"  {'smallest gap between bodies [m]':<42} {min_gap:.6g}")
+    return lines
+
+
+def format_violations(rows: Sequence[tuple[str, Violation]], max_rows: int) -> str:
+    """Return the first ``max_rows`` violations as a text table."""
+    header = ("scenario", "actor", "slice", "t [s]", "quantity", "value", "limit", "samples")
+    table = [header]
+    for scenario_id, v in rows[: max(max_rows, 0)]:
+        actor = f"{v.actor}/{v.other}" if v.other else v.actor
+        table.append(
+            (
+                scenario_id,
+                actor,
+                str(v.slice),
+                f"{v.time:.6g}",
+                v.quantity,
+                f"{v.value:.6g}",
+                f"{v.limit:.6g}",
+                str(v.count),
+            )
+        )
+    widths = [max(len(row[c]) for row in table) for c in range(len(header))]
+    text = [
+        ("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True))).rstrip()
+        for row in table
+    ]
+    hidden = len(rows) - (len(table) - 1)
+    if hidden > 0:
+        text.append(f"  ... and {hidden} more violations")
+    return "\n".join(["violations:", *text])
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
