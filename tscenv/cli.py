@@ -17,10 +17,92 @@ def _demo(args: argparse.Namespace) -> int:
     return run_demo(args.output, seed=args.seed)
 
 
+def _check(args: argparse.Namespace) -> int:
+    from tscenv.spec.loader import load_scenario
+
+    spec = load_scenario(args.scenario)
+    n = spec.time
+    slices = (
+        f"{n.min_slices}" if n.min_slices == n.max_slices else f"{n.min_slices}..{n.max_slices}"
+    )
+    print(
+        f"{args.scenario}: valid scenario {spec.name!r}: {spec.road.kind} road, "
+        f"{len(spec.actors)} actors ({', '.join(a.name for a in spec.actors)}), "
+        f"{len(spec.scenes)} scenes ({', '.join(s.name for s in spec.scenes)}), "
+        f"N = {slices} slices of {n.slice_duration:g} s"
+    )
+    return 0
+
+
+def _solve(args: argparse.Namespace) -> int:
+    from tscenv.scenario.io import write_scenario
+    from tscenv.solve.scenario import solve_scenario
+    from tscenv.spec.config import SolverConfig
+    from tscenv.spec.loader import load_scenario
+    from tscenv.verify import verify_scenario
+
+    spec = load_scenario(args.scenario)
+    result = solve_scenario(
+        spec, SolverConfig(seed=args.seed, timeout=args.timeout), slices=args.slices
+    )
+    sc = result.scenario
+    write_scenario(args.output, sc)
+    report = verify_scenario(sc)
+    print(
+        f"{spec.name}: SAT with N = {sc.n_slices} slices of {sc.slice_duration:g} s "
+        f"(tried N = {', '.join(map(str, result.tried))}) in {result.seconds:.2f} s; "
+        f"{result.variables} variables, {result.assertions} assertions"
+    )
+    print(f"scenes: {' '.join(sc.scene_of_slice)}")
+    print(f"verifier: {'PASS' if report.ok else 'FAIL'}")
+    if not report.ok:
+        print(report.summary())
+    print(f"wrote {args.output}")
+    return 0 if report.ok else 1
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from tscenv.evaluation.plots import plot_scenario
+    from tscenv.scenario.io import iter_library, read_scenario
+
+    source = str(args.scenario)
+    if source.endswith(".jsonl"):
+        scenarios = list(iter_library(source))
+        if not 0 <= args.index < len(scenarios):
+            raise FormatError(f"{source} holds {len(scenarios)} scenarios; --index {args.index}")
+        sc = scenarios[args.index]
+    else:
+        sc = read_scenario(source)
+    path = plot_scenario(sc, args.output)
+    print(f"wrote {path}")
+    return 0
+
+
 def _verify(args: argparse.Namespace) -> int:
     from tscenv.verify.command import run
 
     return run(args)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,6 +117,28 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("-o", "--output", default="out/demo", help="output folder (default out/demo)")
     demo.add_argument("--seed", type=int, default=0, help="solver seed (default 0)")
     demo.set_defaults(handler=_demo)
+
+    check = sub.add_parser("check", help="validate an abstract scenario (YAML) without solving")
+    check.add_argument("scenario", help="abstract scenario YAML file")
+    check.set_defaults(handler=_check)
+
+    solve = sub.add_parser("solve", help="find one concrete scenario of an abstract scenario")
+    solve.add_argument("scenario", help="abstract scenario YAML file")
+    solve.add_argument("-o", "--output", required=True, help="output file (tscenv.concrete/1 JSON)")
+    solve.add_argument("--seed", type=_non_negative, default=0, help="z3 random seed (default 0)")
+    solve.add_argument(
+        "--slices", type=_positive_int, default=None, help="solve with exactly N slices"
+    )
+    solve.add_argument(
+        "--timeout", type=_positive_float, default=60.0, help="seconds per solver call (default 60)"
+    )
+    solve.set_defaults(handler=_solve)
+
+    plot = sub.add_parser("plot", help="draw a concrete scenario (paths, boxes, bodies, speeds)")
+    plot.add_argument("scenario", help="a .json scenario or a .jsonl library")
+    plot.add_argument("-o", "--output", required=True, help="output PNG file")
+    plot.add_argument("--index", type=_non_negative, default=0, help="scenario of a library")
+    plot.set_defaults(handler=_plot)
 
     verify = sub.add_parser("verify", help="check concrete scenarios with the independent verifier")
     from tscenv.verify.command import add_arguments

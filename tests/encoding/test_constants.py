@@ -1,4 +1,4 @@
-"""Each irrational constant of Construction 2 is rounded in its safe direction (checked at 50 digits)."""
+"""Each irrational constant of Construction 2 is rounded in its safe direction (50 digits)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def test_every_constant_rounds_the_safe_way(interval: HeadingInterval, degree: i
     params = VehicleParams()
     c = interval_constants(params, interval, EncodingConfig(degree=degree))
     eta = mpmath.mpf(c.hi - c.lo) / 2
-    # Construction 1: an exact point on the unit circle, and the encoded interval covers the asked one.
+    # Construction 1: an exact point on the unit circle; the encoded interval covers the asked one.
     assert c.cos**2 + c.sin**2 == 1
     assert c.lo <= interval.lo and c.hi >= interval.hi
     # Phi_H cone: rounded down (narrower), but not by more than the rounding resolution.
@@ -60,7 +60,9 @@ def test_paper_bound_uses_factor_one_and_straight_intervals_are_exact() -> None:
     curved = HeadingInterval.from_degrees(-10, 10)
     assert interval_constants(params, curved, EncodingConfig(acc_bound="paper")).acc_factor == 1
     tight = interval_constants(params, curved, EncodingConfig(acc_bound="tight")).acc_factor
-    assert exact(tight) == pytest.approx(math.sin(math.radians(10)), abs=2e-9)
+    # Curved intervals are widened by HEADING_SLACK (1e-7 rad) before rounding.
+    assert exact(tight) >= mpmath.sin(mpmath.radians(10))
+    assert exact(tight) == pytest.approx(math.sin(math.radians(10)), abs=2e-7)
     straight = interval_constants(params, HeadingInterval.from_degrees(90, 90), EncodingConfig())
     assert straight.straight
     assert (straight.cos, straight.sin) == (0, 1)

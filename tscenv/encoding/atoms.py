@@ -1,4 +1,4 @@
-"""Linear atoms over one actor's slice, conservative over the whole slice (property P1, Example 2)."""
+"""Linear atoms over one actor's slice, conservative over the whole slice (P1, Example 2)."""
 
 from __future__ import annotations
 

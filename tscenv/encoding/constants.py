@@ -1,4 +1,4 @@
-"""The rational constants of Construction 2 for one heading interval, each rounded in its safe direction.
+"""The rational constants of Construction 2 for one heading interval, each rounded safely.
 
 Every irrational number the encoding needs (tan, sin, the bounding-box extremes) enters z3 as a
 rational. A constant that limits the vehicle is rounded so that the limit becomes stricter; a
@@ -37,7 +37,6 @@ from tscenv.geometry.rotation import covering_interval
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
-
 RESOLUTION = 10**9
 """ Denominator to which derived constants are rounded (1e-9 of their unit) """
 
@@ -75,7 +74,7 @@ class IntervalConstants:
     box: tuple[Fraction, Fraction, Fraction, Fraction]
     """ Outer bounding box (xmin, xmax, ymin, ymax) of the body over the interval [m] """
     inner: tuple[Fraction, Fraction, Fraction, Fraction]
-    """ Box (xmin, xmax, ymin, ymax) the body's AABB reaches at every heading of the interval [m] """
+    """ Box (xmin, xmax, ymin, ymax) the body's AABB reaches at every heading of it [m] """
 
     @property
     def degrees(self) -> tuple[float, float]:
@@ -106,7 +105,9 @@ def interval_constants(
     else:
         tan_eta = tan_down(eta)
         tan_half = tan_up(eta / 2.0)
-        exact_min = 2 * (n - 1) * Fraction(params.wheelbase) * tan_eta / tan_down(params.max_steering)
+        exact_min = (
+            2 * (n - 1) * Fraction(params.wheelbase) * tan_eta / tan_down(params.max_steering)
+        )
         min_dx = Fraction(math.ceil(exact_min * RESOLUTION), RESOLUTION)
         acc_factor = Fraction(1) if config.acc_bound == "paper" else min(Fraction(1), sin_up(eta))
     return IntervalConstants(

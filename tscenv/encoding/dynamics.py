@@ -1,4 +1,4 @@
-"""Construction 2 of the paper: the linear encoding of one actor's single-track dynamics over N slices.
+"""Construction 2 of the paper: the linear encoding of one actor's single-track dynamics.
 
 One actor gets, per slice i, the control points of its rear-axle Bezier curve, one Boolean per
 heading interval (exactly one holds), a reverse flag, Bernstein bounds on its speed (degree n - 1)
@@ -103,7 +103,10 @@ class ActorEncoding:
             [(self._real(f"s{i}.p{k}.x"), self._real(f"s{i}.p{k}.y")) for k in range(n)]
             for i in range(self.n_slices)
         ]
-        end = (self._real(f"s{self.n_slices - 1}.p{n}.x"), self._real(f"s{self.n_slices - 1}.p{n}.y"))
+        end = (
+            self._real(f"s{self.n_slices - 1}.p{n}.x"),
+            self._real(f"s{self.n_slices - 1}.p{n}.y"),
+        )
         slices = []
         for i in range(self.n_slices):
             # Phi_cont's first part, p_n = p'_0, by sharing the variable.
@@ -114,7 +117,8 @@ class ActorEncoding:
                     x=tuple(p[0] for p in pts),
                     y=tuple(p[1] for p in pts),
                     heading=tuple(
-                        z3.Bool(f"{self.name}.s{i}.h{j}", self.ctx) for j in range(len(self.constants))
+                        z3.Bool(f"{self.name}.s{i}.h{j}", self.ctx)
+                        for j in range(len(self.constants))
                     ),
                     reverse=z3.Bool(f"{self.name}.s{i}.rev", self.ctx),
                     v_lo=tuple(self._real(f"s{i}.vl{k}") for k in range(n)),
@@ -176,12 +180,10 @@ class ActorEncoding:
 
     def _interval_shared(self, sv: SliceVars, c: IntervalConstants) -> list[z3.BoolRef]:
         """Phi_BB(I) (outer and inner bounds) and the direction-free part of Phi_valid(I)."""
-        xmin, xmax, ymin, ymax = c.box
-        out = [sv.box[0] <= const(xmin, self.ctx), sv.box[1] >= const(xmax, self.ctx)]
-        out += [sv.box[2] <= const(ymin, self.ctx), sv.box[3] >= const(ymax, self.ctx)]
-        ixmin, ixmax, iymin, iymax = c.inner
-        out += [sv.inner[0] >= const(ixmin, self.ctx), sv.inner[1] <= const(ixmax, self.ctx)]
-        out += [sv.inner[2] >= const(iymin, self.ctx), sv.inner[3] <= const(iymax, self.ctx)]
+        # Phi_BB with the tightest bounds: the paper allows any looser box, but fixing each bound
+        # to its (safely rounded) extreme leaves the solver nothing to choose and is still sound.
+        out = [v == const(b, self.ctx) for v, b in zip(sv.box, c.box, strict=True)]
+        out += [v == const(b, self.ctx) for v, b in zip(sv.inner, c.inner, strict=True)]
         if not c.straight:
             ddx, ddy = self._rotated(sv, c, 2)
             lat = const(Fraction(self.params.a_lat_max) * self.delta**2, self.ctx)
@@ -238,5 +240,9 @@ class ActorEncoding:
             for k, ck in enumerate(self.constants)
             if cj.straight and ck.straight and (cj.cos, cj.sin) == (ck.cos, ck.sin)
         ]
-        out.append(z3.Implies(stopped, z3.Or(same_heading) if same_heading else z3.BoolVal(False, self.ctx)))
+        out.append(
+            z3.Implies(
+                stopped, z3.Or(same_heading) if same_heading else z3.BoolVal(False, self.ctx)
+            )
+        )
         return out

@@ -152,7 +152,11 @@ class ScenarioEncoding(Encoding):
                     offset += coefficient * chosen
                 else:
                     symbolic.append((coefficient, chosen))
-            return linear(symbolic, self.ctx, offset=offset) >= 0 if symbolic else z3.BoolVal(offset >= 0, self.ctx)
+            return (
+                linear(symbolic, self.ctx, offset=offset) >= 0
+                if symbolic
+                else z3.BoolVal(offset >= 0, self.ctx)
+            )
 
         if c.op == ">=":
             return side(1)
@@ -160,8 +164,10 @@ class ScenarioEncoding(Encoding):
             return side(-1)
         return z3.And(side(1), side(-1))
 
-    def _speed_at(self, name: str, i: int, k: int) -> tuple[list[z3.ArithRef | Fraction], list[z3.ArithRef | Fraction]]:
-        """Speed bounds at the start (k = 0) or end (k = n) of slice ``i``, indexed like positions."""
+    def _speed_at(
+        self, name: str, i: int, k: int
+    ) -> tuple[list[z3.ArithRef | Fraction], list[z3.ArithRef | Fraction]]:
+        """Speed bounds at the start (k = 0) or end (k = n) of slice ``i``, indexed as positions."""
         actor = self.actors.get(name)
         n = self.config.degree
         if actor is None:
@@ -197,7 +203,10 @@ class ScenarioEncoding(Encoding):
                     label = f"any of ({label.replace(' and ', ', ')})"
                 self.add(
                     f"scene {scene.name}: {label}",
-                    [z3.Implies(s[i][j], self.scenes.formula(item, i)) for i in range(self.n_slices)],
+                    [
+                        z3.Implies(s[i][j], self.scenes.formula(item, i))
+                        for i in range(self.n_slices)
+                    ],
                 )
 
     def scene_of_slice(self, model: z3.ModelRef) -> list[str]:

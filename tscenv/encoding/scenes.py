@@ -12,11 +12,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import TypeAlias
 
 import z3
 
 from tscenv.encoding.dynamics import ActorEncoding
-from tscenv.encoding.expr import apply_matrix, const, linear
+from tscenv.encoding.expr import apply_matrix, linear
 from tscenv.geometry.bezier import elevation_matrix
 from tscenv.geometry.body import inner_box_rational, outer_box_rational
 from tscenv.geometry.road import Polygon
@@ -38,7 +39,7 @@ from tscenv.spec.scene import (
 )
 from tscenv.spec.vehicle import VehicleParams
 
-Expr = z3.ArithRef | Fraction
+Expr: TypeAlias = z3.ArithRef | Fraction
 Coefficient = Fraction | float | int
 
 
@@ -153,7 +154,9 @@ class SceneEncoder:
         out: list[z3.BoolRef] = []
         for row in rows:
             symbolic = [(c, e) for c, e in row if not isinstance(e, Fraction)]
-            offset = Fraction(constant) + sum((c * e for c, e in row if isinstance(e, Fraction)), Fraction(0))
+            offset = Fraction(constant) + sum(
+                (c * e for c, e in row if isinstance(e, Fraction)), Fraction(0)
+            )
             if not symbolic:
                 out.append(z3.BoolVal(offset >= 0, self.ctx))
             else:
@@ -166,7 +169,9 @@ class SceneEncoder:
         terms = [(sign * t.coefficient, t.actor, t.attribute) for t in atom.terms]
         return z3.And(self.nonnegative(terms, sign * atom.constant, i))
 
-    def _ge(self, i: int, constant: Coefficient, *terms: tuple[Coefficient, str, str]) -> z3.BoolRef:
+    def _ge(
+        self, i: int, constant: Coefficient, *terms: tuple[Coefficient, str, str]
+    ) -> z3.BoolRef:
         return z3.And(self.nonnegative(terms, constant, i))
 
     # -- atoms ---------------------------------------------------------------------------
@@ -251,7 +256,7 @@ class SceneEncoder:
         return z3.And(parts)
 
     def no_overlap(self, a: str, b: str, i: int) -> z3.BoolRef:
-        """The bounding boxes of ``a`` and ``b`` are separated along x or y on all of slice ``i``."""
+        """The bounding boxes of ``a`` and ``b`` are separated along x or y on all of slice i."""
         return z3.Or(
             self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front")),
             self._ge(i, 0.0, (1, a, "rear"), (-1, b, "front")),

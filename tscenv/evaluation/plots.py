@@ -32,10 +32,10 @@ def draw_road(ax: Axes, road: Mapping[str, Any], xlim: tuple[float, float]) -> N
     regions = {k: [float(v) for v in box] for k, box in road.get("regions", {}).items()}
     width = float(road.get("lane_width", 3.0))
     lanes = int(road.get("lanes", 2))
-    surface = {"color": "0.9", "zorder": 0, "lw": 0}
-    marking = {"color": "0.55", "lw": 1.0, "ls": (0, (6, 6)), "zorder": 1}
+    surface: dict[str, Any] = {"color": "0.9", "zorder": 0, "lw": 0}
+    marking: dict[str, Any] = {"color": "0.55", "lw": 1.0, "ls": (0, (6, 6)), "zorder": 1}
     if kind in ("straight", "parking"):
-        x0, x1 = (xlim if "road" not in regions else regions["road"][:2])
+        x0, x1 = xlim if "road" not in regions else regions["road"][:2]
         lo, hi = -width, (lanes - 1) * width
         ax.add_patch(Rectangle((x0, lo), x1 - x0, hi - lo, **surface))
         ax.plot([x0, x1], [hi, hi], color="0.3", lw=1.5, zorder=1)
@@ -45,7 +45,9 @@ def draw_road(ax: Axes, road: Mapping[str, Any], xlim: tuple[float, float]) -> N
             bays = sorted((k, b) for k, b in regions.items() if k.startswith("bay"))
             for name, (bx0, bx1, by0, by1) in bays:
                 ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **surface))
-                ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, fill=False, ec="0.5", lw=0.8))
+                ax.add_patch(
+                    Rectangle((bx0, by0), bx1 - bx0, by1 - by0, fill=False, ec="0.5", lw=0.8)
+                )
                 ax.text((bx0 + bx1) / 2, by0 + 0.3, name, ha="center", fontsize=7, color="0.4")
             ax.plot([x0, x1], [lo - float(road.get("bay_width", 2.5))] * 2, color="0.3", lw=1.5)
         else:

@@ -44,7 +44,9 @@ def drivable_polygons(road: RoadSpec) -> list[Polygon]:
         sy = Fraction(1 if fillet.cy > 0 else -1)
         r = road.corner_radius
         # Tangent of the arc at 45 deg: sx x + sy y <= 2 (h + r) - r sqrt 2, rounded down (inward).
-        offset = round_down(2.0 * (road.half_width + r) - r * math.sqrt(2.0), scale=road.half_width + r)
+        offset = round_down(
+            2.0 * (road.half_width + r) - r * math.sqrt(2.0), scale=road.half_width + r
+        )
         far = h + Fraction(road.arm_length)
         polygons.append(
             (

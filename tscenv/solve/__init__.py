@@ -1,0 +1,1 @@
+"""Solving encoded scenarios with z3: solver wrapper, model extraction, iterative deepening."""

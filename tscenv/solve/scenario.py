@@ -1,4 +1,4 @@
-"""Solve an abstract scenario: iterative deepening over N, extraction, unsat cores that name scenes."""
+"""Solve an abstract scenario: iterative deepening, extraction, unsat cores that name scenes."""
 
 from __future__ import annotations
 
@@ -96,7 +96,7 @@ def concrete_from_model(
     actors: dict[str, ActorTrajectory] = {}
     for a in spec.actors:
         if a.static is None:
-            actors[a.name] = actor_trajectory(enc.actors[a.name], model)  # type: ignore[arg-type]
+            actors[a.name] = actor_trajectory(enc.actors[a.name], model)
             continue
         pose = a.static
         points = np.tile([pose.x, pose.y], (spec.encoding.degree + 1, 1))
@@ -113,7 +113,7 @@ def concrete_from_model(
         degree=spec.encoding.degree,
         slice_duration=spec.time.slice_duration,
         n_slices=enc.n_slices,
-        scene_of_slice=tuple(enc.scene_of_slice(model)),  # type: ignore[arg-type]
+        scene_of_slice=tuple(enc.scene_of_slice(model)),
         class_key=class_key,
         actors=actors,
         road=spec.road.to_json_dict(),

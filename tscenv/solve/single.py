@@ -69,11 +69,14 @@ def encode_manoeuvre(m: Manoeuvre, config: EncodingConfig) -> Encoding:
     actor = enc.add_actor("ego", m.params, m.intervals)
     x, y, heading, speed = m.start
     enc.add(
-        "initial", initial_state(actor, x=x, y=y, heading=heading, speed=speed, reverse=m.reverse_start)
+        "initial",
+        initial_state(actor, x=x, y=y, heading=heading, speed=speed, reverse=m.reverse_start),
     )
     last = m.n_slices - 1
     if m.final_reference is not None:
-        enc.add("target", reference_in_box(actor, last, x=m.final_reference[0], y=m.final_reference[1]))
+        enc.add(
+            "target", reference_in_box(actor, last, x=m.final_reference[0], y=m.final_reference[1])
+        )
     if m.final_body is not None:
         enc.add("target", body_in_box(actor, last, x=m.final_body[0], y=m.final_body[1]))
     if m.corridor is not None:

@@ -24,7 +24,7 @@ class CheckResult:
 
 def make_solver(encoding: Encoding, config: SolverConfig) -> z3.Solver:
     """Return a solver over ``encoding.ctx`` with the seed and timeout of ``config``."""
-    solver = z3.SolverFor("QF_LRA", ctx=encoding.ctx)
+    solver = z3.Solver(ctx=encoding.ctx)
     solver.set("random_seed", config.seed)
     solver.set("timeout", config.timeout_ms)
     return solver

@@ -4,6 +4,11 @@ from tscenv.spec.config import AccBound, EncodingConfig, SolverConfig
 from tscenv.spec.vehicle import GRAVITY, KMH, HeadingInterval, VehicleParams
 
 __all__ = [
+    "GRAVITY",
+    "KMH",
     "AccBound",
     "EncodingConfig",
-    "SolverConfig","GRAVITY", "KMH", "HeadingInterval", "VehicleParams"]
+    "HeadingInterval",
+    "SolverConfig",
+    "VehicleParams",
+]

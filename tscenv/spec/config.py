@@ -17,15 +17,13 @@ class EncodingConfig:
     degree: int = 2
     """ Bezier degree n of every slice (n >= 2) """
     acc_bound: AccBound = "tight"
-    """ Bound on |acc| on curved slices: ``paper`` |Y''| / D^2, or ``tight`` sin(eta) |Y''| / D^2 """
+    """ Bound on |acc| on curved slices: ``paper`` |Y''|/D^2, or ``tight`` sin(eta)|Y''|/D^2 """
 
     def __post_init__(self) -> None:
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
             raise SpecError(f"must be an integer >= 2, got {self.degree!r}", key="degree")
         if self.acc_bound not in ("paper", "tight"):
-            raise SpecError(
-                f"must be 'paper' or 'tight', got {self.acc_bound!r}", key="acc_bound"
-            )
+            raise SpecError(f"must be 'paper' or 'tight', got {self.acc_bound!r}", key="acc_bound")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -1,15 +1,21 @@
 """Read an abstract scenario from YAML with a safe loader, keeping the line of every value.
 
-Only plain YAML is accepted (mappings, sequences, strings, numbers, booleans): no tags, so a spec
-cannot construct Python objects, and nothing in it names other files to read.
+Only plain YAML is accepted (mappings, sequences, strings, numbers, booleans; anchors, aliases and
+``<<`` merge keys): no tags, so a spec cannot construct Python objects, and nothing in it names
+other files to read. Every error is a :class:`~tscenv.errors.SpecError` naming file, line and key.
 """
 
 from __future__ import annotations
 
+import difflib
+import functools
 import math
+import re
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any as AnyValue
+from typing import TypeVar
 
 import yaml
 
@@ -24,18 +30,33 @@ from tscenv.spec.scenario import (
     StaticPose,
     TimeSpec,
 )
-from tscenv.spec.scene import All, Any, Formula, Linear, parse_atom
+from tscenv.spec.scene import All, Any, Formula, InRegion, Linear, actors_of, atoms_of, parse_atom
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
-_PLAIN_TAGS = {
-    "tag:yaml.org,2002:map",
-    "tag:yaml.org,2002:seq",
-    "tag:yaml.org,2002:str",
-    "tag:yaml.org,2002:int",
-    "tag:yaml.org,2002:float",
-    "tag:yaml.org,2002:bool",
-    "tag:yaml.org,2002:null",
-}
+T = TypeVar("T")
+
+_YAML = "tag:yaml.org,2002:"
+_PLAIN_TAGS = {_YAML + t for t in ("map", "seq", "str", "int", "float", "bool", "null")}
+_KEY_TAGS = {_YAML + t for t in ("str", "int", "float")}
+_MERGE_TAG = _YAML + "merge"
+
+MAX_VALUES = 100_000
+""" Most values a scenario may expand to through aliases (refuses "billion laughs" files) """
+MAX_DEPTH = 40
+""" Deepest nesting of mappings and lists a scenario may use """
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_EXPONENT = re.compile(r"[-+]?\d+(\.\d*)?[eE][-+]?\d+\Z")
+
+_ROAD_KEYS = {
+    "straight": {"type", "lanes", "lane_width", "length", "x_start"},
+    "crossing": {"type", "lanes", "lane_width", "corner_radius", "arm_length"},
+    "parking": {
+        "type", "lanes", "lane_width", "length", "x_start",
+        "bay_length", "bay_width", "bays", "bays_start",
+    },
+}  # fmt: skip
+""" The keys each road type takes """
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,7 +66,7 @@ class Node:
     value: AnyValue
     """ dict[str, Node], list[Node] or a scalar """
     line: int
-    """ 1-based line """
+    """ 1-based line (of the key, for a mapping's value) """
     key: str
     """ Dotted key path, e.g. ``actors.ego.params.wheelbase`` """
 
@@ -55,88 +76,140 @@ class _Reader:
 
     def __init__(self, source: str) -> None:
         self.source = source
+        self.actor_names: tuple[str, ...] = ()
+        self.regions: dict[str, Box] = {}
+        self.road_kind = ""
 
     def error(self, node: Node, message: str) -> SpecError:
         return SpecError(message, file=self.source, line=node.line, key=node.key or None)
 
     # -- generic -------------------------------------------------------------------------
 
-    def mapping(self, node: Node, allowed: set[str], required: set[str] = frozenset()) -> dict[str, Node]:  # type: ignore[assignment]
+    def mapping(
+        self, node: Node, allowed: Collection[str], required: Collection[str] = ()
+    ) -> dict[str, Node]:
         if not isinstance(node.value, dict):
-            raise self.error(node, f"must be a mapping with keys {sorted(allowed)}, got {_kind(node.value)}")
-        unknown = sorted(set(node.value) - allowed)
-        if unknown:
             raise self.error(
-                node.value[unknown[0]], f"unknown key {unknown[0]!r}; allowed: {', '.join(sorted(allowed))}"
+                node,
+                f"must be a mapping with keys {', '.join(sorted(allowed))}, "
+                f"got {_kind(node.value)}",
             )
-        missing = sorted(required - set(node.value))
-        if missing:
-            raise self.error(node, f"missing key {missing[0]!r}")
+        for name, value in node.value.items():
+            if name not in allowed:
+                raise self.error(
+                    value,
+                    f"unknown key {name!r}{_suggest(name, allowed)}; "
+                    f"allowed: {', '.join(sorted(allowed))}",
+                )
+        for name in sorted(required):
+            if name not in node.value:
+                raise self.error(
+                    node, f"missing key {name!r} (required here: {', '.join(sorted(required))})"
+                )
+        return dict(node.value)
+
+    def named(self, node: Node, what: str) -> dict[str, Node]:
+        """A mapping from user-chosen names to ``what``."""
+        if not isinstance(node.value, dict):
+            raise self.error(
+                node, f"must be a mapping from a name to {what}, got {_kind(node.value)}"
+            )
         return dict(node.value)
 
     def sequence(self, node: Node) -> list[Node]:
         if not isinstance(node.value, list):
-            raise self.error(node, f"must be a list, got {_kind(node.value)}")
+            raise self.error(
+                node, f"must be a list (one '- item' per line), got {_kind(node.value)}"
+            )
         return list(node.value)
 
     def number(self, node: Node, *, positive: bool = False, minimum: float | None = None) -> float:
         v = node.value
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if isinstance(v, str) and _EXPONENT.match(v.strip()):
+            raise self.error(
+                node,
+                f"must be a number, got the text {v!r}: YAML reads an exponent without a decimal "
+                f"point and sign as text; write it with one, e.g. {_with_point(v.strip())}",
+            )
+        if isinstance(v, str) and _is_float(v):
+            raise self.error(node, f"must be a number, got the text {v!r}; write it without quotes")
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.error(node, f"must be a number, got {_kind(v)}")
+        try:
+            value = float(v)
+        except OverflowError:
+            raise self.error(node, f"is too large for a number: {str(v)[:20]}...") from None
+        if not math.isfinite(value):
             raise self.error(node, f"must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            raise self.error(node, f"must be positive, got {v!r}")
-        if minimum is not None and v < minimum:
+        if positive and value <= 0:
+            raise self.error(node, f"must be a positive number, got {v!r}")
+        if minimum is not None and value < minimum:
             raise self.error(node, f"must be >= {minimum:g}, got {v!r}")
-        return float(v)
+        return value
 
     def integer(self, node: Node, *, minimum: int) -> int:
         v = node.value
+        if isinstance(v, float) and v.is_integer():
+            raise self.error(node, f"must be a whole number, got {v!r}; write {int(v)}")
         if isinstance(v, bool) or not isinstance(v, int):
-            raise self.error(node, f"must be an integer, got {v!r}")
+            raise self.error(node, f"must be a whole number >= {minimum}, got {_kind(v)}")
         if v < minimum:
-            raise self.error(node, f"must be >= {minimum}, got {v}")
+            raise self.error(node, f"must be a whole number >= {minimum}, got {v}")
         return int(v)
 
     def string(self, node: Node) -> str:
         if not isinstance(node.value, str) or not node.value.strip():
-            raise self.error(node, f"must be a non-empty string, got {node.value!r}")
+            raise self.error(node, f"must be a non-empty string, got {_kind(node.value)}")
         return node.value.strip()
 
     def boolean(self, node: Node) -> bool:
         if not isinstance(node.value, bool):
-            raise self.error(node, f"must be true or false, got {node.value!r}")
+            raise self.error(node, f"must be true or false, got {_kind(node.value)}")
         return node.value
 
-    def wrap(self, node: Node, build: AnyValue) -> AnyValue:
-        """Call ``build()``; a SpecError without a location gets this node's."""
+    def wrap(self, node: Node, build: Callable[[], T]) -> T:
+        """Call ``build()``; a SpecError without a location gets this node's (or its key's)."""
         try:
             return build()
         except SpecError as exc:
             if exc.file is not None:
                 raise
+            child = node.value.get(exc.key) if exc.key and isinstance(node.value, dict) else None
+            if isinstance(child, Node):
+                raise self.error(child, exc.message) from None
             key = f"{node.key}.{exc.key}" if exc.key and node.key else (exc.key or node.key)
-            raise SpecError(exc.message, file=self.source, line=node.line, key=key or None) from None
+            raise SpecError(
+                exc.message, file=self.source, line=node.line, key=key or None
+            ) from None
 
     # -- sections ------------------------------------------------------------------------
 
     def road(self, node: Node) -> RoadSpec:
-        fields = {
-            "type", "lanes", "lane_width", "length", "x_start", "corner_radius",
-            "arm_length", "bay_length", "bay_width", "bays", "bays_start",
-        }  # fmt: skip
-        m = self.mapping(node, fields, {"type"})
-        kind = self.string(m.pop("type"))
-        if kind not in ("straight", "crossing", "parking"):
-            raise self.error(node.value["type"], f"unknown road type {kind!r}; allowed: straight, crossing, parking")
+        every = set().union(*_ROAD_KEYS.values())
+        m = self.mapping(node, every, {"type"})
+        kind = self.string(m["type"])
+        if kind not in _ROAD_KEYS:
+            raise self.error(
+                m["type"],
+                f"unknown road type {kind!r}{_suggest(kind, _ROAD_KEYS)}; "
+                f"allowed: {', '.join(_ROAD_KEYS)}",
+            )
+        for key, value in m.items():
+            if key not in _ROAD_KEYS[kind]:
+                raise self.error(
+                    value,
+                    f"key {key!r} does not apply to a {kind} road; "
+                    f"its keys: {', '.join(sorted(_ROAD_KEYS[kind]))}",
+                )
         kwargs: dict[str, AnyValue] = {"kind": kind}
         for key, value in m.items():
             if key in ("lanes", "bays"):
                 kwargs[key] = self.integer(value, minimum=1)
-            elif key == "x_start" or key == "bays_start":
+            elif key in ("x_start", "bays_start"):
                 kwargs[key] = self.number(value)
-            else:
+            elif key != "type":
                 kwargs[key] = self.number(value, positive=True)
-        return self.wrap(node, lambda: RoadSpec(**kwargs))  # type: ignore[no-any-return]
+        return self.wrap(node, lambda: RoadSpec(**kwargs))
 
     def time(self, node: Node) -> TimeSpec:
         m = self.mapping(node, {"slice_duration", "slices"}, {"slice_duration", "slices"})
@@ -147,10 +220,10 @@ class _Reader:
             hi = self.integer(r["max"], minimum=1)
             lo = self.integer(r["min"], minimum=1) if "min" in r else 1
             if lo > hi:
-                raise self.error(slices, f"min ({lo}) must not exceed max ({hi})")
+                raise self.error(slices, f"min ({lo}) must not exceed max ({hi}); swap them")
         else:
             lo = hi = self.integer(slices, minimum=1)
-        return self.wrap(node, lambda: TimeSpec(slice_duration=delta, min_slices=lo, max_slices=hi))  # type: ignore[no-any-return]
+        return self.wrap(node, lambda: TimeSpec(slice_duration=delta, min_slices=lo, max_slices=hi))
 
     def params(self, node: Node) -> VehicleParams:
         allowed = {
@@ -159,7 +232,7 @@ class _Reader:
         }  # fmt: skip
         m = self.mapping(node, allowed)
         values = {k: self.number(v) for k, v in m.items()}
-        return self.wrap(node, lambda: VehicleParams.from_json_dict(values))  # type: ignore[no-any-return]
+        return self.wrap(node, lambda: VehicleParams.from_json_dict(values))
 
     def intervals(self, node: Node) -> tuple[HeadingInterval, ...]:
         items = self.sequence(node)
@@ -167,26 +240,40 @@ class _Reader:
             raise self.error(node, "needs at least one interval [low, high] in degrees")
         out = []
         for item in items:
-            pair = self.sequence(item)
-            if len(pair) != 2:
-                raise self.error(item, f"a heading interval is [low, high] in degrees, got {item.value!r}")
-            lo, hi = self.number(pair[0]), self.number(pair[1])
+            if not isinstance(item.value, list) or len(item.value) != 2:
+                raise self.error(
+                    item,
+                    f"a heading interval is [low, high] in degrees, got {_kind(_plain(item))}; "
+                    "write a list of intervals, e.g. [[0, 0], [-10, 10]]",
+                )
+            lo, hi = self.number(item.value[0]), self.number(item.value[1])
             if abs(lo) > 360 or abs(hi) > 360:
                 raise self.error(item, f"headings are degrees in [-360, 360], got [{lo:g}, {hi:g}]")
-            out.append(self.wrap(item, lambda lo=lo, hi=hi: HeadingInterval.from_degrees(lo, hi)))
+            out.append(self.wrap(item, functools.partial(HeadingInterval.from_degrees, lo, hi)))
         return tuple(out)
 
-    def actor(self, name: str, node: Node, regions: dict[str, Box]) -> ActorSpec:
+    def actor(self, name: str, node: Node) -> ActorSpec:
+        if not _NAME.match(name):
+            raise self.error(
+                node,
+                f"actor name {name!r} must be an identifier (letters, digits, '_'), e.g. car_1",
+            )
         m = self.mapping(node, {"params", "heading_intervals_deg", "static", "initial", "reverse"})
         params = self.params(m["params"]) if "params" in m else VehicleParams()
         if "static" in m:
-            if "heading_intervals_deg" in m or "initial" in m or "reverse" in m:
-                raise self.error(
-                    m["static"], "a static obstacle takes no heading_intervals_deg, initial or reverse"
-                )
-            return ActorSpec(name=name, params=params, static=self.static(m["static"], params, regions))
+            for key in ("heading_intervals_deg", "initial", "reverse"):
+                if key in m:
+                    raise self.error(
+                        m[key], f"a static obstacle takes no {key}; remove it or remove 'static'"
+                    )
+            static = self.static(m["static"], params)
+            return ActorSpec(name=name, params=params, static=static)
         if "heading_intervals_deg" not in m:
-            raise self.error(node, f"actor {name!r} needs heading_intervals_deg, e.g. [[0, 0], [-10, 10]]")
+            raise self.error(
+                node,
+                f"actor {name!r} needs heading_intervals_deg, e.g. [[0, 0], [-10, 10]] "
+                "(or static: {region: ...} for a parked obstacle)",
+            )
         intervals = self.intervals(m["heading_intervals_deg"])
         initial = self.initial(m["initial"], intervals) if "initial" in m else InitialState()
         reverse = self.boolean(m["reverse"]) if "reverse" in m else False
@@ -194,20 +281,21 @@ class _Reader:
             name=name, params=params, intervals=intervals, initial=initial, reverse=reverse
         )
 
-    def static(self, node: Node, params: VehicleParams, regions: dict[str, Box]) -> StaticPose:
+    def static(self, node: Node, params: VehicleParams) -> StaticPose:
         m = self.mapping(node, {"x", "y", "heading_deg", "region"})
         heading = math.radians(self.number(m["heading_deg"])) if "heading_deg" in m else 0.0
         if "region" in m:
             if "x" in m or "y" in m:
-                raise self.error(m["region"], "give either region or x and y, not both")
-            name = self.string(m["region"])
-            if name not in regions:
-                raise self.error(m["region"], f"unknown region {name!r}; known: {', '.join(sorted(regions))}")
-            box = regions[name]
-            # Centre the body in the region: the reference point sits centre_offset behind the centre.
+                raise self.error(
+                    m["region"], "give either region or x and y, not both; remove one of them"
+                )
+            name = self.region_name(m["region"], "static obstacle")
+            box = self.regions[name]
+            # Centre the body in the region: the reference point sits centre_offset behind it.
             cx, cy = (box.xlo + box.xhi) / 2, (box.ylo + box.yhi) / 2
             off = params.center_offset
-            return StaticPose(x=cx - off * math.cos(heading), y=cy - off * math.sin(heading), heading=heading)
+            x, y = cx - off * math.cos(heading), cy - off * math.sin(heading)
+            return StaticPose(x=x, y=y, heading=heading)
         if "x" not in m or "y" not in m:
             raise self.error(node, "a static obstacle needs x and y (or a region to stand in)")
         return StaticPose(x=self.number(m["x"]), y=self.number(m["y"]), heading=heading)
@@ -222,7 +310,8 @@ class _Reader:
                 raise self.error(
                     m["heading_deg"],
                     f"initial heading {deg:g} deg lies outside every heading interval "
-                    f"({', '.join(i.describe() for i in intervals)})",
+                    f"({', '.join(i.describe() for i in intervals)}); change heading_deg or add "
+                    "an interval that contains it",
                 )
         speed = None
         if "speed" in m:
@@ -233,7 +322,9 @@ class _Reader:
                     raise self.error(s, "speed is a number or a range [min, max] in m/s")
                 speed = (self.number(pair[0], minimum=0), self.number(pair[1], minimum=0))
                 if speed[0] > speed[1]:
-                    raise self.error(s, f"speed range [{speed[0]:g}, {speed[1]:g}] is empty")
+                    raise self.error(
+                        s, f"speed range [{speed[0]:g}, {speed[1]:g}] is empty; write [min, max]"
+                    )
             else:
                 v = self.number(s, minimum=0)
                 speed = (v, v)
@@ -244,11 +335,45 @@ class _Reader:
             speed=speed,
         )
 
+    def region_name(self, node: Node, what: str) -> str:
+        name = node.value if isinstance(node.value, str) else str(_plain(node))
+        if name not in self.regions:
+            raise self.error(
+                node,
+                f"{what}: unknown lane or region {name!r}{_suggest(name, self.regions)}; "
+                f"this {self.road_kind} road has: {', '.join(sorted(self.regions))} "
+                "(define more under 'regions:' as [xlo, xhi, ylo, yhi])",
+            )
+        return name
+
+    def check_atoms(self, node: Node, formula: Formula) -> None:
+        """Every actor and region an atom names exists."""
+        for atom in atoms_of(formula):
+            for actor in actors_of(atom):
+                if actor not in self.actor_names:
+                    raise self.error(
+                        node,
+                        f"atom {atom.text!r} names unknown actor {actor!r}"
+                        f"{_suggest(actor, self.actor_names)}; "
+                        f"actors: {', '.join(self.actor_names)}",
+                    )
+            if isinstance(atom, InRegion):
+                self.region_name(Node(atom.region, node.line, node.key), f"atom {atom.text!r}")
+
     def formula(self, node: Node) -> Formula:
         if isinstance(node.value, str):
-            return self.wrap(node, lambda: parse_atom(node.value))  # type: ignore[no-any-return]
+            atom = self.wrap(node, lambda: parse_atom(node.value))
+            self.check_atoms(node, atom)
+            return atom
         if isinstance(node.value, dict):
-            m = self.mapping(node, {"all", "any"})
+            for key, value in node.value.items():
+                if key not in ("all", "any"):
+                    raise self.error(
+                        value,
+                        f"unknown key {key!r}: an item is an atom string like "
+                        "'in_lane(ego, right)' or a combination {all: [...]} or {any: [...]}",
+                    )
+            m = dict(node.value)
             if len(m) != 1:
                 raise self.error(node, "a combination has exactly one key, 'all' or 'any'")
             ((kind, items),) = m.items()
@@ -256,35 +381,68 @@ class _Reader:
             if not parts:
                 raise self.error(items, f"'{kind}' needs at least one item")
             return All(parts) if kind == "all" else Any(parts)
-        raise self.error(node, f"an atom is a string like 'in_lane(ego, right)', got {_kind(node.value)}")
+        raise self.error(
+            node, f"an atom is a string like 'in_lane(ego, right)', got {_kind(node.value)}"
+        )
 
-    def scene(self, node: Node, index: int) -> SceneSpec:
+    def scene(self, node: Node) -> SceneSpec:
         m = self.mapping(node, {"name", "all", "any", "description"}, {"name"})
         name = self.string(m["name"])
+        if "description" in m:
+            self.string(m["description"])
         kinds = [k for k in ("all", "any") if k in m]
         if len(kinds) != 1:
             raise self.error(node, f"scene {name!r} needs exactly one of 'all' or 'any'")
         parts = tuple(self.formula(i) for i in self.sequence(m[kinds[0]]))
         if not parts:
-            raise self.error(m[kinds[0]], f"scene {name!r} has no atoms")
+            raise self.error(m[kinds[0]], f"scene {name!r} has no atoms; list at least one")
         formula: Formula = All(parts) if kinds[0] == "all" else Any(parts)
         return SceneSpec(name=name, formula=formula, line=node.line)
 
-    def constraint(self, node: Node) -> Linear:
+    def constraint(self, node: Node, time: TimeSpec) -> Linear:
         text = self.string(node)
         atom = self.wrap(node, lambda: parse_atom(text, timed=True))
-        assert isinstance(atom, Linear)  # parse_atom(timed=True) returns only linear relations
+        if not isinstance(atom, Linear):  # parse_atom(timed=True) returns only linear relations
+            raise self.error(node, f"{text!r} is not a linear relation")
+        self.check_atoms(node, atom)
+        delta = time.slice_duration
+        for term in atom.terms:
+            if term.time is None or math.isinf(term.time):
+                continue
+            k = term.time / delta
+            if abs(k - round(k)) > 1e-9:
+                raise self.error(
+                    node,
+                    f"time {term.time:g} s in {text!r} is not a slice boundary: slices are "
+                    f"{delta:g} s long, so use a multiple of {delta:g} s or 'end'",
+                )
+            if round(k) > time.min_slices:
+                raise self.error(
+                    node,
+                    f"time {term.time:g} s in {text!r} lies beyond the shortest horizon "
+                    f"({time.min_slices} slices of {delta:g} s); use 'end' for the last instant",
+                )
         return atom
 
-    def regions(self, node: Node) -> dict[str, Box]:
-        m = self.mapping(node, set(node.value) if isinstance(node.value, dict) else set())
+    def user_regions(self, node: Node, road: dict[str, Box]) -> dict[str, Box]:
         out = {}
-        for name, value in m.items():
-            box = self.sequence(value)
-            if len(box) != 4:
-                raise self.error(value, "a region is [xlo, xhi, ylo, yhi] in metres")
-            xlo, xhi, ylo, yhi = (self.number(v) for v in box)
-            out[name] = self.wrap(value, lambda a=(xlo, xhi, ylo, yhi): Box(*a))
+        for name, value in self.named(node, "a box [xlo, xhi, ylo, yhi] in metres").items():
+            if name in road:
+                raise self.error(
+                    value, f"region {name!r} is already a region of the road; choose another name"
+                )
+            if not isinstance(value.value, list) or len(value.value) != 4:
+                raise self.error(
+                    value, f"a region is [xlo, xhi, ylo, yhi] in metres, got {_kind(_plain(value))}"
+                )
+            xlo, xhi, ylo, yhi = (self.number(v) for v in value.value)
+            if not (xlo < xhi and ylo < yhi):
+                raise self.error(
+                    value,
+                    f"region {name!r} [{xlo:g}, {xhi:g}, {ylo:g}, {yhi:g}] is empty: "
+                    "need xlo < xhi and ylo < yhi",
+                )
+            out[name] = Box(xlo, xhi, ylo, yhi)
         return out
 
 
@@ -299,9 +457,12 @@ def load_scenario(path: str | Path) -> ScenarioSpec:
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
-        raise SpecError(f"cannot read the scenario: {exc.strerror}", file=str(p)) from None
-    except UnicodeDecodeError:
-        raise SpecError("the scenario is not UTF-8 text", file=str(p)) from None
+        raise SpecError(f"cannot read the scenario: {exc.strerror or exc}", file=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise SpecError(
+            f"the scenario is not UTF-8 text (bad byte at offset {exc.start}); save it as UTF-8",
+            file=str(p),
+        ) from None
     return parse_scenario(text, source=str(p), name=p.stem)
 
 
@@ -313,17 +474,38 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         "name", "description", "road", "time", "encoding", "actors", "vehicles",
         "regions", "options", "always", "constraints", "scenes",
     }  # fmt: skip
+    if not isinstance(root.value, dict):
+        raise r.error(
+            root,
+            "a scenario must be a mapping with keys road, time, actors, scenes, ... "
+            f"(see configs/scenarios/), got {_kind(root.value)}",
+        )
     m = r.mapping(root, allowed, {"road", "time", "scenes"})
-    if ("actors" in m) == ("vehicles" in m):
-        raise r.error(root, "needs exactly one of 'actors' or 'vehicles' (they are synonyms)")
+    if "actors" in m and "vehicles" in m:
+        raise r.error(
+            m["vehicles"], "give either 'actors' or 'vehicles' (they are synonyms), not both"
+        )
+    if "actors" not in m and "vehicles" not in m:
+        raise r.error(root, "missing key 'actors' (the vehicles and obstacles, by name)")
+    spec_name = r.string(m["name"]) if "name" in m else name
+    if "description" in m:
+        r.string(m["description"])
     road = r.road(m["road"])
-    user_regions = r.regions(m["regions"]) if "regions" in m else {}
-    regions = {**road.regions(), **user_regions}
-    actors_node = m.get("actors") or m["vehicles"]
-    actors_map = r.mapping(actors_node, set(actors_node.value) if isinstance(actors_node.value, dict) else set())
+    time = r.time(m["time"])
+    user_regions = r.user_regions(m["regions"], road.regions()) if "regions" in m else {}
+    r.regions, r.road_kind = {**road.regions(), **user_regions}, road.kind
+    actors_node = m["actors"] if "actors" in m else m["vehicles"]
+    actors_map = r.named(actors_node, "an actor (heading_intervals_deg, params, ...)")
     if not actors_map:
-        raise r.error(actors_node, "needs at least one actor")
-    actors = tuple(r.actor(n, v, regions) for n, v in actors_map.items())
+        raise r.error(
+            actors_node, "needs at least one actor, e.g. ego: {heading_intervals_deg: ...}"
+        )
+    actors = tuple(r.actor(n, v) for n, v in actors_map.items())
+    if all(a.static is not None for a in actors):
+        raise r.error(
+            actors_node, "needs at least one moving actor (one with heading_intervals_deg)"
+        )
+    r.actor_names = tuple(a.name for a in actors)
     encoding = EncodingConfig()
     if "encoding" in m:
         e = r.mapping(m["encoding"], {"degree", "acc_bound"})
@@ -337,17 +519,28 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         o = r.mapping(m["options"], {"on_road", "collisions"})
         on_road = r.boolean(o["on_road"]) if "on_road" in o else True
         collisions = r.boolean(o["collisions"]) if "collisions" in o else False
-    scenes = tuple(r.scene(s, i) for i, s in enumerate(r.sequence(m["scenes"])))
-    always = tuple(r.formula(f) for f in r.sequence(m["always"])) if "always" in m else ()
-    constraints = tuple(r.constraint(c) for c in r.sequence(m["constraints"])) if "constraints" in m else ()
-    spec_name = r.string(m["name"]) if "name" in m else name
-    return r.wrap(  # type: ignore[no-any-return]
+    scene_nodes = r.sequence(m["scenes"])
+    if not scene_nodes:
+        raise r.error(m["scenes"], "needs at least one scene, e.g. - {name: drive, all: [...]}")
+    scenes = tuple(r.scene(s) for s in scene_nodes)
+    first: dict[str, int] = {}
+    for node, scene in zip(scene_nodes, scenes, strict=True):
+        if scene.name in first:
+            raise r.error(
+                node.value["name"],
+                f"scene name {scene.name!r} is already used at line {first[scene.name]}; "
+                "give every scene its own name",
+            )
+        first[scene.name] = node.line
+    always = tuple(r.formula(f) for f in _items(r, m, "always"))
+    constraints = tuple(r.constraint(c, time) for c in _items(r, m, "constraints"))
+    return r.wrap(
         root,
         lambda: ScenarioSpec(
             name=spec_name,
             road=road,
             actors=actors,
-            time=r.time(m["time"]),
+            time=time,
             scenes=scenes,
             always=always,
             constraints=constraints,
@@ -360,57 +553,198 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     )
 
 
+def _items(r: _Reader, m: dict[str, Node], key: str) -> list[Node]:
+    return r.sequence(m[key]) if key in m else []
+
+
+# --------------------------------------------------------------------------- YAML to Node
+
+
 def _compose(text: str, source: str) -> Node:
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise SpecError(f"not valid YAML: {problem}", file=source, line=line) from None
-    if root is None:
-        raise SpecError("the scenario file is empty", file=source)
-    constructor = yaml.SafeLoader("")
-    return _convert(root, "", source, constructor)
-
-
-def _convert(node: yaml.Node, key: str, source: str, constructor: yaml.SafeLoader) -> Node:
-    line = node.start_mark.line + 1
-    if node.tag not in _PLAIN_TAGS:
+        raise SpecError(_yaml_problem(exc), file=source, line=_line(exc, "problem_mark")) from None
+    except RecursionError:
         raise SpecError(
-            f"YAML tag {node.tag!r} is not allowed: a scenario holds only plain values",
-            file=source,
-            line=line,
-            key=key or None,
+            f"the YAML nests too deeply (a scenario nests at most {MAX_DEPTH} levels)", file=source
+        ) from None
+    if root is None:
+        raise SpecError(
+            "the scenario file is empty; see configs/scenarios/ for examples", file=source
         )
-    if isinstance(node, yaml.MappingNode):
+    return _Composer(source).convert(root, "", root.start_mark.line + 1, 0)
+
+
+class _Composer:
+    """Converts composed YAML nodes to :class:`Node`, refusing tags, cycles and alias bombs."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.constructor = yaml.SafeLoader("")
+        self.count = 0
+        self.open: set[int] = set()
+        """ ids of the collections being converted: meeting one again is an alias cycle """
+
+    def error(self, message: str, line: int, key: str) -> SpecError:
+        return SpecError(message, file=self.source, line=line, key=key or None)
+
+    def convert(self, node: yaml.Node, key: str, line: int, depth: int) -> Node:
+        self.count += 1
+        if self.count > MAX_VALUES:
+            raise self.error(
+                f"the scenario expands to more than {MAX_VALUES} values through aliases; "
+                "use fewer nested aliases",
+                line,
+                key,
+            )
+        if depth > MAX_DEPTH:
+            where = key if len(key) <= 40 else key[:40] + "..."
+            raise self.error(f"nests deeper than {MAX_DEPTH} levels", line, where)
+        self.check_tag(node, line, key)
+        if isinstance(node, yaml.ScalarNode):
+            if node.tag == _MERGE_TAG:  # '<<' outside a key is plain text
+                return Node(node.value, line, key)
+            try:
+                return Node(self.constructor.construct_object(node), line, key)
+            except (yaml.YAMLError, ValueError, OverflowError) as exc:
+                raise self.error(f"cannot read value {node.value!r}: {exc}", line, key) from None
+        if id(node) in self.open:
+            raise self.error("an alias refers to a value that contains it (a cycle)", line, key)
+        self.open.add(id(node))
+        try:
+            if isinstance(node, yaml.SequenceNode):
+                items = [
+                    self.convert(v, f"{key}[{i}]", v.start_mark.line + 1, depth + 1)
+                    for i, v in enumerate(node.value)
+                ]
+                return Node(items, line, key)
+            assert isinstance(node, yaml.MappingNode)  # the composer makes only these three kinds
+            return Node(self.mapping(node, key, depth), line, key)
+        finally:
+            self.open.discard(id(node))
+
+    def mapping(self, node: yaml.MappingNode, key: str, depth: int) -> dict[str, Node]:
         out: dict[str, Node] = {}
+        merged: dict[str, Node] = {}
+        first: dict[str, int] = {}
         for k, v in node.value:
-            name = constructor.construct_object(k) if isinstance(k, yaml.ScalarNode) else None
-            if not isinstance(name, (str, int, float)) or isinstance(name, bool):
-                raise SpecError("mapping keys must be names", file=source, line=k.start_mark.line + 1)
-            name = str(name)
+            k_line = k.start_mark.line + 1
+            if k.tag == _MERGE_TAG:
+                sources = v.value if isinstance(v, yaml.SequenceNode) else [v]
+                for s in sources:
+                    if not isinstance(s, yaml.MappingNode):
+                        raise self.error(
+                            "'<<' merges mappings: write '<<: *anchor', the anchor on a mapping",
+                            k_line,
+                            key,
+                        )
+                    for name, value in self.convert(s, key, k_line, depth + 1).value.items():
+                        merged.setdefault(name, value)
+                continue
+            name = self.key_name(k, key)
             if name in out:
-                raise SpecError(f"duplicate key {name!r}", file=source, line=k.start_mark.line + 1, key=key or None)
-            out[name] = _convert(v, f"{key}.{name}" if key else name, source, constructor)
-        return Node(out, line, key)
-    if isinstance(node, yaml.SequenceNode):
-        return Node([_convert(v, f"{key}[{i}]", source, constructor) for i, v in enumerate(node.value)], line, key)
-    try:
-        value = constructor.construct_object(node)
-    except yaml.YAMLError as exc:
-        raise SpecError(f"cannot read value: {exc}", file=source, line=line, key=key or None) from None
-    return Node(value, line, key)
+                raise self.error(
+                    f"duplicate key {name!r} (first at line {first[name]}); remove one of them",
+                    k_line,
+                    key,
+                )
+            first[name] = k_line
+            out[name] = self.convert(v, f"{key}.{name}" if key else name, k_line, depth + 1)
+        for name, value in merged.items():
+            out.setdefault(name, value)
+        return out
+
+    def key_name(self, k: yaml.Node, key: str) -> str:
+        line = k.start_mark.line + 1
+        self.check_tag(k, line, key)
+        if isinstance(k, yaml.ScalarNode) and k.tag in _KEY_TAGS:
+            return str(self.constructor.construct_object(k))
+        if isinstance(k, yaml.ScalarNode) and k.value:
+            kind = {"bool": "boolean", "null": "null (no value)"}.get(k.tag.removeprefix(_YAML))
+            message = f"key {k.value!r} reads as a {kind or k.tag}; quote it"
+        else:
+            message = "mapping keys must be names (write name: value)"
+        raise self.error(message, line, key)
+
+    def check_tag(self, node: yaml.Node, line: int, key: str) -> None:
+        if node.tag in _PLAIN_TAGS or (
+            node.tag == _MERGE_TAG and isinstance(node, yaml.ScalarNode)
+        ):
+            return
+        if node.tag == _YAML + "timestamp":
+            raise self.error(f"{node.value!r} reads as a date; quote it if it is text", line, key)
+        tag = "!!" + node.tag.removeprefix(_YAML) if node.tag.startswith(_YAML) else node.tag
+        raise self.error(
+            f"YAML tag {tag!r} is refused: a scenario holds only plain values (mappings, lists, "
+            "strings, numbers, booleans); remove the tag",
+            line,
+            key,
+        )
+
+
+def _line(exc: yaml.YAMLError, mark: str) -> int | None:
+    where = getattr(exc, mark, None)
+    return where.line + 1 if where is not None else None
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """Say what the YAML parser found wrong, with where the enclosing construct began."""
+    problem = getattr(exc, "problem", None) or str(exc)
+    context = getattr(exc, "context", None)
+    if context and problem.startswith("but "):
+        problem = f"{context}, {problem}"
+    elif context:
+        started = _line(exc, "context_mark")
+        problem += f" ({context}{f' that starts at line {started}' if started else ''})"
+    if "'\\t'" in problem:
+        problem += "; indent with spaces, not tabs"
+    if "another document" in problem:
+        problem += "; a scenario is one YAML document: remove the '---'"
+    return f"not valid YAML: {problem}"
+
+
+def _plain(node: Node) -> AnyValue:
+    """The plain Python value of a node (for messages)."""
+    if isinstance(node.value, dict):
+        return {k: _plain(v) for k, v in node.value.items()}
+    if isinstance(node.value, list):
+        return [_plain(v) for v in node.value]
+    return node.value
 
 
 def _kind(value: AnyValue) -> str:
+    if isinstance(value, Node):
+        value = _plain(value)
     if isinstance(value, dict):
         return "a mapping"
     if isinstance(value, list):
-        return "a list"
+        return f"the list {value!r}" if len(repr(value)) <= 40 else "a list"
     if value is None:
-        return "nothing"
+        return "nothing (an empty value)"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, str):
+        return f"the text {value!r}"
     return f"{type(value).__name__} {value!r}"
+
+
+def _suggest(name: str, choices: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _is_float(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
+
+
+def _with_point(text: str) -> str:
+    mantissa, _, exponent = text.lower().partition("e")
+    mantissa = mantissa if "." in mantissa else mantissa + ".0"
+    return f"{mantissa}e{exponent if exponent[0] in '+-' else '+' + exponent}"
 
 
 def _heading_in(heading: float, interval: HeadingInterval) -> bool:

@@ -53,7 +53,7 @@ class Fillet:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class RoadSpec:
-    """A road: straight multi-lane, a crossing of two straight roads, or a road with parking bays."""
+    """A road: straight a crossing of two straight roads, or a road with parking bays."""
 
     kind: RoadKind = "straight"
     """ ``straight``, ``crossing`` or ``parking`` """
@@ -85,7 +85,14 @@ class RoadSpec:
             )
         if self.lanes < 1:
             raise SpecError(f"needs at least one lane, got {self.lanes}", key="lanes")
-        for name in ("lane_width", "length", "corner_radius", "arm_length", "bay_length", "bay_width"):
+        for name in (
+            "lane_width",
+            "length",
+            "corner_radius",
+            "arm_length",
+            "bay_length",
+            "bay_width",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise SpecError(f"must be a positive number, got {value!r}", key=name)
@@ -177,7 +184,11 @@ class RoadSpec:
 
     def to_json_dict(self) -> dict[str, Any]:
         """Return the road as a concrete scenario records it (``type`` plus every field)."""
-        data: dict[str, Any] = {"type": self.kind, "lanes": self.lanes, "lane_width": self.lane_width}
+        data: dict[str, Any] = {
+            "type": self.kind,
+            "lanes": self.lanes,
+            "lane_width": self.lane_width,
+        }
         if self.kind in ("straight", "parking"):
             data.update(length=self.length, x_start=self.x_start)
         if self.kind == "crossing":

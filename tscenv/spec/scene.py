@@ -9,10 +9,11 @@ time, ``other.v@0`` or ``ego.x@end``.
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from dataclasses import dataclass
-from typing import Literal, Union
+from typing import Literal
 
 from tscenv.errors import SpecError
 
@@ -118,7 +119,7 @@ class NoOverlap:
     text: str
 
 
-Atom = Union[Linear, InRegion, AheadOf, TimeGap, Headway, Speed, Stopped, Reversing, NoOverlap]
+Atom = Linear | InRegion | AheadOf | TimeGap | Headway | Speed | Stopped | Reversing | NoOverlap
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,7 +136,7 @@ class Any:
     items: tuple[Formula, ...]
 
 
-Formula = Union[Atom, All, Any]
+Formula = Atom | All | Any
 
 
 def atoms_of(formula: Formula) -> list[Atom]:
@@ -174,6 +175,11 @@ _CALLS: dict[str, tuple[str, ...]] = {
 }
 """ Call atoms and their parameters (``?`` marks optional ones) """
 
+_UNICODE = {"≥": ">=", "≤": "<=", "≠": "two atoms (there is no !=)", "−": "-", "×": "*"}
+""" Characters people type for an ASCII operator """
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
 
 def _tokens(text: str) -> list[str]:
     out, pos = [], 0
@@ -181,7 +187,11 @@ def _tokens(text: str) -> list[str]:
     while pos < len(text):
         m = _TOKEN.match(text, pos)
         if m is None or m.end() == pos:
-            raise SpecError(f"cannot read {text[pos:]!r} in atom {text!r}")
+            rest = text[pos:].lstrip()
+            how = "atoms use names, numbers, + - * . @ ( ) , and >= <= (== in time constraints)"
+            if rest[0] in _UNICODE:
+                how = f"write {_UNICODE[rest[0]]} for {rest[0]}"
+            raise SpecError(f"cannot read {rest!r} in atom {text!r}; {how}")
         out.append(m.group().strip())
         pos = m.end()
     return out
@@ -201,42 +211,90 @@ def parse_atom(text: str, *, timed: bool = False) -> Atom:
     if not isinstance(text, str) or not text.strip():
         raise SpecError(f"an atom must be a non-empty string, got {text!r}")
     tokens = _tokens(text)
-    if len(tokens) >= 2 and tokens[1] == "(" and tokens[0] in _CALLS and not timed:
-        return _parse_call(tokens, text.strip())
-    if len(tokens) >= 2 and tokens[1] == "(":
-        allowed = ", ".join(sorted(_CALLS))
-        where = "time constraints allow only linear relations" if timed else f"known: {allowed}"
-        raise SpecError(f"unknown atom {tokens[0]!r} in {text.strip()!r}; {where}")
-    return _parse_linear(tokens, text.strip(), timed)
+    text = text.strip()
+    is_call = len(tokens) >= 2 and tokens[1] == "("
+    if is_call and timed:
+        raise SpecError(
+            f"{text!r} is a call atom, but time constraints take only linear relations over "
+            "timed attributes, e.g. 'other.v@0 >= 10'; put call atoms in a scene or 'always'"
+        )
+    if is_call and tokens[0] in _CALLS:
+        return _parse_call(tokens, text)
+    if is_call:
+        raise SpecError(
+            f"unknown atom {tokens[0]!r} in {text!r}{_suggest(tokens[0])}; "
+            f"known: {', '.join(sorted(_CALLS))}"
+        )
+    if tokens[0] in _CALLS and (len(tokens) == 1 or tokens[1] != "."):
+        raise SpecError(f"{tokens[0]!r} in {text!r} is a call atom: write {_signature(tokens[0])}")
+    return _parse_linear(tokens, text, timed)
+
+
+def _signature(name: str) -> str:
+    return f"{name}({', '.join(p.rstrip('?') for p in _CALLS[name])})"
+
+
+def _suggest(name: str) -> str:
+    close = difflib.get_close_matches(name, list(_CALLS), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _call_args(tokens: list[str], text: str) -> list[str]:
+    """The arguments of ``name ( arg , arg ... )``: names, numbers, or either with a sign."""
+    if ")" not in tokens:
+        raise SpecError(
+            f"missing ')' in {text!r} (inside [a, b] YAML splits at commas: quote the atom "
+            "or write one atom per '- ' line)"
+        )
+    close = tokens.index(")")
+    if close != len(tokens) - 1:
+        raise SpecError(
+            f"unexpected {' '.join(tokens[close + 1 :])!r} after the call in {text!r}; "
+            "a call atom stands alone (combine atoms with all/any)"
+        )
+    args: list[str] = []
+    groups: list[list[str]] = [[]]
+    for tok in tokens[2:close]:
+        if tok == ",":
+            groups.append([])
+        else:
+            groups[-1].append(tok)
+    if groups == [[]]:
+        return args
+    for group in groups:
+        body = group[1:] if len(group) == 2 and group[0] in ("+", "-") else group
+        if len(body) != 1 or not (_is_number(body[0]) or _NAME.match(body[0])):
+            got = " ".join(group)
+            raise SpecError(
+                f"cannot read argument {got!r} in {text!r}; arguments are names or numbers "
+                "separated by commas"
+                if got
+                else f"empty argument in {text!r}; arguments are separated by single commas"
+            )
+        args.append("".join(group))
+    return args
 
 
 def _parse_call(tokens: list[str], text: str) -> Atom:
     name = tokens[0]
-    if tokens[-1] != ")":
-        raise SpecError(f"missing ')' in {text!r} (inside [a, b] YAML splits at commas: quote the atom or write one atom per '- ' line)")
-    args: list[str] = []
-    current: list[str] = []
-    for tok in tokens[2:-1]:
-        if tok == ",":
-            args.append("".join(current))
-            current = []
-        else:
-            current.append(tok)
-    if current:
-        args.append("".join(current))
+    args = _call_args(tokens, text)
     params = _CALLS[name]
     required = [p for p in params if not p.endswith("?")]
     if not len(required) <= len(args) <= len(params):
         raise SpecError(
-            f"{name} takes ({', '.join(p.rstrip('?') for p in params)}), got {len(args)} "
-            f"argument(s) in {text!r}"
+            f"{name} takes {'' if len(required) == len(params) else 'at least '}"
+            f"{len(required)} argument(s), {_signature(name)}, got {len(args)} in {text!r}"
         )
+    if len(params) > 1 and params[1] == "b" and args[0] == args[1]:
+        raise SpecError(f"{name} relates two different actors, got {args[0]!r} twice in {text!r}")
 
     def number(i: int) -> float:
         try:
             value = float(args[i])
         except ValueError:
-            raise SpecError(f"{name}: {params[i].rstrip('?')} must be a number, got {args[i]!r} in {text!r}") from None
+            raise SpecError(
+                f"{name}: {params[i].rstrip('?')} must be a number, got {args[i]!r} in {text!r}"
+            ) from None
         if not math.isfinite(value):
             raise SpecError(f"{name}: {params[i].rstrip('?')} must be finite in {text!r}")
         return value
@@ -247,18 +305,20 @@ def _parse_call(tokens: list[str], text: str) -> Atom:
         gap = number(2) if len(args) > 2 else 0.0
         axis = args[3] if len(args) > 3 else "x"
         if axis not in AXES:
-            raise SpecError(f"ahead_of: axis must be one of {', '.join(AXES)}, got {axis!r} in {text!r}")
-        return AheadOf(args[0], args[1], gap, axis, text)  # type: ignore[arg-type]
+            raise SpecError(
+                f"ahead_of: axis must be one of {', '.join(AXES)}, got {axis!r} in {text!r}"
+            )
+        return AheadOf(args[0], args[1], gap, axis, text)
     if name in ("time_gap", "headway"):
         seconds = number(2)
         if seconds < 0:
-            raise SpecError(f"{name}: seconds must be >= 0, got {seconds} in {text!r}")
+            raise SpecError(f"{name}: seconds must be >= 0, got {seconds:g} in {text!r}")
         cls = TimeGap if name == "time_gap" else Headway
         return cls(args[0], args[1], seconds, text)
     if name == "speed":
         lo, hi = number(1), number(2)
         if not 0 <= lo <= hi:
-            raise SpecError(f"speed: need 0 <= min <= max, got [{lo}, {hi}] in {text!r}")
+            raise SpecError(f"speed: need 0 <= min <= max, got [{lo:g}, {hi:g}] in {text!r}")
         return Speed(args[0], lo, hi, text)
     if name == "stopped":
         return Stopped(args[0], text)
@@ -281,12 +341,15 @@ def _parse_linear(tokens: list[str], text: str, timed: bool) -> Linear:
             "other share an instant, so relations must be non-strict)"
         )
     if op == "==" and not timed:
-        raise SpecError(f"'==' in {text!r} is allowed only in time constraints; scenes use >= or <=")
+        raise SpecError(
+            f"'==' in {text!r} is allowed only in time constraints; scenes use >= or <= "
+            "(for equality write both)"
+        )
     left, c_left = _parse_sum(tokens[: ops[0]], text, timed)
     right, c_right = _parse_sum(tokens[ops[0] + 1 :], text, timed)
     terms = left + tuple(Term(-t.coefficient, t.actor, t.attribute, t.time) for t in right)
     if not terms:
-        raise SpecError(f"{text!r} mentions no actor attribute")
+        raise SpecError(f"{text!r} mentions no actor attribute such as ego.x")
     return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
 
 
@@ -305,23 +368,28 @@ def _parse_sum(tokens: list[str], text: str, timed: bool) -> tuple[tuple[Term, .
             expect_term = True
             continue
         if not expect_term:
-            raise SpecError(f"expected + or - before {tok!r} in {text!r}")
+            hint = ""
+            if _is_number(tokens[i - 1]):
+                hint = f"; write {tokens[i - 1]} * {''.join(tokens[i : i + 3])} for a coefficient"
+            raise SpecError(f"expected + or - before {tok!r} in {text!r}{hint}")
         coefficient = 1.0
         if _is_number(tok):
             if i + 1 < len(tokens) and tokens[i + 1] == "*":
-                coefficient = float(tok)
+                coefficient = _finite(tok, text)
                 i += 2
             else:
-                constant += sign * float(tok)
+                constant += sign * _finite(tok, text)
                 i += 1
                 sign, expect_term = 1.0, False
                 continue
-        if i + 2 >= len(tokens) or tokens[i + 1] != ".":
-            raise SpecError(f"expected actor.attribute at {' '.join(tokens[i:]) or 'end'!r} in {text!r}")
+        if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
+            at = " ".join(tokens[i:]) or "end"
+            raise SpecError(f"expected actor.attribute (like ego.x) at {at!r} in {text!r}")
         actor, attribute = tokens[i], tokens[i + 2]
         if attribute not in ATTRIBUTES:
             raise SpecError(
-                f"unknown attribute {attribute!r} in {text!r}; allowed: {', '.join(ATTRIBUTES)}"
+                f"unknown attribute {attribute!r} in {text!r}; allowed: {', '.join(ATTRIBUTES)} "
+                "(v is the speed)"
             )
         i += 3
         time: float | None = None
@@ -337,9 +405,16 @@ def _parse_sum(tokens: list[str], text: str, timed: bool) -> tuple[tuple[Term, .
             if stamp == "end":
                 time = math.inf
             elif _is_number(stamp):
-                time = float(stamp)
+                time = _finite(stamp, text)
+            elif stamp in ("+", "-"):
+                raise SpecError(
+                    f"time {''.join(tokens[i + 1 : i + 3])} in {text!r} has a sign; times are "
+                    "seconds from the start, >= 0, or 'end'"
+                )
             else:
-                raise SpecError(f"time {stamp!r} in {text!r} must be a number of seconds or 'end'")
+                raise SpecError(
+                    f"time {stamp!r} in {text!r} must be a number of seconds (>= 0) or 'end'"
+                )
             i += 2
         elif timed:
             raise SpecError(f"{actor}.{attribute} in {text!r} needs a time: {actor}.{attribute}@0")
@@ -348,6 +423,13 @@ def _parse_sum(tokens: list[str], text: str, timed: bool) -> tuple[tuple[Term, .
     if expect_term:
         raise SpecError(f"{text!r} ends with an operator")
     return tuple(terms), constant
+
+
+def _finite(tok: str, text: str) -> float:
+    value = float(tok)
+    if not math.isfinite(value):
+        raise SpecError(f"number {tok!r} in {text!r} is too large")
+    return value
 
 
 def _is_number(tok: str) -> bool:

@@ -58,7 +58,8 @@ class VehicleParams:
         _require_finite("max_steering", self.max_steering)
         if not 0 < self.max_steering < math.pi / 2:
             raise SpecError(
-                f"must lie strictly between 0 and 90 deg, got {math.degrees(self.max_steering)!r} deg",
+                "must lie strictly between 0 and 90 deg, "
+                f"got {math.degrees(self.max_steering):g} deg",
                 key="max_steering_deg",
             )
         _require_finite("a_min", self.a_min)

@@ -1,0 +1,1 @@
+"""Driving agents evaluated on tscenv environments: baselines and trained policies."""

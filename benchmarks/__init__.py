@@ -1,0 +1,1 @@
+"""Benchmarks of tscenv: solve times, enumeration rates, replay speed."""

@@ -1,0 +1,11 @@
+# expect: must be a mapping from a name to an actor
+# line: 5
+road: {type: straight, lanes: 2, length: 500.0}
+time: {slice_duration: 2.0, slices: 4}
+actors:  # <-
+  - ego
+  - other
+scenes:
+  - name: drive
+    all:
+      - stopped(ego)

@@ -1,0 +1,14 @@
+# expect: headings are degrees in [-360, 360]
+# line: 7
+road: {type: straight, lanes: 2, length: 500.0}
+time: {slice_duration: 2.0, slices: 4}
+actors:
+  ego:
+    heading_intervals_deg: [[400, 410]]  # <-
+  other:
+    heading_intervals_deg: [[0, 0]]
+scenes:
+  - name: follow
+    all:
+      - in_lane(ego, right)
+      - ego.rear - other.front >= 0

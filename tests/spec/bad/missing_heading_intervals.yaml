@@ -1,0 +1,14 @@
+# expect: actor 'ego' needs heading_intervals_deg
+# line: 6
+road: {type: straight, lanes: 2, length: 500.0}
+time: {slice_duration: 2.0, slices: 4}
+actors:
+  ego:  # <-
+    reverse: true
+  other:
+    heading_intervals_deg: [[0, 0]]
+scenes:
+  - name: follow
+    all:
+      - in_lane(ego, right)
+      - ego.rear - other.front >= 0

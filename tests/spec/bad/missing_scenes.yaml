@@ -1,0 +1,9 @@
+# expect: missing key 'scenes'
+# line: 3
+road: {type: straight, lanes: 2, length: 500.0}  # <-
+time: {slice_duration: 2.0, slices: 4}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0], [-10, 10]]
+  other:
+    heading_intervals_deg: [[0, 0]]

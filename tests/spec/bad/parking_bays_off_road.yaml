@@ -1,0 +1,18 @@
+# expect: must lie on the road
+# line: 7
+road:
+  type: parking
+  length: 50.0
+  bays: 6
+  bays_start: 20.0  # <-
+time: {slice_duration: 2.0, slices: 4}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0], [-10, 10]]
+  other:
+    heading_intervals_deg: [[0, 0]]
+scenes:
+  - name: follow
+    all:
+      - in_lane(ego, right)
+      - ego.rear - other.front >= 0

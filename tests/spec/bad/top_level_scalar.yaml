@@ -1,0 +1,3 @@
+# expect: a scenario must be a mapping
+# line: 3
+just some text  # <-

@@ -1,0 +1,27 @@
+# expect: expected a single document in the stream, but found another document
+# line: 15
+road: {type: straight, lanes: 2, length: 500.0}
+time: {slice_duration: 2.0, slices: 4}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0], [-10, 10]]
+  other:
+    heading_intervals_deg: [[0, 0]]
+scenes:
+  - name: follow
+    all:
+      - in_lane(ego, right)
+      - ego.rear - other.front >= 0
+---  # <-
+road: {type: straight, lanes: 2, length: 500.0}
+time: {slice_duration: 2.0, slices: 4}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0], [-10, 10]]
+  other:
+    heading_intervals_deg: [[0, 0]]
+scenes:
+  - name: follow
+    all:
+      - in_lane(ego, right)
+      - ego.rear - other.front >= 0

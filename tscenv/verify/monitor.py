@@ -1,0 +1,387 @@
+"""The scene monitor: judges a concrete scenario against its abstract spec on the real geometry.
+
+Every actor's spline is sampled densely (``samples_per_slice`` per slice, both ends included; on
+slice i, t = i D + s D and p(t) is the slice's Bezier curve at s, evaluated here with the
+Bernstein basis, velocity p'(s) / D). At each sample the actor's state is its rear-axle point,
+its heading (direction of the velocity, + pi on a reverse slice), its speed and its signed speed
+(negative on a reverse slice). Where the speed is <= speed_tol the velocity has no direction: the
+heading is then the slice's heading interval if that is one angle (the encoding demands a single
+angle wherever a vehicle can stop), else that of the nearest moving sample of the slice, else the
+interval's centre. A static actor keeps its pose, heading the centre of its interval, speed 0.
+
+The monitor then checks, with the semantics of ``tscenv.verify.semantics``: the scene order
+(``scene_of_slice`` starts with the first scene, ends with the last, and each slice's scene is
+the previous one or the next), every slice's scene at every sample of the slice (the slice is the
+window of ``reversing``), every ``always`` formula, the time constraints, the drivable area (if
+``on_road``) and pairwise body overlap (unless ``collisions``). Tolerances default to 1e-6 m and
+1e-6 m/s: solver output is exact rationals rounded to floats.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from tscenv.errors import FormatError
+from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
+from tscenv.spec.scenario import ScenarioSpec, SceneSpec
+from tscenv.spec.scene import Formula, Linear
+from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.semantics import (
+    DEFAULT_TOL,
+    BoolArray,
+    FloatArray,
+    SampledActor,
+    attribute,
+    evaluate_units,
+    road_margin,
+    separation,
+)
+
+FailureKind = Literal["scene", "always", "constraint", "road", "collision", "order"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonitorFailure:
+    """One failed check, summarised over the samples of one slice."""
+
+    kind: FailureKind
+    """ ``scene``, ``always``, ``constraint``, ``road``, ``collision`` or ``order`` """
+    message: str
+    """ What failed, for a person """
+    scene: str = ""
+    """ The scene the slice is in (``scene_of_slice``), if known """
+    slice: int | None = None
+    """ 0-based slice, None for a constraint or a whole-scenario order failure """
+    time: float | None = None
+    """ First sample time where the check failed [s] """
+    atom: str = ""
+    """ The atom (or ``any(...)``) that failed, as written """
+    actors: tuple[str, ...] = ()
+    """ Actors involved """
+    margin: float | None = None
+    """ Worst margin on the slice (negative: violated by that much) [m or m/s] """
+
+    def describe(self) -> str:
+        """Return one line: kind, where, what and by how much."""
+        where = [f"slice {self.slice}" if self.slice is not None else ""]
+        where += [f"t={self.time:g}s" if self.time is not None else ""]
+        where += [f"scene {self.scene!r}" if self.scene else ""]
+        text = f"[{self.kind}] {' '.join(w for w in where if w)}: {self.message}"
+        return text + (f" (margin {self.margin:.6g})" if self.margin is not None else "")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonitorReport:
+    """What the monitor found about one concrete scenario."""
+
+    scenario_id: str
+    """ The scenario's ``id`` """
+    failures: tuple[MonitorFailure, ...] = ()
+    """ Every failed check: order and constraints first, then slice by slice """
+    scenes_realised: tuple[str, ...] = ()
+    """ The scenes of ``scene_of_slice`` in order, repeats merged """
+    min_margin: Mapping[str, float] = field(default_factory=dict)
+    """ Smallest margin per kind of check over all samples (``scene``, ``always``, ``road``,
+    ``collision``, ``constraint``) [m or m/s] """
+    samples_per_slice: int = 0
+    """ Samples per actor and slice """
+
+    @property
+    def ok(self) -> bool:
+        """Whether every check passed."""
+        return not self.failures
+
+    def kinds(self) -> set[str]:
+        """Return the kinds of the failures."""
+        return {f.kind for f in self.failures}
+
+    def summary(self, limit: int = 10) -> str:
+        """Return a readable summary: verdict, scenes, margins and the first ``limit`` failures."""
+        verdict = "OK" if self.ok else f"FAILED ({len(self.failures)} failures)"
+        lines = [f"monitor {self.scenario_id}: {verdict}"]
+        lines.append(f"  scenes: {' -> '.join(self.scenes_realised) or '(none)'}")
+        if self.min_margin:
+            margins = ", ".join(f"{k} {v:.4g}" for k, v in sorted(self.min_margin.items()))
+            lines.append(f"  smallest margins: {margins}")
+        lines += [f"  {f.describe()}" for f in self.failures[:limit]]
+        if len(self.failures) > limit:
+            lines.append(f"  ... and {len(self.failures) - limit} more")
+        return "\n".join(lines)
+
+
+def _bernstein(n: int, s: FloatArray) -> FloatArray:
+    k = np.arange(n + 1)
+    binomial = np.array([math.comb(n, int(i)) for i in k], dtype=np.float64)
+    return np.asarray(binomial * (1.0 - s[:, None]) ** (n - k) * s[:, None] ** k, np.float64)
+
+
+def sample_slice(
+    curve: SliceCurve,
+    params: VehicleParams,
+    *,
+    start: float,
+    duration: float,
+    s: FloatArray,
+    static: bool = False,
+    speed_tol: float = DEFAULT_TOL,
+) -> SampledActor:
+    """Sample one slice curve at parameters ``s`` (in [0, 1]); headings as the module doc says.
+
+    Args:
+        curve: The slice's control points, reverse flag and heading interval.
+        params: The actor's dimensions.
+        start: Time the slice starts [s].
+        duration: Slice length D [s].
+        s: Curve parameters to sample.
+        static: A parked obstacle: speed 0, heading the interval's centre.
+        speed_tol: Speeds at or below this count as standing still [m/s].
+    """
+    pts, n = curve.points, curve.degree
+    pos = _bernstein(n, s) @ pts
+    vel = _bernstein(n - 1, s) @ (n * np.diff(pts, axis=0)) / duration
+    speed = np.zeros(len(s)) if static else np.hypot(vel[:, 0], vel[:, 1])
+    lo, hi = (math.radians(v) for v in curve.heading_interval_deg)
+    centre = (lo + hi) / 2.0
+    heading = np.arctan2(vel[:, 1], vel[:, 0]) + (math.pi if curve.reverse else 0.0)
+    stopped = speed <= speed_tol
+    moving = np.flatnonzero(~stopped)
+    if lo == hi or len(moving) == 0:
+        heading[stopped] = centre
+    elif np.any(stopped):
+        nearest = np.abs(s[stopped][:, None] - s[moving][None, :]).argmin(axis=1)
+        heading[stopped] = heading[moving[nearest]]
+    heading = centre + np.mod(heading - centre + math.pi, 2.0 * math.pi) - math.pi
+    return SampledActor(
+        params=params,
+        t=start + s * duration,
+        x=pos[:, 0],
+        y=pos[:, 1],
+        heading=heading,
+        speed=speed,
+        signed_speed=-speed if curve.reverse else speed,
+    )
+
+
+def sample_actor(
+    traj: ActorTrajectory,
+    slice_duration: float,
+    samples_per_slice: int = 100,
+    *,
+    speed_tol: float = DEFAULT_TOL,
+) -> SampledActor:
+    """Sample every slice of a trajectory; slice i owns samples [i m, (i + 1) m)."""
+    s = np.linspace(0.0, 1.0, samples_per_slice)
+    parts = [
+        sample_slice(
+            curve,
+            traj.params,
+            start=i * slice_duration,
+            duration=slice_duration,
+            s=s,
+            static=traj.static,
+            speed_tol=speed_tol,
+        )
+        for i, curve in enumerate(traj.slices)
+    ]
+    fields = ("t", "x", "y", "heading", "speed", "signed_speed")
+    arrays = {f: np.concatenate([getattr(p, f) for p in parts]) for f in fields}
+    return SampledActor(params=traj.params, **arrays)
+
+
+def sample_scenario(
+    sc: ConcreteScenario, samples_per_slice: int = 100, *, speed_tol: float = DEFAULT_TOL
+) -> dict[str, SampledActor]:
+    """Sample every actor of ``sc`` (see :func:`sample_actor`)."""
+    return {
+        name: sample_actor(traj, sc.slice_duration, samples_per_slice, speed_tol=speed_tol)
+        for name, traj in sc.actors.items()
+    }
+
+
+def monitor_scenario(
+    spec: ScenarioSpec,
+    sc: ConcreteScenario,
+    *,
+    samples_per_slice: int = 100,
+    tol: float = DEFAULT_TOL,
+    speed_tol: float | None = None,
+) -> MonitorReport:
+    """Check a concrete scenario against its abstract scenario, sample by sample (module doc).
+
+    Args:
+        spec: The abstract scenario ``sc`` claims to realise.
+        sc: The concrete scenario.
+        samples_per_slice: Samples per slice and actor, both ends included (>= 2).
+        tol: Distance tolerance [m].
+        speed_tol: Speed tolerance [m/s]; ``tol`` if None.
+
+    Raises:
+        ValueError: ``samples_per_slice`` is below 2.
+        FormatError: ``sc`` lacks an actor of ``spec``.
+    """
+    if samples_per_slice < 2:
+        raise ValueError(f"samples_per_slice must be >= 2, got {samples_per_slice}")
+    missing = [a.name for a in spec.actors if a.name not in sc.actors]
+    if missing:
+        raise FormatError(f"scenario {sc.id!r} has no actor {missing} of spec {spec.name!r}")
+    vtol = tol if speed_tol is None else speed_tol
+    m = samples_per_slice
+    actors = sample_scenario(sc, m, speed_tol=vtol)
+    scenes = {s.name: s for s in spec.scenes}
+    failures = _order_failures(spec, sc)
+    margins: dict[str, float] = {}
+
+    def note(kind: str, margin: FloatArray) -> None:
+        margins[kind] = min(margins.get(kind, math.inf), float(np.min(margin)))
+
+    for c in spec.constraints:
+        value = _constraint_margin(c, sc, vtol)
+        note("constraint", np.array([value]))
+        if value < -tol:
+            involved = tuple(dict.fromkeys(t.actor for t in c.terms))
+            failures.append(
+                MonitorFailure(
+                    kind="constraint",
+                    atom=c.text,
+                    actors=involved,
+                    margin=value,
+                    message=f"constraint {c.text!r} fails",
+                )
+            )
+    for i in range(sc.n_slices):
+        window = {name: a.window(i * m, (i + 1) * m) for name, a in actors.items()}
+        scene = sc.scene_of_slice[i] if i < len(sc.scene_of_slice) else ""
+        for check in _slice_checks(spec, window, scenes.get(scene), tol, vtol):
+            kind, holds, margin = check.kind, check.holds, check.margin
+            note(kind, margin)
+            if holds.all():
+                continue
+            first = int(np.argmax(~holds))
+            failures.append(
+                MonitorFailure(
+                    kind=kind,
+                    scene=scene,
+                    slice=i,
+                    time=float(window[check.actors[0]].t[first]),
+                    atom=check.atom,
+                    actors=check.actors,
+                    margin=float(np.min(margin)),
+                    message=f"{check.message} at {int((~holds).sum())} of {m} samples",
+                )
+            )
+    realised = tuple(
+        name
+        for k, name in enumerate(sc.scene_of_slice)
+        if k == 0 or sc.scene_of_slice[k - 1] != name
+    )
+    return MonitorReport(
+        scenario_id=sc.id,
+        failures=tuple(failures),
+        scenes_realised=realised,
+        min_margin=margins,
+        samples_per_slice=m,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class _Check:
+    """One check of one slice, per sample."""
+
+    kind: FailureKind
+    atom: str
+    actors: tuple[str, ...]
+    holds: BoolArray
+    margin: FloatArray
+    message: str
+
+
+def _slice_checks(
+    spec: ScenarioSpec,
+    window: Mapping[str, SampledActor],
+    scene: SceneSpec | None,
+    tol: float,
+    speed_tol: float,
+) -> list[_Check]:
+    """Evaluate the scene, ``always``, road and overlap checks on one slice's samples."""
+    out: list[_Check] = []
+    formulas: list[tuple[FailureKind, Formula]] = [("always", f) for f in spec.always]
+    if scene is not None:
+        formulas.insert(0, ("scene", scene.formula))
+    regions = spec.all_regions()
+    for kind, formula in formulas:
+        for u in evaluate_units(formula, window, regions, tol=tol, speed_tol=speed_tol):
+            out.append(_Check(kind, u.text, u.actors, u.holds, u.margin, f"{u.text} fails"))
+    if spec.on_road:
+        for actor in spec.moving:
+            margin = road_margin(window[actor.name], spec.road)
+            message = f"{actor.name}'s body leaves the drivable area"
+            out.append(_Check("road", "on_road", (actor.name,), margin >= -tol, margin, message))
+    if not spec.collisions:
+        names = list(window)
+        for ia, a in enumerate(names):
+            for b in names[ia + 1 :]:
+                gap = separation(window[a].corners(), window[b].corners())
+                atom, message = f"no_overlap({a}, {b})", f"{a} and {b} overlap"
+                out.append(_Check("collision", atom, (a, b), gap >= -tol, gap, message))
+    return out
+
+
+def _order_failures(spec: ScenarioSpec, sc: ConcreteScenario) -> list[MonitorFailure]:
+    """Check that ``scene_of_slice`` runs through the scenes in order, none skipped."""
+    order = sc.scene_of_slice
+    if not order:
+        return [MonitorFailure(kind="order", message="the scenario records no scene_of_slice")]
+    index = {s.name: k for k, s in enumerate(spec.scenes)}
+    last = len(spec.scenes) - 1
+    out: list[MonitorFailure] = []
+
+    def fail(i: int | None, message: str) -> None:
+        scene = order[i] if i is not None else ""
+        time = None if i is None else i * sc.slice_duration
+        out.append(MonitorFailure(kind="order", scene=scene, slice=i, time=time, message=message))
+
+    for i, name in enumerate(order):
+        if name not in index:
+            fail(i, f"unknown scene {name!r}; the spec has {', '.join(index)}")
+    if out:
+        return out
+    if index[order[0]] != 0:
+        fail(0, f"starts with {order[0]!r}, not the first scene {spec.scenes[0].name!r}")
+    if index[order[-1]] != last:
+        fail(
+            len(order) - 1,
+            f"ends with {order[-1]!r}, not the last scene {spec.scenes[last].name!r}",
+        )
+    for i in range(1, len(order)):
+        step = index[order[i]] - index[order[i - 1]]
+        if step not in (0, 1):
+            fail(i, f"{order[i - 1]!r} is followed by {order[i]!r}: scenes must keep their order")
+    return out
+
+
+def _constraint_margin(c: Linear, sc: ConcreteScenario, speed_tol: float) -> float:
+    """Return the margin of a time constraint (``==``: minus the absolute error)."""
+    value = c.constant
+    for term in c.terms:
+        time = sc.duration if term.time is None or math.isinf(term.time) else term.time
+        if not 0.0 <= time <= sc.duration * (1 + 1e-12):
+            return -math.inf
+        k = min(math.floor(time / sc.slice_duration + 1e-9), sc.n_slices - 1)
+        s = min(max((time - k * sc.slice_duration) / sc.slice_duration, 0.0), 1.0)
+        traj = sc.actors[term.actor]
+        state = sample_slice(
+            traj.slices[k],
+            traj.params,
+            start=k * sc.slice_duration,
+            duration=sc.slice_duration,
+            s=np.concatenate([[s], np.linspace(0.0, 1.0, 101)]),
+            static=traj.static,
+            speed_tol=speed_tol,
+        ).window(0, 1)
+        value += term.coefficient * float(attribute(state, term.attribute)[0])
+    return {">=": value, "<=": -value, "==": -abs(value)}[c.op]

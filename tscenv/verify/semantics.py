@@ -1,0 +1,434 @@
+"""Numeric semantics of the scene language on sampled states: atoms, formulas, scene tracking.
+
+The scene monitor (``tscenv.verify.monitor``) judges solver output with this code, and the replay
+stage judges simulated runs with it, so it works on plain arrays of states, not on splines. An
+actor's state at a sample is its rear-axle point (x, y), body heading, speed (>= 0) and signed
+speed (negative when driving backwards). Its body is the real rotated rectangle spanning
+``[-rear_overhang, wheelbase + front_overhang]`` along the heading and ``[-width/2, width/2]``
+across it; the attributes ``front``, ``rear``, ``left``, ``right`` are the max x, min x, max y and
+min y of its four corners.
+
+Every atom yields, per sample, whether it holds and a margin (how far inside its bound the state
+is; negative means violated by that much). A distance atom holds when its margin is >= -tol, a
+speed atom (``speed``, ``stopped``, ``reversing``) when >= -speed_tol. ``All`` and ``Any`` are
+evaluated per sample (``Any`` holds where some item holds at that sample; the encoding is
+stronger: it picks one item for a whole slice). The samples given to :func:`evaluate_formula`
+form one window (a slice, or one instant online): ``reversing`` holds where the signed speed is
+<= speed_tol and only if the actor moves backwards (< -speed_tol) at some sample of the window.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tscenv.spec.road import Box, RoadSpec
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import (
+    AheadOf,
+    All,
+    Any,
+    Atom,
+    Formula,
+    Headway,
+    InRegion,
+    Linear,
+    NoOverlap,
+    Reversing,
+    Speed,
+    Stopped,
+    TimeGap,
+    actors_of,
+    atoms_of,
+)
+from tscenv.spec.vehicle import VehicleParams
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+DEFAULT_TOL = 1e-6
+""" Default tolerance of distances [m] and speeds [m/s]: solver output is exact rationals rounded
+to floats, so its errors are far smaller """
+
+EDGE_POINTS = 8
+""" Points checked per body edge (corners included) for the on-road test """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SampledActor:
+    """An actor's states at a sequence of samples; every array has shape (m,)."""
+
+    params: VehicleParams
+    """ Dimensions of the actor """
+    t: FloatArray
+    """ Sample times [s] """
+    x: FloatArray
+    """ Rear-axle x, road frame [m] """
+    y: FloatArray
+    """ Rear-axle y, road frame [m] """
+    heading: FloatArray
+    """ Body heading [rad] """
+    speed: FloatArray
+    """ Speed, >= 0 [m/s] """
+    signed_speed: FloatArray
+    """ Velocity along the heading, negative when driving backwards [m/s] """
+
+    def __post_init__(self) -> None:
+        shape = None
+        for name in ("t", "x", "y", "heading", "speed", "signed_speed"):
+            value = np.atleast_1d(np.asarray(getattr(self, name), dtype=np.float64))
+            if value.ndim != 1 or (shape is not None and value.shape != shape):
+                raise ValueError(f"SampledActor.{name} must have shape {shape}, got {value.shape}")
+            shape = value.shape
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def of(
+        cls,
+        params: VehicleParams,
+        *,
+        t: ArrayLike,
+        x: ArrayLike,
+        y: ArrayLike,
+        heading: ArrayLike,
+        speed: ArrayLike,
+        signed_speed: ArrayLike | None = None,
+    ) -> SampledActor:
+        """Build from numbers or arrays, broadcast to one shape (signed speed: forwards)."""
+        values = (t, x, y, heading, speed, speed if signed_speed is None else signed_speed)
+        a = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, np.float64)) for v in values))
+        return cls(
+            params=params, t=a[0], x=a[1], y=a[2], heading=a[3], speed=a[4], signed_speed=a[5]
+        )
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def window(self, start: int, stop: int) -> SampledActor:
+        """Return the samples ``start`` to ``stop - 1``."""
+        part = slice(start, stop)
+        return SampledActor(
+            params=self.params,
+            t=self.t[part],
+            x=self.x[part],
+            y=self.y[part],
+            heading=self.heading[part],
+            speed=self.speed[part],
+            signed_speed=self.signed_speed[part],
+        )
+
+    def corners(self) -> FloatArray:
+        """Return the body's corners, shape (m, 4, 2), counter-clockwise from rear right."""
+        p = self.params
+        back, front = -p.rear_overhang, p.wheelbase + p.front_overhang
+        along = np.array([back, front, front, back])
+        across = np.array([-1.0, -1.0, 1.0, 1.0]) * p.width / 2.0
+        c, s = np.cos(self.heading)[:, None], np.sin(self.heading)[:, None]
+        cx = self.x[:, None] + along * c - across * s
+        cy = self.y[:, None] + along * s + across * c
+        return np.stack([cx, cy], axis=-1)
+
+
+def attribute(actor: SampledActor, name: str) -> FloatArray:
+    """Return the scene attribute ``name`` (x, y, front, rear, left, right, v) per sample."""
+    if name in ("x", "y"):
+        return actor.x if name == "x" else actor.y
+    if name == "v":
+        return actor.speed
+    corners = actor.corners()
+    axis = 0 if name in ("front", "rear") else 1
+    if name in ("front", "left"):
+        return np.asarray(corners[..., axis].max(axis=-1), dtype=np.float64)
+    if name in ("rear", "right"):
+        return np.asarray(corners[..., axis].min(axis=-1), dtype=np.float64)
+    raise ValueError(f"unknown attribute {name!r}")
+
+
+def separation(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Separating-axis gap of two rectangles given by corners (m, 4, 2), in order around them.
+
+    Positive: apart by at least that much; 0: touching; negative: overlapping (minus the value is
+    the penetration depth along the best axis).
+    """
+    best = np.full(a.shape[0], -np.inf)
+    for rect in (a, b):
+        for edge in (0, 1):
+            d = rect[:, edge + 1] - rect[:, edge]
+            axis = d / np.linalg.norm(d, axis=-1, keepdims=True)
+            pa = np.einsum("mkd,md->mk", a, axis)
+            pb = np.einsum("mkd,md->mk", b, axis)
+            gap = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
+            best = np.maximum(best, gap)
+    return best
+
+
+def box_depth(points: FloatArray, box: Box) -> FloatArray:
+    """How deep points (..., 2) lie inside ``box`` (negative: outside by that much) [m]."""
+    x, y = points[..., 0], points[..., 1]
+    return np.asarray(
+        np.minimum(np.minimum(x - box.xlo, box.xhi - x), np.minimum(y - box.ylo, box.yhi - y)),
+        dtype=np.float64,
+    )
+
+
+def road_margin(actor: SampledActor, road: RoadSpec) -> FloatArray:
+    """How deep the body lies inside the drivable area, per sample (negative: off the road) [m].
+
+    The drivable area is the union of ``road.drivable_boxes()`` and the crossing's fillets (each
+    fillet's square minus its corner disc). It is not convex, so ``EDGE_POINTS`` points per body
+    edge are each tested against every box and fillet square; each edge is also tested exactly
+    against every corner disc (the distance of the segment from the disc's centre must be at least
+    the radius). The discs lie off the road entirely, so that part of the test is exact.
+    """
+    corners = actor.corners()
+    nxt = np.roll(corners, -1, axis=1)
+    f = np.arange(EDGE_POINTS) / EDGE_POINTS
+    points = corners[:, :, None, :] + f[:, None] * (nxt - corners)[:, :, None, :]
+    points = points.reshape(len(actor), -1, 2)
+    boxes = list(road.drivable_boxes()) + [fillet.box for fillet in road.fillets()]
+    depth = np.max([box_depth(points, box) for box in boxes], axis=0)
+    margin = depth.min(axis=-1)
+    for fillet in road.fillets():
+        centre = np.array([fillet.cx, fillet.cy])
+        edge = nxt - corners
+        u = np.einsum("mkd,mkd->mk", centre - corners, edge) / np.einsum("mkd,mkd->mk", edge, edge)
+        closest = corners + np.clip(u, 0.0, 1.0)[..., None] * edge
+        distance = np.linalg.norm(closest - centre, axis=-1).min(axis=-1)
+        margin = np.minimum(margin, distance - fillet.radius)
+    return np.asarray(margin, dtype=np.float64)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UnitResult:
+    """One conjunct of a formula (an atom, or an ``Any`` taken whole) evaluated per sample."""
+
+    text: str
+    """ The atom as written (``any(a; b)`` for a disjunction) """
+    actors: tuple[str, ...]
+    """ Actors it mentions """
+    holds: BoolArray
+    """ Whether it holds, per sample """
+    margin: FloatArray
+    """ How far inside its bound each sample is (negative: violated) [m or m/s] """
+
+
+def formula_text(formula: Formula) -> str:
+    """Return a formula as text: atoms as written, ``all(...)`` and ``any(...)`` around items."""
+    if isinstance(formula, (All, Any)):
+        name = "all" if isinstance(formula, All) else "any"
+        return f"{name}({'; '.join(formula_text(item) for item in formula.items)})"
+    return formula.text
+
+
+def evaluate_units(
+    formula: Formula,
+    actors: Mapping[str, SampledActor],
+    regions: Mapping[str, Box],
+    *,
+    tol: float = DEFAULT_TOL,
+    speed_tol: float = DEFAULT_TOL,
+) -> list[UnitResult]:
+    """Split ``formula`` into conjuncts (nested ``All`` flattened) and evaluate each per sample.
+
+    The formula holds at a sample exactly where every returned unit holds.
+
+    Raises:
+        KeyError: An actor or region the formula names is missing.
+    """
+    if isinstance(formula, All):
+        return [
+            u
+            for item in formula.items
+            for u in evaluate_units(item, actors, regions, tol=tol, speed_tol=speed_tol)
+        ]
+    holds, margin = _node(formula, actors, regions, tol, speed_tol)
+    names = tuple(dict.fromkeys(a for atom in atoms_of(formula) for a in actors_of(atom)))
+    return [UnitResult(text=formula_text(formula), actors=names, holds=holds, margin=margin)]
+
+
+def evaluate_formula(
+    formula: Formula,
+    actors: Mapping[str, SampledActor],
+    spec: ScenarioSpec,
+    *,
+    tol: float = DEFAULT_TOL,
+    speed_tol: float = DEFAULT_TOL,
+) -> BoolArray:
+    """Return, per sample, whether ``formula`` holds; the samples form one window (module doc).
+
+    Args:
+        formula: A scene formula (atoms, ``All``, ``Any``) of ``spec``.
+        actors: Every actor the formula names, all with the same samples.
+        spec: The scenario, for its regions.
+        tol: Distance tolerance [m].
+        speed_tol: Speed tolerance [m/s].
+    """
+    regions = spec.all_regions()
+    m = len(next(iter(actors.values())))
+    out = np.ones(m, dtype=np.bool_)
+    for unit in evaluate_units(formula, actors, regions, tol=tol, speed_tol=speed_tol):
+        out &= unit.holds
+    return out
+
+
+def _node(
+    formula: Formula,
+    actors: Mapping[str, SampledActor],
+    regions: Mapping[str, Box],
+    tol: float,
+    speed_tol: float,
+) -> tuple[BoolArray, FloatArray]:
+    if isinstance(formula, (All, Any)):
+        m = len(next(iter(actors.values())))
+        parts = [_node(item, actors, regions, tol, speed_tol) for item in formula.items]
+        if isinstance(formula, All):
+            holds = np.all([h for h, _ in parts], axis=0) if parts else np.ones(m, np.bool_)
+            margin = np.min([g for _, g in parts], axis=0) if parts else np.full(m, np.inf)
+        else:
+            holds = np.any([h for h, _ in parts], axis=0) if parts else np.zeros(m, np.bool_)
+            margin = np.max([g for _, g in parts], axis=0) if parts else np.full(m, -np.inf)
+        return np.asarray(holds, np.bool_), np.asarray(margin, np.float64)
+    return _atom(formula, actors, regions, tol, speed_tol)
+
+
+def _atom(
+    atom: Atom,
+    actors: Mapping[str, SampledActor],
+    regions: Mapping[str, Box],
+    tol: float,
+    speed_tol: float,
+) -> tuple[BoolArray, FloatArray]:
+    """Return (holds, margin) per sample of one atom."""
+
+    def att(actor: str, name: str) -> FloatArray:
+        return attribute(actors[actor], name)
+
+    speed_atom = isinstance(atom, (Speed, Stopped, Reversing))
+    if isinstance(atom, Linear):
+        value = sum((t.coefficient * att(t.actor, t.attribute) for t in atom.terms), atom.constant)
+        value = np.asarray(value, dtype=np.float64)
+        margin = {">=": value, "<=": -value, "==": -np.abs(value)}[atom.op]
+    elif isinstance(atom, InRegion):
+        margin = box_depth(actors[atom.actor].corners(), regions[atom.region]).min(axis=-1)
+    elif isinstance(atom, AheadOf):
+        a, b, axis = atom.a, atom.b, atom.axis
+        gap = {
+            "x": lambda: att(a, "rear") - att(b, "front"),
+            "-x": lambda: att(b, "rear") - att(a, "front"),
+            "y": lambda: att(a, "right") - att(b, "left"),
+            "-y": lambda: att(b, "right") - att(a, "left"),
+        }[axis]()
+        margin = gap - atom.gap
+    elif isinstance(atom, (TimeGap, Headway)):
+        gap = att(atom.b, "rear") - att(atom.a, "front")
+        closing = att(atom.a, "v") - (att(atom.b, "v") if isinstance(atom, TimeGap) else 0.0)
+        margin = np.minimum(gap, gap - atom.seconds * closing)
+    elif isinstance(atom, Speed):
+        v = att(atom.actor, "v")
+        margin = np.minimum(v - atom.lo, atom.hi - v)
+    elif isinstance(atom, Stopped):
+        margin = -att(atom.actor, "v")
+    elif isinstance(atom, Reversing):
+        backwards = -actors[atom.actor].signed_speed
+        margin = backwards.copy()
+        if not np.any(backwards > speed_tol):
+            margin = np.minimum(margin, backwards.max() - speed_tol)
+            return np.zeros(len(margin), np.bool_), np.asarray(margin, np.float64)
+    elif isinstance(atom, NoOverlap):
+        margin = separation(actors[atom.a].corners(), actors[atom.b].corners())
+    else:  # pragma: no cover - the Atom union is exhaustive
+        raise TypeError(f"unknown atom {atom!r}")
+    margin = np.asarray(margin, dtype=np.float64)
+    return margin >= -(speed_tol if speed_atom else tol), margin
+
+
+class SceneTracker:
+    """Online judge of a run: which scenes of the abstract scenario it has realised, in order.
+
+    Feed it the states of every actor at each step (:meth:`update`). A run realises the scenes
+    so far when its samples can be split into consecutive runs, one per scene in order (none
+    skipped, each at least one sample long), every sample satisfying its own scene and every
+    ``always`` formula. The tracker keeps the set of scene indices that such a split can be in at
+    the latest sample (a scene is kept while it holds, the next one joins as soon as it holds), so
+    it never commits to a scene change too early or too late. Each sample is a window of its own:
+    ``reversing`` there means moving backwards at that instant. When the set becomes empty the run
+    is violated and later updates are ignored.
+
+    Args:
+        spec: The abstract scenario.
+        tol: Distance tolerance [m]; use a larger one for simulated runs.
+        speed_tol: Speed tolerance [m/s] (also what counts as standing still).
+    """
+
+    def __init__(
+        self, spec: ScenarioSpec, *, tol: float = DEFAULT_TOL, speed_tol: float = DEFAULT_TOL
+    ) -> None:
+        self.spec = spec
+        self.tol = tol
+        self.speed_tol = speed_tol
+        self._regions = spec.all_regions()
+        self._reachable: frozenset[int] = frozenset()
+        self._started = False
+        self.reached = -1
+        """ Highest scene index any consistent split has reached so far (-1: none) """
+        self.violation: str | None = None
+        """ Why the run stopped realising the scenario, if it did """
+        self.violation_time: float | None = None
+        """ Time of the sample where that happened [s] """
+
+    @property
+    def reachable(self) -> frozenset[int]:
+        """Scene indices a consistent split can be in at the latest sample."""
+        return self._reachable
+
+    @property
+    def current(self) -> int:
+        """The most advanced scene index at the latest sample (-1: none, or violated)."""
+        return max(self._reachable, default=-1)
+
+    @property
+    def completed(self) -> bool:
+        """Whether the samples so far realise every scene, ending in the last one."""
+        return self.violation is None and len(self.spec.scenes) - 1 in self._reachable
+
+    def _holds(self, formula: Formula, actors: Mapping[str, SampledActor]) -> bool:
+        units = evaluate_units(
+            formula, actors, self._regions, tol=self.tol, speed_tol=self.speed_tol
+        )
+        return all(bool(u.holds[0]) for u in units)
+
+    def update(self, actors: Mapping[str, SampledActor]) -> int:
+        """Advance by the samples in ``actors`` (one or more, in time order); return ``current``."""
+        m = len(next(iter(actors.values())))
+        for j in range(m):
+            if self.violation is not None:
+                break
+            self._step({name: a.window(j, j + 1) for name, a in actors.items()})
+        return self.current
+
+    def _step(self, now: Mapping[str, SampledActor]) -> None:
+        t = float(next(iter(now.values())).t[0])
+        for formula in self.spec.always:
+            if not self._holds(formula, now):
+                self._fail(t, f"always: {formula_text(formula)} fails")
+                return
+        previous = self._reachable if self._started else frozenset({-1})
+        candidates = sorted({k for k in previous if k >= 0} | {k + 1 for k in previous})
+        scenes: Sequence[int] = [k for k in candidates if k < len(self.spec.scenes)]
+        self._reachable = frozenset(
+            k for k in scenes if self._holds(self.spec.scenes[k].formula, now)
+        )
+        self._started = True
+        if not self._reachable:
+            names = ", ".join(repr(self.spec.scenes[k].name) for k in scenes)
+            self._fail(t, f"none of the scenes that may come next holds: {names}")
+            return
+        self.reached = max(self.reached, self.current)
+
+    def _fail(self, t: float, message: str) -> None:
+        self.violation, self.violation_time = message, t
+        self._reachable = frozenset()
