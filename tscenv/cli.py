@@ -40,6 +40,7 @@ def _solve(args: argparse.Namespace) -> int:
     from tscenv.spec.config import SolverConfig
     from tscenv.spec.loader import load_scenario
     from tscenv.verify import verify_scenario
+    from tscenv.verify.monitor import monitor_scenario
 
     spec = load_scenario(args.scenario)
     result = solve_scenario(
@@ -48,6 +49,7 @@ def _solve(args: argparse.Namespace) -> int:
     sc = result.scenario
     write_scenario(args.output, sc)
     report = verify_scenario(sc)
+    monitor = monitor_scenario(spec, sc)
     print(
         f"{spec.name}: SAT with N = {sc.n_slices} slices of {sc.slice_duration:g} s "
         f"(tried N = {', '.join(map(str, result.tried))}) in {result.seconds:.2f} s; "
@@ -57,8 +59,11 @@ def _solve(args: argparse.Namespace) -> int:
     print(f"verifier: {'PASS' if report.ok else 'FAIL'}")
     if not report.ok:
         print(report.summary())
+    print(f"scene monitor: {'PASS' if monitor.ok else 'FAIL'}")
+    if not monitor.ok:
+        print(monitor.summary())
     print(f"wrote {args.output}")
-    return 0 if report.ok else 1
+    return 0 if report.ok and monitor.ok else 1
 
 
 def _plot(args: argparse.Namespace) -> int:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -14,6 +15,9 @@ from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 from tscenv.verify import verify_scenario
 
 SOLVER = SolverConfig(timeout=20.0)
+MARGINS: dict[str, float] = {}
+""" Largest ratio quantity / limit seen per verifier check over all examples (printed at the end) """
+COUNT = [0]
 
 
 @st.composite
@@ -56,7 +60,10 @@ def manoeuvres(draw: st.DrawFn) -> Manoeuvre:
     delta = draw(st.sampled_from([0.5, 1.0, 2.0, 3.0]))
     # A target box around a point reachable by holding the speed, shifted sideways at random.
     travel = speed * n_slices * delta * (-1.0 if reverse else 1.0)
-    side = draw(st.floats(-10.0, 10.0))
+    # Sideways offsets beyond a quarter of the travel are mostly infeasible; those examples are
+    # rejected (nothing to verify), so they are kept rare.
+    reach = min(10.0, 2.0 + 0.25 * abs(travel))
+    side = draw(st.floats(-reach, reach))
     cx = travel * math.cos(heading) - side * math.sin(heading)
     cy = travel * math.sin(heading) + side * math.cos(heading)
     half = draw(st.floats(1.0, 15.0))
@@ -68,7 +75,7 @@ def manoeuvres(draw: st.DrawFn) -> Manoeuvre:
         start=(0.0, 0.0, heading, speed),
         reverse_start=reverse,
         final_reference=((cx - half, cx + half), (cy - half, cy + half)),
-        final_speed=draw(st.one_of(st.none(), st.floats(0.0, limit))),
+        final_speed=draw(st.one_of(st.none(), st.floats(0.0, limit), st.just(speed))),
     )
 
 
@@ -82,7 +89,7 @@ def manoeuvres(draw: st.DrawFn) -> Manoeuvre:
 def test_every_solution_passes_the_verifier(m: Manoeuvre, degree: int, acc: str) -> None:
     config = EncodingConfig(degree=degree, acc_bound="paper" if acc == "paper" else "tight")
     try:
-        sc = solve_manoeuvre(m, encoding=config, solver=SOLVER)
+        sc = solve_manoeuvre(m, encoding=config, solver=SOLVER, core=False)
     except (UnsatisfiableError, SolverTimeout):
         # Nothing emitted, nothing to check (UNSAT answers are tested by known cases). Rejecting the
         # example keeps the 500 counted examples all SAT; hypothesis fails if too many are rejected.
@@ -90,3 +97,17 @@ def test_every_solution_passes_the_verifier(m: Manoeuvre, degree: int, acc: str)
         return
     report = verify_scenario(sc)
     assert report.ok, report.summary()
+    COUNT[0] += 1
+    for key, value in report.max_ratio.items():
+        MARGINS[key] = max(MARGINS.get(key, 0.0), value)
+
+
+def test_margins_seen(capsys: pytest.CaptureFixture[str]) -> None:
+    """Report the largest verifier margins of the soundness run (run after it, same module)."""
+    if not COUNT[0]:
+        pytest.skip("the soundness property did not run in this session")
+    with capsys.disabled():
+        print(f"\nsoundness: {COUNT[0]} verified examples; largest quantity / limit:")
+        for key, value in sorted(MARGINS.items()):
+            print(f"  {key:<28} {value:.9f}")
+    assert all(value <= 1.0 + 1e-9 for value in MARGINS.values())

@@ -11,9 +11,17 @@ Coefficient = Fraction | int
 
 
 def const(value: Coefficient | float, ctx: z3.Context) -> z3.ArithRef:
-    """Return ``value`` as an exact z3 rational (a float is taken at its exact binary value)."""
+    """Return ``value`` as an exact z3 rational (a float is taken at its exact binary value).
+
+    Numerals are cached per context: an encoding uses a few hundred distinct constants many
+    thousand times, and building a z3 numeral is the slowest step of building a constraint.
+    """
     frac = Fraction(value)
-    return z3.Q(frac.numerator, frac.denominator, ctx)
+    cache: dict[Fraction, z3.ArithRef] = ctx.__dict__.setdefault("_tscenv_numerals", {})
+    numeral = cache.get(frac)
+    if numeral is None:
+        numeral = cache[frac] = z3.Q(frac.numerator, frac.denominator, ctx)
+    return numeral
 
 
 def linear(

@@ -194,6 +194,15 @@ class ScenarioEncoding(Encoding):
         seq += [s[0][0]] + [z3.Not(s[0][j]) for j in range(1, n_scenes)]
         seq.append(s[-1][-1])
         seq += [z3.PbEq([(b, 1) for b in row], 1) for row in s]
+        # Implied: scene j needs the j scenes before it and the ones after it one slice each.
+        # Stated outright, they spare the solver from learning them (no model is excluded).
+        last = self.n_slices - 1
+        seq += [
+            z3.Not(s[i][j])
+            for i in range(self.n_slices)
+            for j in range(n_scenes)
+            if j > i or (n_scenes - 1 - j) > last - i
+        ]
         self.add("scene order", seq)
         for j, scene in enumerate(self.spec.scenes):
             items = scene.formula.items if isinstance(scene.formula, All) else (scene.formula,)

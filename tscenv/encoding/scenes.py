@@ -89,6 +89,7 @@ class SceneEncoder:
         self.regions = regions
         self.degree = degree
         self.ctx = ctx
+        self._bounds: dict[tuple[str, str, int], tuple[list[Expr], list[Expr]]] = {}
         self._static_boxes = {
             name: a.box() for name, a in actors.items() if isinstance(a, StaticActor)
         }
@@ -97,6 +98,15 @@ class SceneEncoder:
 
     def bounds(self, term_actor: str, attribute: str, i: int) -> tuple[list[Expr], list[Expr]]:
         """Return (lower, upper) control points (degree n) of ``actor.attribute`` on slice ``i``."""
+        key = (term_actor, attribute, i)
+        cached = self._bounds.get(key)
+        if cached is None:
+            cached = self._bounds[key] = self._compute_bounds(term_actor, attribute, i)
+        return cached
+
+    def _compute_bounds(
+        self, term_actor: str, attribute: str, i: int
+    ) -> tuple[list[Expr], list[Expr]]:
         actor = self.actors[term_actor]
         n = self.degree
         if isinstance(actor, StaticActor):

@@ -94,8 +94,15 @@ def solve_manoeuvre(
     *,
     encoding: EncodingConfig | None = None,
     solver: SolverConfig | None = None,
+    core: bool = True,
 ) -> ConcreteScenario:
     """Solve ``m`` and return its concrete scenario.
+
+    Args:
+        m: The manoeuvre.
+        encoding: Encoding options (degree, acceleration bound).
+        solver: Solver options (seed, timeout).
+        core: On UNSAT, compute a minimised unsat core (costly; off when only SAT matters).
 
     Raises:
         UnsatisfiableError: No trajectory exists; the core names the groups in conflict.
@@ -103,7 +110,7 @@ def solve_manoeuvre(
     """
     solver = solver or SolverConfig()
     enc = encode_manoeuvre(m, encoding or EncodingConfig())
-    result = check(enc, solver)
+    result = check(enc, solver, core=core)
     return to_concrete(enc, result.model, abstract=m.name, seed=solver.seed, road=m.road)
 
 

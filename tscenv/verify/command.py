@@ -10,11 +10,14 @@ import argparse
 import json
 import sys
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
 from tscenv.errors import TscenvError
+from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import TruncatedLibraryWarning
+from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify.checker import load_scenarios, verify_scenario
 from tscenv.verify.config import VerifyConfig
 from tscenv.verify.report import LibraryReport, VerifyReport
@@ -31,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv verify`` to ``parser``.
 
     Destinations: ``files`` (list of Path), ``samples`` (int), ``json_report`` (Path or None),
-    ``max_violations`` (int), ``allow_truncated_tail`` (bool), ``no_overlap`` (bool).
+    ``max_violations`` (int), ``allow_truncated_tail`` (bool), ``no_overlap`` (bool),
+    ``spec`` (Path or None).
     """
     parser.add_argument(
         "files",
@@ -66,6 +70,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="skip a cut-off last line of a library (an interrupted run) instead of failing",
     )
     parser.add_argument(
+        "--spec",
+        type=Path,
+        default=None,
+        metavar="SCENARIO.yaml",
+        help="also run the scene monitor: do the scenes of this abstract scenario hold in order?",
+    )
+    parser.add_argument(
         "--no-overlap",
         action="store_true",
         help="do not check that the actors' bodies stay apart",
@@ -83,7 +94,17 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     except TscenvError as exc:
         print(f"tscenv verify: error: --samples {exc}", file=err)
         return EXIT_UNREADABLE
+    spec = None
+    if getattr(args, "spec", None) is not None:
+        from tscenv.spec.loader import load_scenario
+
+        try:
+            spec = load_scenario(args.spec)
+        except (TscenvError, OSError) as exc:
+            print(f"tscenv verify: error: --spec {exc}", file=err)
+            return EXIT_UNREADABLE
     unreadable = 0
+    monitor_failed = 0
     reports: list[VerifyReport] = []
     for path in args.files:
         try:
@@ -103,8 +124,16 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
         for warning in caught:
             print(f"tscenv verify: warning: {warning.message}", file=err)
         reports += [verify_scenario(sc, config, source=str(path)) for sc in scenarios]
+        if spec is not None:
+            monitor_failed += _monitor(spec, scenarios, config.samples_per_slice, out, err)
     library = LibraryReport(reports=tuple(reports))
     print(library.summary(max_violations=args.max_violations), file=out)
+    if spec is not None:
+        print(
+            f"scene monitor ({spec.name}): "
+            + ("PASS" if not monitor_failed else f"FAIL ({monitor_failed} scenario(s))"),
+            file=out,
+        )
     if unreadable:
         print(f"{unreadable} input file(s) could not be read", file=out)
     if args.json_report is not None:
@@ -117,7 +146,31 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
             return EXIT_UNREADABLE
     if unreadable:
         return EXIT_UNREADABLE
-    return EXIT_OK if library.ok else EXIT_VIOLATION
+    return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
+
+
+def _monitor(
+    spec: ScenarioSpec,
+    scenarios: Sequence[ConcreteScenario],
+    samples: int,
+    out: TextIO,
+    err: TextIO,
+) -> int:
+    """Run the scene monitor on ``scenarios``; print each failure; return how many failed."""
+    from tscenv.verify.monitor import monitor_scenario
+
+    failed = 0
+    for sc in scenarios:
+        try:
+            report = monitor_scenario(spec, sc, samples_per_slice=samples)
+        except TscenvError as exc:
+            print(f"tscenv verify: error: {exc}", file=err)
+            failed += 1
+            continue
+        if not report.ok:
+            failed += 1
+            print(report.summary(), file=out)
+    return failed
 
 
 def main(argv: list[str] | None = None) -> int:

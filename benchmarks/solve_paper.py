@@ -1,0 +1,85 @@
+"""First-solution time of the paper's four demonstrations (Table 2), median over seeds.
+
+Run: ``python -m benchmarks.solve_paper [--seeds 5]``. For each bundled scenario it builds the
+encoding and solves it once per seed (z3 ``random_seed``), and prints the median of the encoding
+time, the z3 check time and their sum (the first-solution time), the encoding size and N. The
+paper reports < 10 s per demonstration on a laptop with Z3 4.8. Writes
+``benchmarks/results/solve_paper.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+from benchmarks.common import median, write_json
+from tscenv.data import bundled_scenario
+from tscenv.encoding.scenario import ScenarioEncoding
+from tscenv.solve.solver import check
+from tscenv.spec.config import SolverConfig
+from tscenv.spec.loader import load_scenario
+from tscenv.verify import verify_scenario
+
+DEMOS = ("overtake", "left_turn", "right_turn", "parking")
+""" The four demonstrations of section 6 """
+PAPER_SECONDS = 10.0
+""" The paper's bound on each demonstration's solve time """
+
+
+def bench_one(name: str, seeds: int) -> dict[str, Any]:
+    """Solve demonstration ``name`` once per seed; return medians and the encoding size."""
+    from tscenv.solve.scenario import concrete_from_model
+
+    spec = load_scenario(bundled_scenario(name))
+    n = spec.time.max_slices
+    encode, solve, total = [], [], []
+    size = (0, 0)
+    verified = True
+    for seed in range(seeds):
+        t0 = time.perf_counter()
+        enc = ScenarioEncoding(spec, n)
+        t1 = time.perf_counter()
+        result = check(enc, SolverConfig(seed=seed, timeout=120.0))
+        t2 = time.perf_counter()
+        encode.append(t1 - t0)
+        solve.append(t2 - t1)
+        total.append(t2 - t0)
+        size = enc.size()
+        verified &= verify_scenario(concrete_from_model(enc, result.model, seed=seed)).ok
+    return {
+        "scenario": name,
+        "n_slices": n,
+        "variables": size[0],
+        "assertions": size[1],
+        "seeds": seeds,
+        "encode_s": median(encode),
+        "check_s": median(solve),
+        "first_solution_s": median(total),
+        "first_solution_all_s": total,
+        "all_verified": verified,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark, print a table, write the JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="seeds per scenario (default 5)")
+    args = parser.parse_args(argv)
+    rows = [bench_one(name, args.seeds) for name in DEMOS]
+    print(f"median over {args.seeds} seeds (paper: < {PAPER_SECONDS:g} s each)")
+    header = f"{'scenario':<11} {'N':>3} {'vars':>5} {'asserts':>7} "
+    print(header + f"{'encode s':>9} {'check s':>8} {'first s':>8} {'verified':>8}")
+    for r in rows:
+        print(
+            f"{r['scenario']:<11} {r['n_slices']:>3} {r['variables']:>5} {r['assertions']:>7} "
+            f"{r['encode_s']:>9.2f} {r['check_s']:>8.2f} {r['first_solution_s']:>8.2f} "
+            f"{'yes' if r['all_verified'] else 'NO':>8}"
+        )
+    path = write_json("solve_paper", {"paper_seconds": PAPER_SECONDS, "rows": rows})
+    print(f"wrote {path}")
+    return 0 if all(r["all_verified"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
