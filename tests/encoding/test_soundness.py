@@ -16,7 +16,7 @@ from tscenv.verify import verify_scenario
 
 SOLVER = SolverConfig(timeout=20.0)
 MARGINS: dict[str, float] = {}
-""" Largest ratio quantity / limit seen per verifier check over all examples (printed at the end) """
+""" Largest ratio quantity / limit per verifier check over all examples (printed at the end) """
 COUNT = [0]
 
 
