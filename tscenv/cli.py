@@ -5,8 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 from tscenv.errors import FormatError, SolverTimeout, SpecError, TscenvError, UnsatisfiableError
+
+if TYPE_CHECKING:
+    from tscenv.spec.coverage import Feature
+    from tscenv.spec.scenario import ScenarioSpec
 
 Handler = Callable[[argparse.Namespace], int]
 
@@ -83,6 +88,79 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _features(spec: ScenarioSpec, texts: Sequence[str] | None) -> tuple[Feature, ...] | None:
+    from tscenv.spec.coverage import parse_feature
+
+    if not texts:
+        return None
+    t = spec.time
+    out = []
+    for text in texts:
+        try:
+            out.append(
+                parse_feature(
+                    text,
+                    tuple(a.name for a in spec.actors),
+                    end_time=t.max_slices * t.slice_duration,
+                    slice_duration=t.slice_duration,
+                )
+            )
+        except SpecError as exc:
+            raise SpecError(exc.message, key="--feature") from None
+    return tuple(out)
+
+
+def _sample(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tscenv.solve.enumerate import sample_library
+    from tscenv.spec.config import SolverConfig
+    from tscenv.spec.loader import load_scenario
+
+    spec = load_scenario(args.scenario)
+    features = _features(spec, args.feature)
+    out = Path(args.output)
+    stats = sample_library(
+        spec,
+        out,
+        args.n,
+        features=features,
+        config=SolverConfig(seed=args.seed, timeout=args.timeout),
+        slices=args.slices,
+        resume=args.resume,
+        progress=not args.quiet,
+    )
+    total = stats.found + stats.resumed
+    rate = stats.found / stats.seconds if stats.seconds > 0 else 0.0
+    print(
+        f"{spec.name}: {stats.found} new scenarios ({total} in {out}) with N = {stats.n_slices} "
+        f"in {stats.seconds:.1f} s ({rate:.1f}/s), each verified and monitored"
+    )
+    if stats.rejected:
+        print(f"warning: {stats.rejected} models failed the verifier or monitor and were dropped")
+    if stats.complete:
+        print(f"all {total} classes enumerated (complete): no further class exists at this N")
+    elif stats.stopped_by == "timeout":
+        print("stopped: the solver timed out; the classes found are not known to be all")
+    return 0
+
+
+def _stats(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tscenv.evaluation.stats import library_stats, plot_stats
+    from tscenv.verify.checker import load_scenarios
+
+    scenarios = []
+    for path in args.files:
+        scenarios += load_scenarios(Path(path), allow_truncated_tail=args.allow_truncated_tail)
+    stats = library_stats(scenarios)
+    print(stats.summary())
+    if args.plot:
+        print(f"wrote {plot_stats(stats, Path(args.plot))}")
+    return 0
+
+
 def _verify(args: argparse.Namespace) -> int:
     from tscenv.verify.command import run
 
@@ -144,6 +222,38 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("-o", "--output", required=True, help="output PNG file")
     plot.add_argument("--index", type=_non_negative, default=0, help="scenario of a library")
     plot.set_defaults(handler=_plot)
+
+    sample = sub.add_parser(
+        "sample", help="enumerate distinct concrete scenarios (all-SMT) into a JSONL library"
+    )
+    sample.add_argument("scenario", help="abstract scenario YAML file")
+    sample.add_argument("-n", type=_positive_int, default=100, help="scenarios (default 100)")
+    sample.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
+    sample.add_argument("--seed", type=_non_negative, default=0, help="z3 random seed")
+    sample.add_argument("--slices", type=_positive_int, default=None, help="exactly N slices")
+    sample.add_argument(
+        "--feature",
+        action="append",
+        metavar="FEATURE",
+        help="class-key feature, repeatable, replaces the spec's coverage: scenes, "
+        "headings(ACTOR), reverse(ACTOR), lane(ACTOR)@T, 'EXPR in LO:HI:WIDTH'",
+    )
+    sample.add_argument(
+        "--resume", action="store_true", help="keep the library's scenarios and add to them"
+    )
+    sample.add_argument(
+        "--timeout", type=_positive_float, default=60.0, help="seconds per solver call"
+    )
+    sample.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    sample.set_defaults(handler=_sample)
+
+    stats = sub.add_parser("stats", help="classes and feature histograms of a library")
+    stats.add_argument("files", nargs="+", metavar="LIBRARY", help="JSONL libraries")
+    stats.add_argument("--plot", metavar="PNG", default=None, help="also draw the histograms")
+    stats.add_argument(
+        "--allow-truncated-tail", action="store_true", help="skip a cut-off last line"
+    )
+    stats.set_defaults(handler=_stats)
 
     verify = sub.add_parser("verify", help="check concrete scenarios with the independent verifier")
     from tscenv.verify.command import add_arguments

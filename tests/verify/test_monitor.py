@@ -145,8 +145,9 @@ def test_swapped_scene_order_is_an_order_failure(
     order = ("follow",) * (n - 4) + ("pull_out", "cut_in", "pass", "lead")
     report = monitor_scenario(spec, dataclasses.replace(sc, scene_of_slice=order))
     assert [f.slice for f in report.failures if f.kind == "order"] == [n - 3, n - 2, n - 1]
-    first, *rest = sc.scene_of_slice
-    report = monitor_scenario(spec, dataclasses.replace(sc, scene_of_slice=(*rest, first)))
+    # Not starting with the first scene and not ending with the last: both ends fail.
+    order = ("pull_out", *sc.scene_of_slice[1:-1], "cut_in")
+    report = monitor_scenario(spec, dataclasses.replace(sc, scene_of_slice=order))
     assert {f.slice for f in report.failures if f.kind == "order"} >= {0, sc.n_slices - 1}
 
 

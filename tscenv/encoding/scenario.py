@@ -20,7 +20,7 @@ from tscenv.encoding.scenes import AnyActor, SceneEncoder, StaticActor
 from tscenv.geometry.road import drivable_polygons
 from tscenv.geometry.rotation import rational_rotation
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.scene import All, Linear, atoms_of
+from tscenv.spec.scene import All, Linear, Term, atoms_of
 
 
 class ScenarioEncoding(Encoding):
@@ -128,26 +128,37 @@ class ScenarioEncoding(Encoding):
         for c in self.spec.constraints:
             self.add(f"constraint: {c.text}", [self.timed(c)])
 
+    def place(self, t: float | None) -> tuple[int, int]:
+        """Return (slice, control point) of the slice boundary at ``t`` seconds (inf: the end)."""
+        assert t is not None
+        n, delta = self.config.degree, self.spec.time.slice_duration
+        k = self.n_slices if math.isinf(t) else round(t / delta)
+        return (k, 0) if k < self.n_slices else (self.n_slices - 1, n)
+
+    def term_bounds(self, term: Term) -> tuple[z3.ArithRef | Fraction, z3.ArithRef | Fraction]:
+        """Return (lower, upper) bounds of a timed attribute ``actor.attribute@t``.
+
+        Positions are exact (``x``, ``y``); the body's edges and the speed are bounded by the
+        conservative box and speed bounds of the encoding.
+        """
+        i, k = self.place(term.time)
+        if term.attribute == "v":
+            lower, upper = self._speed_at(term.actor, i, k)
+        else:
+            lower, upper = self.scenes.bounds(term.actor, term.attribute, i)
+        return lower[k], upper[k]
+
     def timed(self, c: Linear) -> z3.BoolRef:
         """A linear relation between attributes at slice boundaries (``other.v@0 >= 10``)."""
-        n, delta = self.config.degree, self.spec.time.slice_duration
-
-        def place(t: float | None) -> tuple[int, int]:
-            assert t is not None
-            k = self.n_slices if math.isinf(t) else round(t / delta)
-            return (k, 0) if k < self.n_slices else (self.n_slices - 1, n)
 
         def side(sign: int) -> z3.BoolRef:
             # sign * (sum + constant) >= 0 with every term at its own instant.
             symbolic: list[tuple[Fraction, z3.ArithRef]] = []
             offset = Fraction(sign) * Fraction(c.constant)
             for term in c.terms:
-                i, k = place(term.time)
                 coefficient = Fraction(sign) * Fraction(term.coefficient)
-                lower, upper = self.scenes.bounds(term.actor, term.attribute, i)
-                if term.attribute == "v":
-                    lower, upper = self._speed_at(term.actor, i, k)
-                chosen = (lower if coefficient > 0 else upper)[k]
+                lower, upper = self.term_bounds(term)
+                chosen = lower if coefficient > 0 else upper
                 if isinstance(chosen, Fraction):
                     offset += coefficient * chosen
                 else:
@@ -163,6 +174,24 @@ class ScenarioEncoding(Encoding):
         if c.op == "<=":
             return side(-1)
         return z3.And(side(1), side(-1))
+
+    def point_value(self, c: Linear) -> z3.ArithRef:
+        """Return one value of ``sum(terms) + constant`` at its times.
+
+        Each term is the midpoint of its bounds: exact for positions, and for speeds and body
+        edges on straight slices.
+        """
+        half = Fraction(1, 2)
+        parts: list[tuple[Fraction, z3.ArithRef]] = []
+        offset = Fraction(c.constant)
+        for term in c.terms:
+            coefficient = Fraction(term.coefficient)
+            for bound in self.term_bounds(term):
+                if isinstance(bound, Fraction):
+                    offset += coefficient * half * bound
+                else:
+                    parts.append((coefficient * half, bound))
+        return linear(parts, self.ctx, offset=offset)
 
     def _speed_at(
         self, name: str, i: int, k: int

@@ -22,6 +22,14 @@ def model_value(model: z3.ModelRef, term: z3.ExprRef) -> Fraction:
     return Fraction(value.numerator_as_long(), value.denominator_as_long())
 
 
+def model_float(model: z3.ModelRef, term: z3.ExprRef) -> float:
+    """Return the value of an arithmetic term as the nearest float (the fast path for output)."""
+    value = model.eval(term, model_completion=True)
+    if not z3.is_rational_value(value):
+        raise TypeError(f"{term} has no rational value in the model: {value}")
+    return float(z3.Z3_get_numeral_double(value.ctx_ref(), value.as_ast()))
+
+
 def model_bool(model: z3.ModelRef, term: z3.BoolRef) -> bool:
     """Return the truth value of a Boolean term (unconstrained terms give False)."""
     return bool(z3.is_true(model.eval(term, model_completion=True)))
@@ -33,7 +41,7 @@ def actor_trajectory(actor: ActorEncoding, model: z3.ModelRef) -> ActorTrajector
     for sv in actor.slices:
         points = np.array(
             [
-                [float(model_value(model, x)), float(model_value(model, y))]
+                [model_float(model, x), model_float(model, y)]
                 for x, y in zip(sv.x, sv.y, strict=True)
             ]
         )

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -89,7 +91,13 @@ def solve_scenario(
 
 
 def concrete_from_model(
-    enc: ScenarioEncoding, model: object, *, seed: int = 0, index: int = 0, class_key: str = ""
+    enc: ScenarioEncoding,
+    model: object,
+    *,
+    seed: int = 0,
+    index: int = 0,
+    class_key: str = "",
+    features: Mapping[str, Any] | None = None,
 ) -> ConcreteScenario:
     """Read the concrete scenario of ``model`` (moving actors, parked obstacles, scenes)."""
     spec = enc.spec
@@ -115,6 +123,7 @@ def concrete_from_model(
         n_slices=enc.n_slices,
         scene_of_slice=tuple(enc.scene_of_slice(model)),
         class_key=class_key,
+        features=dict(features or {}),
         actors=actors,
         road=spec.road.to_json_dict(),
     )

@@ -21,6 +21,7 @@ import yaml
 
 from tscenv.errors import SpecError
 from tscenv.spec.config import EncodingConfig
+from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scenario import (
     ActorSpec,
@@ -399,6 +400,18 @@ class _Reader:
         formula: Formula = All(parts) if kinds[0] == "all" else Any(parts)
         return SceneSpec(name=name, formula=formula, line=node.line)
 
+    def feature(self, node: Node, time: TimeSpec) -> Feature:
+        text = self.string(node)
+        return self.wrap(
+            node,
+            lambda: parse_feature(
+                text,
+                self.actor_names,
+                end_time=time.max_slices * time.slice_duration,
+                slice_duration=time.slice_duration,
+            ),
+        )
+
     def constraint(self, node: Node, time: TimeSpec) -> Linear:
         text = self.string(node)
         atom = self.wrap(node, lambda: parse_atom(text, timed=True))
@@ -472,7 +485,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     r = _Reader(source)
     allowed = {
         "name", "description", "road", "time", "encoding", "actors", "vehicles",
-        "regions", "options", "always", "constraints", "scenes",
+        "regions", "options", "always", "constraints", "scenes", "coverage",
     }  # fmt: skip
     if not isinstance(root.value, dict):
         raise r.error(
@@ -534,6 +547,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         first[scene.name] = node.line
     always = tuple(r.formula(f) for f in _items(r, m, "always"))
     constraints = tuple(r.constraint(c, time) for c in _items(r, m, "constraints"))
+    coverage = tuple(r.feature(c, time) for c in _items(r, m, "coverage"))
     return r.wrap(
         root,
         lambda: ScenarioSpec(
@@ -548,6 +562,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             encoding=encoding,
             on_road=on_road,
             collisions=collisions,
+            coverage=coverage,
             source=source,
         ),
     )

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from tscenv.errors import SpecError
 from tscenv.spec.config import EncodingConfig
+from tscenv.spec.coverage import Feature, default_features
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scene import (
     Formula,
@@ -122,8 +123,17 @@ class ScenarioSpec:
     """ Every moving actor's body stays on the drivable area """
     collisions: bool = False
     """ Whether actors may overlap (False: no overlap of any pair, on every slice) """
+    coverage: tuple[Feature, ...] = ()
+    """ The class-key features (``coverage:``); empty: :meth:`features` gives the defaults """
     source: str | None = None
     """ File the spec was read from """
+
+    def features(self) -> tuple[Feature, ...]:
+        """Return the coverage features: ``coverage`` if given, else the default projection."""
+        if self.coverage:
+            return self.coverage
+        moving = tuple(a.name for a in self.moving)
+        return default_features(moving, tuple(a.name for a in self.moving if a.reverse))
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.actors]
