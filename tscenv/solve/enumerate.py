@@ -85,6 +85,8 @@ class Enumerator:
         self._enc: ScenarioEncoding | None = None
         self._proj: FeatureEncoding | None = None
         self._solver: z3.Solver | None = None
+        self._has_model = False
+        """ The solver's last answer was SAT and nothing was added since """
 
     def _open(self) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver]:
         if self._solver is not None:
@@ -105,6 +107,7 @@ class Enumerator:
             answer = solver.check()
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
+                self._has_model = True
                 self.stats.n_slices = n
                 return enc, proj, solver
             if answer == z3.unknown:
@@ -126,6 +129,7 @@ class Enumerator:
         count = 0
         for features in records:
             solver.add(proj.blocking_from_record(features))
+            self._has_model = False
             count += 1
         self.stats.resumed += count
         return count
@@ -153,10 +157,9 @@ class Enumerator:
         enc, proj, solver = self._open()
         index = first_index
         emitted = 0
-        first = True
         while emitted < n:
-            answer = z3.sat if first else solver.check()
-            first = False
+            answer = z3.sat if self._has_model else solver.check()
+            self._has_model = False
             self.stats.seconds = time.perf_counter() - start
             if answer == z3.unsat:
                 self.stats.complete = True

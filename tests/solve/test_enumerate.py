@@ -1,0 +1,137 @@
+"""All-SMT enumeration: distinct classes, verified scenarios, determinism, completeness, resume."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tscenv.cli import main
+from tscenv.data import bundled_scenario
+from tscenv.scenario.io import iter_library, read_library
+from tscenv.solve.enumerate import Enumerator, sample_library
+from tscenv.spec.config import SolverConfig
+from tscenv.spec.loader import load_scenario, parse_scenario
+from tscenv.verify import verify_scenario
+from tscenv.verify.monitor import monitor_scenario
+
+# One vehicle on a straight road, heading fixed: 3 scenes over 5 slices give C(4, 2) = 6 scene
+# sequences, and the initial speed falls in one of 3 bins of 10 m/s (5..25 m/s): 18 classes.
+SMALL = """
+road: {type: straight, lanes: 2, lane_width: 3.0, length: 1000.0}
+time: {slice_duration: 2.0, slices: 5}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0]]
+    initial: {x: 10, y: -1.5, heading_deg: 0}
+always:
+  - speed(ego, 5, 25)
+coverage:
+  - scenes
+  - ego.v@0 in 0:30:10
+scenes:
+  - {name: a, all: ["in_lane(ego, right)"]}
+  - {name: b, all: ["in_lane(ego, right)"]}
+  - {name: c, all: ["in_lane(ego, right)"]}
+"""
+SMALL_CLASSES = 18
+
+
+@pytest.fixture(scope="module")
+def small() -> object:
+    return parse_scenario(SMALL, name="small")
+
+
+@pytest.fixture(scope="module")
+def overtake_sample() -> tuple[object, list[object]]:
+    spec = load_scenario(bundled_scenario("overtake"))
+    return spec, list(Enumerator(spec, config=SolverConfig(seed=0)).run(25))
+
+
+def test_enumerated_classes_are_distinct_and_verified(overtake_sample: tuple) -> None:
+    spec, scenarios = overtake_sample
+    assert len(scenarios) == 25
+    assert len({sc.class_key for sc in scenarios}) == 25
+    for sc in scenarios:
+        assert sc.class_key.startswith("scenes=")
+        assert verify_scenario(sc).ok
+        assert monitor_scenario(spec, sc).ok
+    assert [sc.index for sc in scenarios] == list(range(25))
+
+
+def test_complete_enumeration_finds_every_class(small: object) -> None:
+    e = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
+    scenarios = list(e.run(1000))
+    assert len(scenarios) == SMALL_CLASSES
+    assert e.stats.complete and e.stats.stopped_by == "complete"
+    keys = {sc.class_key for sc in scenarios}
+    assert len(keys) == SMALL_CLASSES
+    bins = {tuple(sc.features["ego.v@0 in 0:30:10"]) for sc in scenarios}
+    assert bins == {(0.0, 10.0), (10.0, 20.0), (20.0, 30.0)}
+    for sc in scenarios:
+        # The recorded bin holds the real initial speed (the verifier's own evaluation).
+        lo, hi = sc.features["ego.v@0 in 0:30:10"]
+        p = sc.actors["ego"].slices[0].points
+        v0 = 2 * float(((p[1] - p[0]) ** 2).sum() ** 0.5) / sc.slice_duration
+        assert lo - 1e-6 <= v0 < hi + 1e-6
+
+
+def test_same_seed_same_library_other_seed_differs(small: object, tmp_path: Path) -> None:
+    paths = []
+    for name, seed in (("a", 1), ("b", 1), ("c", 2)):
+        path = tmp_path / f"{name}.jsonl"
+        sample_library(small, path, 8, config=SolverConfig(seed=seed))  # type: ignore[arg-type]
+        paths.append(path.read_bytes())
+    assert paths[0] == paths[1]
+    assert paths[0] != paths[2]
+
+
+def test_resume_after_a_cut_off_line_completes_without_duplicates(
+    small: object, tmp_path: Path
+) -> None:
+    path = tmp_path / "lib.jsonl"
+    sample_library(small, path, 6, config=SolverConfig(seed=0))  # type: ignore[arg-type]
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) - 40])  # an interrupted write of the 6th line
+    stats = sample_library(small, path, 12, config=SolverConfig(seed=0), resume=True)  # type: ignore[arg-type]
+    scenarios = read_library(path)
+    assert len(scenarios) == 12 and stats.resumed == 5 and stats.found == 7
+    assert len({sc.class_key for sc in scenarios}) == 12
+    assert len({sc.id for sc in scenarios}) == 12
+
+
+def test_killed_sampling_run_leaves_a_readable_prefix_that_resume_completes(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "lib.jsonl"
+    spec = str(bundled_scenario("overtake"))
+    cmd = [sys.executable, "-m", "tscenv", "sample", spec, "-o", str(path), "-q", "-n", "1000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if path.exists() and path.read_bytes().count(b"\n") >= 4:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    prefix = list(iter_library(path, allow_truncated_tail=True))
+    assert len(prefix) >= 4
+    target = len(prefix) + 3
+    assert main(["sample", spec, "-o", str(path), "-q", "-n", str(target), "--resume"]) == 0
+    scenarios = read_library(path)
+    assert len(scenarios) == target
+    assert len({sc.class_key for sc in scenarios}) == target
+    assert [sc.class_key for sc in scenarios[: len(prefix)]] == [sc.class_key for sc in prefix]
+
+
+def test_cli_rejects_a_bad_feature(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = str(bundled_scenario("overtake"))
+    code = main(["sample", spec, "-o", str(tmp_path / "x.jsonl"), "--feature", "speed(ego)"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--feature" in err and "is not a feature" in err
