@@ -1,0 +1,1 @@
+"""Replay of concrete scenarios in highway-env: roads, trajectory followers, TSC environments."""

@@ -1,0 +1,438 @@
+"""TSCEnv: a gymnasium environment that replays concrete scenarios in highway-env."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from highway_env.envs.common.abstract import AbstractEnv
+from highway_env.envs.common.action import DiscreteMetaAction
+from highway_env.vehicle.graphics import VehicleGraphics
+
+from tscenv.data import bundled_names, bundled_scenario
+from tscenv.errors import SpecError
+from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle
+from tscenv.replay.library import default_library
+from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
+from tscenv.replay.vehicle import TrajectoryVehicle
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import read_library
+from tscenv.scenario.state import actor_state
+from tscenv.spec.loader import load_scenario
+from tscenv.spec.road import RoadSpec
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.verify.semantics import SampledActor, SceneTracker, road_margin, separation
+
+TRAIN_FRACTION = 0.8
+""" Share of class keys in the ``train`` split """
+
+_KWARGS = ("scenario", "library", "split", "ego", "observation", "action")
+
+
+def split_of(sc: ConcreteScenario) -> str:
+    """Return ``train`` or ``test``: a stable hash of the class key (the id if it is empty)."""
+    key = sc.class_key or sc.id
+    bucket = int.from_bytes(hashlib.sha256(key.encode()).digest()[:8], "big") % 1000
+    return "train" if bucket < TRAIN_FRACTION * 1000 else "test"
+
+
+def resolve_spec(scenario: str | Path) -> ScenarioSpec:
+    """Return the abstract scenario of a bundled name or a YAML path.
+
+    Raises:
+        SpecError: Neither a bundled name nor a readable YAML file.
+    """
+    text = str(scenario)
+    if text in bundled_names():
+        return load_scenario(bundled_scenario(text))
+    return load_scenario(Path(text))
+
+
+class TSCEnv(AbstractEnv):  # type: ignore[misc]
+    """Replay of concrete traffic-sequence-chart scenarios, with the agent driving the ego.
+
+    ## Description
+
+    Each episode replays one concrete scenario (solver output, ``tscenv.concrete/1``) on a
+    highway-env road built from its RoadSpec (``tscenv.replay.road``). Every actor but ``ego``
+    is a :class:`~tscenv.replay.vehicle.TrajectoryVehicle` that follows its planned trajectory;
+    parked obstacles stand still. The ego starts at the ego trajectory's state at t = 0 (pose and
+    speed) with the scenario ego's body, and is driven by the agent (``ego="agent"``) or follows
+    its own trajectory (``ego="replay"``, to watch a scenario and confirm it is drivable in
+    highway-env). A scene tracker (``tscenv.verify.semantics.SceneTracker``) judges the actual
+    states at every simulation step: which scenes of the abstract scenario the run has realised,
+    in order.
+
+    ## Action Space
+
+    highway-env's action types. Default: ``DiscreteMetaAction`` (lane changes and target speeds
+    from 0 to the ego's top planned speed in 5 steps), except for scenarios in which the ego may
+    reverse (``TSCParking-v0``), which default to ``ContinuousAction`` (acceleration in
+    [-5, 5] m/s^2 and steering in +-max_steering, both clipped to the ego's VehicleParams by the
+    vehicle; negative speeds down to -v_max_reverse). In the crossing the ego's route is set to the
+    arm where its trajectory ends, so lane following drives the turn.
+
+    ## Observation Space
+
+    highway-env's observation types; default ``Kinematics`` (5 vehicles, 5 features).
+
+    ## Rewards
+
+    The sum of: ``progress_reward`` (1) times the share of scenes newly realised at this step;
+    ``success_reward`` (1) at the last step if the run realised the scenario; ``violation_reward``
+    (-0.5) once when the run stops realising it; ``collision_reward`` (-1) on a crash and
+    ``offroad_reward`` (-1) when leaving the road. An episode's return lies in [-2.5, 2].
+
+    ## Episode End
+
+    Terminated on a collision or when the ego's body leaves the drivable area by more than
+    ``offroad_tolerance``; truncated when the scenario's duration (n_slices * slice_duration) is
+    over. ``info["success"]`` is True when every scene has been realised in order, the last
+    one still holding, without a collision.
+
+    ## Arguments
+
+    ``gym.make("TSC-v0", scenario=..., library=..., split=..., ego=..., observation=...,
+    action=...)`` or ``config={...}`` with the keys of :meth:`default_config`. ``scenario`` is a
+    bundled name or a YAML path (the abstract scenario, also used to solve the default library);
+    ``library`` a JSON Lines file of concrete scenarios of it; ``split`` ``"train"`` or ``"test"``
+    (disjoint class keys). ``reset(options={"scenario_index": k})`` selects scenario k of the
+    (split) library, otherwise the reset's random generator picks one.
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    def __init__(
+        self,
+        config: dict[str, Any] | None = None,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        merged = dict(config or {})
+        for key, value in kwargs.items():
+            if key not in _KWARGS:
+                raise TypeError(f"TSCEnv got an unexpected keyword argument {key!r}")
+            if value is not None:
+                merged[key] = value
+        base = self.default_config()
+        base.update(merged)
+        self.spec_: ScenarioSpec = resolve_spec(base["scenario"])
+        """ The abstract scenario """
+        self.scenarios: list[ConcreteScenario] = self._load_library(base)
+        """ The concrete scenarios episodes are drawn from """
+        if "action" not in merged:
+            reverse = any(a.reverse for a in self.spec_.moving if a.name == "ego")
+            merged["action"] = self._action_config(reverse)
+        if "screen_height" not in merged and self.spec_.road.kind == "crossing":
+            merged["screen_height"] = 600
+        self.scenario: ConcreteScenario = self.scenarios[0]
+        """ The scenario of the current episode """
+        self.tracker = SceneTracker(self.spec_)
+        self._options: dict[str, Any] = {}
+        self._reached = -1
+        self._violated = False
+        self._offroad = False
+        self._min_gap = math.inf
+        self._min_ttc = math.inf
+        self._names: list[str] = []
+        self._index = 0
+        self.viewer: Any = None
+        super().__init__(merged, render_mode)
+
+    @classmethod
+    def default_config(cls) -> dict[str, Any]:
+        """Return the default configuration (highway-env's keys plus the TSC keys)."""
+        config: dict[str, Any] = super().default_config()
+        config.update(
+            {
+                "scenario": "overtake",
+                "library": None,
+                "library_size": 8,
+                "library_seed": 0,
+                "split": None,
+                "ego": "agent",
+                "target_speeds": None,
+                "observation": {"type": "Kinematics"},
+                "action": {"type": "DiscreteMetaAction"},
+                "simulation_frequency": 15,
+                "policy_frequency": 5,
+                "monitor_tolerance": 0.1,
+                "monitor_speed_tolerance": 0.1,
+                "offroad_tolerance": 0.3,
+                "progress_reward": 1.0,
+                "success_reward": 1.0,
+                "violation_reward": -0.5,
+                "collision_reward": -1.0,
+                "offroad_reward": -1.0,
+                "screen_width": 600,
+                "screen_height": 300,
+                "centering_position": [0.5, 0.5],
+                "scaling": 5.5,
+            }
+        )
+        return config
+
+    def _action_config(self, reverse: bool) -> dict[str, Any]:
+        if not reverse:
+            return {"type": "DiscreteMetaAction"}
+        p = self.scenarios[0].actors["ego"].params
+        a = max(-p.a_min, p.a_max)
+        return {
+            "type": "ContinuousAction",
+            "acceleration_range": (-a, a),
+            "steering_range": (-p.max_steering, p.max_steering),
+        }
+
+    def _load_library(self, config: dict[str, Any]) -> list[ConcreteScenario]:
+        if config["library"] is not None:
+            scenarios = read_library(config["library"])
+        else:
+            name = str(config["scenario"])
+            if name not in bundled_names():
+                raise SpecError(
+                    f"scenario {config['scenario']!r} is not bundled: pass library=PATH "
+                    f"(e.g. from `tscenv sample`)",
+                    key="library",
+                )
+            scenarios = default_library(
+                name, int(config["library_size"]), int(config["library_seed"])
+            )
+        split = config["split"]
+        if split is not None:
+            if split not in ("train", "test"):
+                raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
+            scenarios = [sc for sc in scenarios if split_of(sc) == split]
+        if not scenarios:
+            raise SpecError(
+                f"no scenarios in the library{f' for split {split!r}' if split else ''}; "
+                "use a larger library",
+                key="library",
+            )
+        return scenarios
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset to a scenario: ``options["scenario_index"]``, else one drawn by the seed."""
+        self._options = dict(options or {})
+        obs, info = super().reset(seed=seed, options=options)
+        return obs, info
+
+    def _reset(self) -> None:
+        index = self._options.get("scenario_index")
+        if index is None:
+            index = int(self.np_random.integers(len(self.scenarios)))
+        if not 0 <= int(index) < len(self.scenarios):
+            raise IndexError(f"scenario_index {index} outside [0, {len(self.scenarios)})")
+        self.scenario = self.scenarios[int(index)]
+        self._index = int(index)
+        self.tracker = SceneTracker(
+            self.spec_,
+            tol=float(self.config["monitor_tolerance"]),
+            speed_tol=float(self.config["monitor_speed_tolerance"]),
+        )
+        self._reached = -1
+        self._violated = self._offroad = False
+        self._min_gap = self._min_ttc = math.inf
+        self._create_road()
+        self._create_vehicles()
+        self._observe_state()
+        self._reached = self.tracker.reached
+
+    @property
+    def road_spec(self) -> RoadSpec:
+        """The RoadSpec of the current scenario."""
+        return road_spec_from_dict(self.scenario.road)
+
+    def _create_road(self) -> None:
+        self.road = build_road(
+            self.road_spec, self.np_random, record_history=self.config["show_trajectories"]
+        )
+
+    def _dt(self) -> float:
+        return 1.0 / float(self.config["simulation_frequency"])
+
+    def _create_vehicles(self) -> None:
+        sc = self.scenario
+        traj = sc.actors["ego"]
+        ego: Any
+        if self.config["ego"] == "replay":
+            ego = TrajectoryVehicle(self.road, traj, sc.slice_duration, dt=self._dt(), name="ego")
+        elif self.config["ego"] == "agent":
+            ego = self._make_ego()
+        else:
+            raise SpecError(f"ego must be 'agent' or 'replay', got {self.config['ego']!r}")
+        ego.color = VehicleGraphics.EGO_COLOR
+        self.road.vehicles.append(ego)
+        self.controlled_vehicles = [ego]
+        self._names = ["ego"]
+        for name, other in sc.actors.items():
+            if name == "ego":
+                continue
+            v = TrajectoryVehicle(self.road, other, sc.slice_duration, dt=self._dt(), name=name)
+            v.color = VehicleGraphics.BLUE
+            self.road.vehicles.append(v)
+            self._names.append(name)
+
+    def _make_ego(self) -> Any:
+        sc = self.scenario
+        traj = sc.actors["ego"]
+        s0 = actor_state(traj, sc.slice_duration, 0.0)
+        pose = {
+            "x": float(s0.x),
+            "y": float(s0.y),
+            "heading": float(s0.heading),
+            "speed": float(s0.signed_speed),
+        }
+        if not isinstance(self.action_type, DiscreteMetaAction):
+            reverse = any(c.reverse for c in traj.slices)
+            return EgoVehicle(self.road, traj.params, reverse=reverse, **pose)
+        speeds = self.config["target_speeds"]
+        if speeds is None:
+            t = np.linspace(0.0, sc.duration, 20 * sc.n_slices + 1)
+            top = float(np.max(actor_state(traj, sc.slice_duration, t).speed))
+            speeds = np.linspace(0.0, max(top, 1.0), 5)
+        ego = EgoMDPVehicle(self.road, traj.params, target_speeds=speeds, **pose)
+        road = self.road_spec
+        if road.kind == "crossing":
+            end = traj.slices[-1].points[-1]
+            arm = arm_of(road, float(end[0]), float(end[1]))
+            if arm is not None:
+                ego.plan_route_to(f"o_{arm}")
+        return ego
+
+    def _simulate(self, action: Any = None) -> None:
+        """Run the simulation steps of one policy step, judging the run after each."""
+        frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
+        for frame in range(frames):
+            if action is not None and not self.config["manual_control"] and frame == 0:
+                self.action_type.act(action)
+            self.road.act()
+            self.road.step(self._dt())
+            self.steps += 1
+            self._observe_state()
+            if frame < frames - 1:
+                self._automatic_rendering()
+        self.enable_auto_render = False
+
+    @property
+    def scenario_time(self) -> float:
+        """Time since the start of the scenario [s]."""
+        return float(self.steps * self._dt())
+
+    def sampled_actors(self) -> dict[str, SampledActor]:
+        """Return every actor's current state (rear axle, scenario frame) as one sample."""
+        t = self.scenario_time
+        out = {}
+        for name, vehicle in zip(self._names, self.road.vehicles, strict=False):
+            b = vehicle.body
+            out[name] = SampledActor.of(
+                b.params,
+                t=t,
+                x=b.x,
+                y=b.y,
+                heading=b.heading,
+                speed=abs(b.speed),
+                signed_speed=b.speed,
+            )
+        return out
+
+    def _observe_state(self) -> None:
+        actors = self.sampled_actors()
+        self.tracker.update(actors)
+        ego = actors["ego"]
+        margin = float(road_margin(ego, self.road_spec)[0])
+        self._offroad = self._offroad or margin < -float(self.config["offroad_tolerance"])
+        corners = ego.corners()
+        eb = self.road.vehicles[0].body
+        for name, vehicle in zip(self._names[1:], self.road.vehicles[1:], strict=False):
+            gap = float(separation(corners, actors[name].corners())[0])
+            self._min_gap = min(self._min_gap, gap)
+            b = vehicle.body
+            r = np.array([b.x - eb.x, b.y - eb.y])
+            rel = np.array(
+                [
+                    b.speed * math.cos(b.heading) - eb.speed * math.cos(eb.heading),
+                    b.speed * math.sin(b.heading) - eb.speed * math.sin(eb.heading),
+                ]
+            )
+            closing = -float(r @ rel) / max(float(np.linalg.norm(r)), 1e-9)
+            if closing > 1e-6:
+                self._min_ttc = min(self._min_ttc, max(gap, 0.0) / closing)
+
+    def render(self) -> Any:
+        """Render as highway-env does; ``rgb_array`` frames are drawn even with SDL's dummy driver.
+
+        highway-env skips drawing altogether when ``SDL_VIDEODRIVER=dummy``, which would make
+        headless frames black; off-screen frames need no display, so drawing is re-enabled.
+        """
+        if self.render_mode == "rgb_array" and self.viewer is None:
+            from highway_env.envs.common.graphics import EnvViewer
+
+            self.viewer = EnvViewer(self)
+        if self.viewer is not None and self.viewer.offscreen:
+            self.viewer.enabled = True
+        return super().render()
+
+    @property
+    def success(self) -> bool:
+        """Whether the run so far realises the scenario, without a collision."""
+        return self.tracker.completed and not self.vehicle.crashed
+
+    def _rewards(self, action: Any) -> dict[str, float]:
+        n = len(self.spec_.scenes)
+        reached = self.tracker.reached
+        progress = max(reached - self._reached, 0) / n
+        self._reached = max(self._reached, reached)
+        violated = self.tracker.violation is not None and not self._violated
+        self._violated = self._violated or violated
+        return {
+            "progress": progress,
+            "success": float(self._is_truncated() and self.success),
+            "violation": float(violated),
+            "collision": float(self.vehicle.crashed),
+            "offroad": float(self._offroad),
+        }
+
+    def _reward(self, action: Any) -> float:
+        rewards = self._rewards(action)
+        return float(sum(self.config[f"{k}_reward"] * v for k, v in rewards.items()))
+
+    def _is_terminated(self) -> bool:
+        return bool(self.vehicle.crashed or self._offroad)
+
+    def _is_truncated(self) -> bool:
+        return self.scenario_time >= self.scenario.duration - 1e-9
+
+    def _info(self, obs: Any, action: Any = None) -> dict[str, Any]:
+        current = self.tracker.current
+        tracking = {
+            name: v.errors.as_dict()
+            for name, v in zip(self._names, self.road.vehicles, strict=False)
+            if isinstance(v, TrajectoryVehicle) and not v.static
+        }
+        return {
+            "scenario_id": self.scenario.id,
+            "class_key": self.scenario.class_key,
+            "scenario_index": self._index,
+            "time": self.scenario_time,
+            "scene": self.spec_.scenes[current].name if current >= 0 else None,
+            "scenes_reached": self.tracker.reached + 1,
+            "success": self.success,
+            "violation": self.tracker.violation,
+            "crashed": bool(self.vehicle.crashed),
+            "offroad": self._offroad,
+            "min_ttc": self._min_ttc,
+            "min_gap": self._min_gap,
+            "tracking": tracking,
+            "lat_acc_breaches": int(getattr(self.vehicle, "lat_acc_breaches", 0)),
+            "speed": float(self.vehicle.speed),
+        }
+
+
+__all__ = ["TRAIN_FRACTION", "TSCEnv", "resolve_spec", "split_of"]
