@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
@@ -161,6 +162,48 @@ def _stats(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
+    from tscenv.spec.config import SolverConfig
+    from tscenv.spec.loader import load_scenario
+
+    spec = load_scenario(args.scenario)
+    axes = [parse_axis(text, spec) for text in args.grid]
+    n_cells = 1
+    for axis in axes:
+        n_cells *= len(axis.bins())
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_cells, unit="cell", desc=f"{spec.name} sweep")
+    try:
+        results = run_sweep(
+            spec,
+            axes,
+            config=SolverConfig(seed=args.seed, timeout=args.timeout),
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            on_cell=(lambda _r: bar.update(1)) if bar is not None else None,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = write_sweep(results, axes, spec, Path(args.output))
+    print(
+        f"{spec.name}: {summary['cells']} cells: {summary['SAT']} SAT (verified witness), "
+        f"{summary['UNSAT']} UNSAT (proved), {summary['UNKNOWN']} UNKNOWN (solver gave up)"
+    )
+    print(
+        f"wrote {Path(args.output) / 'cells.csv'}, summary.json"
+        + (", heatmap.png" if "heatmap" in summary else "")
+    )
+    return 0
+
+
 def _verify(args: argparse.Namespace) -> int:
     from tscenv.verify.command import run
 
@@ -254,6 +297,31 @@ def build_parser() -> argparse.ArgumentParser:
         "--allow-truncated-tail", action="store_true", help="skip a cut-off last line"
     )
     stats.set_defaults(handler=_stats)
+
+    sweep = sub.add_parser(
+        "sweep", help="decide every cell of a parameter grid: SAT, UNSAT, UNKNOWN"
+    )
+    sweep.add_argument("scenario", help="abstract scenario YAML file")
+    sweep.add_argument(
+        "--grid",
+        action="append",
+        required=True,
+        metavar="EXPR=LO:HI:STEP",
+        help="grid axis, repeatable: other.v@0=10:30:2, 'other.rear@0 - ego.front@0=10:60:5'",
+    )
+    sweep.add_argument("-o", "--output", required=True, help="output folder")
+    sweep.add_argument("--backend", choices=("process", "ray"), default="process")
+    sweep.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1)
+    sweep.add_argument("--address", default=None, help="Ray cluster address (default: local)")
+    sweep.add_argument("--seed", type=_non_negative, default=0, help="z3 random seed")
+    sweep.add_argument(
+        "--timeout",
+        type=_positive_float,
+        default=60.0,
+        help="seconds per cell and N (UNKNOWN after)",
+    )
+    sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    sweep.set_defaults(handler=_sweep)
 
     verify = sub.add_parser("verify", help="check concrete scenarios with the independent verifier")
     from tscenv.verify.command import add_arguments

@@ -1,0 +1,96 @@
+"""Coverage sweeps: known feasible and infeasible cells, on the process and the Ray backends."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from tscenv.cli import main
+from tscenv.errors import SpecError
+from tscenv.scenario.io import read_scenario
+from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
+from tscenv.spec.config import SolverConfig
+from tscenv.spec.loader import parse_scenario
+from tscenv.verify import verify_scenario
+
+SMALL = """
+road: {type: straight, lanes: 2, lane_width: 3.0, length: 1000.0}
+time: {slice_duration: 2.0, slices: 3}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0]]
+    initial: {x: 10, y: -1.5, heading_deg: 0}
+always:
+  - speed(ego, 5, 25)
+scenes:
+  - {name: drive, all: ["in_lane(ego, right)"]}
+"""
+# ego.v@0 in [0, 10) and [10, 20) and [20, 30) are feasible (5..25 m/s), [30, 40) is not.
+EXPECTED = ["SAT", "SAT", "SAT", "UNSAT"]
+
+
+@pytest.fixture(scope="module")
+def spec() -> object:
+    return parse_scenario(SMALL, name="small")
+
+
+def test_process_backend_decides_known_cells(spec: object, tmp_path: Path) -> None:
+    axes = [parse_axis("ego.v@0=0:40:10", spec)]  # type: ignore[arg-type]
+    results = run_sweep(spec, axes, config=SolverConfig(timeout=30), workers=2)  # type: ignore[arg-type]
+    assert [r.verdict for r in results] == EXPECTED
+    unsat = results[-1]
+    assert set(unsat.core) == {"always: speed(ego, 5, 25)", "cell", "dynamics:ego"}
+    summary = write_sweep(results, axes, spec, tmp_path)  # type: ignore[arg-type]
+    assert (summary["SAT"], summary["UNSAT"], summary["UNKNOWN"]) == (3, 1, 0)
+    rows = list(csv.DictReader(open(tmp_path / "cells.csv", encoding="utf-8")))
+    assert [row["verdict"] for row in rows] == EXPECTED
+    assert (tmp_path / "heatmap.png").stat().st_size > 1000
+    for row in rows[:3]:
+        witness = read_scenario(tmp_path / row["witness"])
+        assert verify_scenario(witness).ok
+        p = witness.actors["ego"].slices[0].points
+        v0 = 2 * float(((p[1] - p[0]) ** 2).sum() ** 0.5) / witness.slice_duration
+        assert float(row["ego.v@0 lo"]) - 1e-6 <= v0 < float(row["ego.v@0 hi"]) + 1e-6
+    assert json.loads((tmp_path / "summary.json").read_text())["cells"] == 4
+
+
+def test_ray_backend_gives_the_same_verdicts(spec: object) -> None:
+    pytest.importorskip("ray")
+    axes = [parse_axis("ego.v@0=0:40:10", spec)]  # type: ignore[arg-type]
+    results = run_sweep(spec, axes, config=SolverConfig(timeout=30), backend="ray", workers=2)  # type: ignore[arg-type]
+    assert [r.verdict for r in results] == EXPECTED
+
+
+def test_two_axes_and_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL, encoding="utf-8")
+    out = tmp_path / "sweep"
+    code = main(
+        ["sweep", str(path), "--grid", "ego.v@0=0:40:20", "--grid", "ego.x@6=0:400:200"]
+        + ["-o", str(out), "-q", "--workers", "1"]
+    )
+    assert code == 0
+    rows = list(csv.DictReader(open(out / "cells.csv", encoding="utf-8")))
+    assert len(rows) == 4
+    # x at 6 s is at least 10 + 5 * 6 = 40 m and at most 10 + 25 * 6 = 160 m: never in [200, 400).
+    verdicts = {(row["ego.v@0 lo"], row["ego.x@6 lo"]): row["verdict"] for row in rows}
+    assert verdicts[("0.0", "200.0")] == verdicts[("20.0", "200.0")] == "UNSAT"
+    assert verdicts[("0.0", "0.0")] == verdicts[("20.0", "0.0")] == "SAT"
+    assert "2 SAT" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("ego.v@0", "EXPR=LO:HI:STEP"),
+        ("nobody.v@0=0:10:1", "unknown actor"),
+        ("ego.v@0=10:0:1", "LO < HI"),
+        ("ego.v=0:10:1", "needs a time"),
+    ],
+)
+def test_bad_axes_are_clear_errors(spec: object, text: str, message: str) -> None:
+    with pytest.raises(SpecError, match=message):
+        parse_axis(text, spec)  # type: ignore[arg-type]

@@ -1,0 +1,398 @@
+"""Coverage sweeps: decide every cell of a parameter grid SAT, UNSAT or UNKNOWN.
+
+A grid axis is a linear expression over timed attributes and a range, ``other.v@0=10:30:2``;
+each cell is one bin per axis, ``10 <= other.v@0 < 12`` and so on. A cell is SAT with a verified
+witness scenario, UNSAT when every N of the spec's slice range is infeasible (with the unsat
+core at the largest N), or UNKNOWN when the solver gave up (never counted as infeasible).
+
+Cells are independent and run in parallel on a process pool or on Ray (``tscenv[distributed]``);
+both give the same verdicts, as each cell is decided by its own fresh z3 context and seed.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, Literal
+
+import z3
+
+from tscenv.encoding.expr import const
+from tscenv.encoding.scenario import ScenarioEncoding
+from tscenv.errors import SpecError, TscenvError
+from tscenv.scenario.io import dumps_scenario
+from tscenv.solve.scenario import concrete_from_model, slice_range
+from tscenv.solve.solver import make_solver, unsat_core
+from tscenv.spec.config import SolverConfig
+from tscenv.spec.coverage import parse_expression, parse_range
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import Linear
+
+Verdict = Literal["SAT", "UNSAT", "UNKNOWN"]
+
+
+@dataclass(frozen=True, slots=True)
+class Axis:
+    """One grid axis: ``expr`` in bins of ``step`` from ``lo`` to ``hi``."""
+
+    text: str
+    """ The expression as written """
+    expr: Linear
+    lo: float
+    hi: float
+    step: float
+
+    def bins(self) -> list[tuple[float, float]]:
+        """Return the (lo, hi) of every bin."""
+        n = round((self.hi - self.lo) / self.step)
+        edges = [self.lo + k * self.step for k in range(n)] + [self.hi]
+        return list(itertools.pairwise(edges))
+
+
+def parse_axis(text: str, spec: ScenarioSpec) -> Axis:
+    """Parse ``EXPR=LO:HI:STEP`` (the expression's actors must be the spec's).
+
+    Raises:
+        SpecError: Not such an axis.
+    """
+    if "=" not in text:
+        raise SpecError(
+            f"grid axis {text!r} must read EXPR=LO:HI:STEP, e.g. other.v@0=10:30:2", key="--grid"
+        )
+    left, _, right = text.rpartition("=")
+    try:
+        expr = parse_expression(left)
+        lo, hi, step = parse_range(right.strip())
+    except SpecError as exc:
+        raise SpecError(exc.message, key="--grid") from None
+    names = {a.name for a in spec.actors}
+    for term in expr.terms:
+        if term.actor not in names:
+            raise SpecError(
+                f"unknown actor {term.actor!r} in grid axis {text!r}; actors: "
+                f"{', '.join(sorted(names))}",
+                key="--grid",
+            )
+        if term.time is None:
+            raise SpecError(f"{term.actor}.{term.attribute} in {text!r} needs a time", key="--grid")
+    return Axis(left.strip(), expr, lo, hi, step)
+
+
+@dataclass(frozen=True, slots=True)
+class CellResult:
+    """The verdict on one grid cell."""
+
+    index: tuple[int, ...]
+    """ Bin index per axis """
+    bounds: tuple[tuple[float, float], ...]
+    """ (lo, hi) per axis """
+    verdict: Verdict
+    seconds: float
+    n_slices: int | None = None
+    """ N of the witness (SAT) or the largest N tried (UNSAT) """
+    core: tuple[str, ...] = ()
+    """ UNSAT: the groups of a minimised unsat core (``cell`` names the cell's bounds) """
+    reason: str = ""
+    """ UNKNOWN: why the solver gave up """
+    witness: str | None = None
+    """ SAT: the verified witness, one ``tscenv.concrete/1`` JSON line """
+
+
+_WORKER_CACHE: dict[tuple[str, int], tuple[ScenarioEncoding, z3.Solver]] = {}
+""" Per worker process: one encoding and incremental solver per (spec, N), reused by every cell """
+
+
+def _solver_for(
+    spec: ScenarioSpec, n: int, config: SolverConfig
+) -> tuple[ScenarioEncoding, z3.Solver]:
+    key = (f"{spec!r}|{config.seed}|{config.timeout}", n)
+    cached = _WORKER_CACHE.get(key)
+    if cached is None:
+        if len(_WORKER_CACHE) > 8:
+            _WORKER_CACHE.clear()
+        enc = ScenarioEncoding(spec, n)
+        solver = make_solver(enc, config)
+        solver.add(*enc.assertions())
+        cached = _WORKER_CACHE[key] = (enc, solver)
+    return cached
+
+
+def _cell_constraints(
+    enc: ScenarioEncoding, axes: Sequence[Axis], bounds: tuple[tuple[float, float], ...]
+) -> list[z3.BoolRef]:
+    out = []
+    for axis, (lo, hi) in zip(axes, bounds, strict=True):
+        value = enc.point_value(axis.expr)
+        out += [value >= const(Fraction(lo), enc.ctx), value < const(Fraction(hi), enc.ctx)]
+    return out
+
+
+def decide_cell(
+    spec: ScenarioSpec,
+    axes: Sequence[Axis],
+    index: tuple[int, ...],
+    config: SolverConfig,
+) -> CellResult:
+    """Decide one cell (runs in a worker, on the worker's own z3 contexts).
+
+    Each N of the spec's range is tried on a cached incremental solver, the cell's bounds
+    pushed and popped; only an UNSAT cell pays for a fresh solver that minimises its core.
+    """
+    from tscenv.verify import verify_scenario
+    from tscenv.verify.monitor import monitor_scenario
+
+    bounds = tuple(axis.bins()[k] for axis, k in zip(axes, index, strict=True))
+    start = time.perf_counter()
+    candidates = slice_range(spec)
+    for n in candidates:
+        enc, solver = _solver_for(spec, n, config)
+        solver.push()
+        try:
+            solver.add(*_cell_constraints(enc, axes, bounds))
+            answer = solver.check()
+            if answer == z3.unknown:
+                return CellResult(
+                    index,
+                    bounds,
+                    "UNKNOWN",
+                    time.perf_counter() - start,
+                    n,
+                    reason=solver.reason_unknown(),
+                )
+            if answer == z3.unsat:
+                continue
+            sc = concrete_from_model(enc, solver.model(), seed=config.seed, index=0)
+        finally:
+            solver.pop()
+        if not (verify_scenario(sc).ok and monitor_scenario(spec, sc).ok):
+            # Never claim a cell on an unverified witness (a soundness bug if it happens).
+            return CellResult(
+                index, bounds, "UNKNOWN", time.perf_counter() - start, n, reason="unverified"
+            )
+        return CellResult(
+            index, bounds, "SAT", time.perf_counter() - start, n, witness=dumps_scenario(sc)
+        )
+    enc = ScenarioEncoding(spec, candidates[-1])
+    enc.add("cell", _cell_constraints(enc, axes, bounds))
+    core = tuple(unsat_core(enc, config))
+    return CellResult(
+        index, bounds, "UNSAT", time.perf_counter() - start, candidates[-1], core=core
+    )
+
+
+def _decide(
+    args: tuple[ScenarioSpec, tuple[Axis, ...], tuple[int, ...], SolverConfig],
+) -> CellResult:
+    return decide_cell(*args)
+
+
+def run_sweep(
+    spec: ScenarioSpec,
+    axes: Sequence[Axis],
+    *,
+    config: SolverConfig | None = None,
+    backend: Literal["process", "ray"] = "process",
+    workers: int = 1,
+    address: str | None = None,
+    on_cell: Callable[[CellResult], None] | None = None,
+) -> list[CellResult]:
+    """Decide every cell of the grid; return the results in grid order.
+
+    Args:
+        spec: The abstract scenario.
+        axes: The grid axes (at most 2 are drawn as a heatmap; any number are decided).
+        config: Seed and per-check timeout (a timeout gives UNKNOWN).
+        backend: ``process`` (a local pool) or ``ray``.
+        workers: Parallel workers (process pool size, or Ray CPUs of a local instance).
+        address: Ray cluster address (``auto`` or ``ray://host:port``); None: a local instance.
+        on_cell: Called with each result as it arrives (progress).
+
+    Raises:
+        TscenvError: Ray was asked for but is not installed.
+    """
+    config = config or SolverConfig()
+    axes = tuple(axes)
+    cells = list(itertools.product(*(range(len(a.bins())) for a in axes)))
+    jobs = [(spec, axes, index, config) for index in cells]
+    results: dict[tuple[int, ...], CellResult] = {}
+
+    def done(r: CellResult) -> None:
+        results[r.index] = r
+        if on_cell:
+            on_cell(r)
+
+    if backend == "ray":
+        _run_ray(jobs, workers, address, done)
+    elif workers <= 1:
+        for job in jobs:
+            done(_decide(job))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for r in pool.map(_decide, jobs, chunksize=1):
+                done(r)
+    return [results[index] for index in cells]
+
+
+def _run_ray(
+    jobs: list[tuple[ScenarioSpec, tuple[Axis, ...], tuple[int, ...], SolverConfig]],
+    workers: int,
+    address: str | None,
+    done: Callable[[CellResult], None],
+) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise TscenvError(
+            "the ray backend needs Ray: pip install 'tscenv[distributed]' "
+            "(or use --backend process)"
+        ) from None
+    started = False
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
+        started = True
+    try:
+        remote = ray.remote(_decide)
+        pending = [remote.remote(job) for job in jobs]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                done(ray.get(ref))
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def write_sweep(
+    results: Sequence[CellResult], axes: Sequence[Axis], spec: ScenarioSpec, out: Path
+) -> dict[str, Any]:
+    """Write ``cells.csv``, ``summary.json``, ``heatmap.png`` and the witnesses into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    witnesses = out / "witnesses"
+    witnesses.mkdir(exist_ok=True)
+    rows = []
+    for r in results:
+        name = "_".join(str(k) for k in r.index)
+        path = ""
+        if r.witness is not None:
+            target = witnesses / f"cell_{name}.json"
+            _atomic_write(target, r.witness + "\n")
+            path = str(target.relative_to(out))
+        row: dict[str, Any] = {}
+        for axis, (lo, hi) in zip(axes, r.bounds, strict=True):
+            row[f"{axis.text} lo"] = lo
+            row[f"{axis.text} hi"] = hi
+        row.update(
+            verdict=r.verdict,
+            n_slices=r.n_slices,
+            seconds=round(r.seconds, 4),
+            core="; ".join(r.core),
+            reason=r.reason,
+            witness=path,
+        )
+        rows.append(row)
+    tmp = out / ".cells.csv.tmp"
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(tmp, out / "cells.csv")
+    counts = {v: sum(r.verdict == v for r in results) for v in ("SAT", "UNSAT", "UNKNOWN")}
+    summary = {
+        "scenario": spec.name,
+        "axes": [{"expr": a.text, "lo": a.lo, "hi": a.hi, "step": a.step} for a in axes],
+        "cells": len(results),
+        **counts,
+        "seconds_total": sum(r.seconds for r in results),
+    }
+    _atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    if 1 <= len(axes) <= 2:
+        summary["heatmap"] = str(plot_sweep(results, axes, spec.name, out / "heatmap.png"))
+    return summary
+
+
+def plot_sweep(
+    results: Sequence[CellResult],
+    axes: Sequence[Axis],
+    title: str,
+    path: Path,
+    rates: dict[tuple[int, ...], float] | None = None,
+) -> Path:
+    """Draw the verdict of every cell (1 or 2 axes): feasible, proved infeasible, unknown."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    ax_x = axes[0]
+    ax_y = axes[1] if len(axes) > 1 else None
+    nx = len(ax_x.bins())
+    ny = len(ax_y.bins()) if ax_y else 1
+    code = {"UNSAT": 0, "UNKNOWN": 1, "SAT": 2}
+    grid = np.zeros((ny, nx))
+    for r in results:
+        i = r.index[0]
+        j = r.index[1] if ax_y else 0
+        grid[j, i] = code[r.verdict]
+    fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), max(3.0, 1.4 + 0.45 * ny)))
+    cmap = ListedColormap(["#c0392b", "#bdc3c7", "#27ae60"])
+    ax.imshow(
+        grid,
+        origin="lower",
+        cmap=cmap,
+        vmin=0,
+        vmax=2,
+        extent=(ax_x.lo, ax_x.hi, ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1),
+        aspect="auto",
+    )
+    for r in results:
+        if r.verdict == "UNSAT":
+            (x0, x1) = r.bounds[0]
+            (y0, y1) = r.bounds[1] if ax_y else (0.0, 1.0)
+            ax.plot([x0, x1], [y0, y1], color="white", lw=0.8)
+    ax.set_xlabel(ax_x.text)
+    if ax_y:
+        ax.set_ylabel(ax_y.text)
+    else:
+        ax.set_yticks([])
+    ax.set_xticks([a for a, _ in ax_x.bins()] + [ax_x.hi])
+    if ax_y:
+        ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
+    ax.tick_params(labelsize=7)
+    ax.set_title(f"{title}: feasibility of each cell", fontsize=9)
+    ax.legend(
+        handles=[
+            Patch(color="#27ae60", label="SAT (verified witness)"),
+            Patch(color="#c0392b", label="UNSAT (proved)"),
+            Patch(color="#bdc3c7", label="UNKNOWN (timeout)"),
+        ],
+        fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+__all__ = ["Axis", "CellResult", "decide_cell", "parse_axis", "run_sweep", "write_sweep"]
