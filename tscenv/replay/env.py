@@ -177,6 +177,15 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         )
         return config
 
+    def define_spaces(self) -> None:
+        """Make the spaces as highway-env does, the action space seeded from the env's generator.
+
+        highway-env makes new spaces at every reset; unseeded, their samples (one is drawn for the
+        reset's info) would differ between two runs with the same seed.
+        """
+        super().define_spaces()
+        self.action_space.seed(int(self.np_random.integers(2**31)))
+
     def _action_config(self, reverse: bool) -> dict[str, Any]:
         if not reverse:
             return {"type": "DiscreteMetaAction"}

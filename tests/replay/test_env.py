@@ -1,0 +1,122 @@
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import tscenv
+from tscenv.replay.env import TSCEnv, split_of
+from tscenv.replay.oracle import OracleAgent
+from tscenv.scenario.concrete import ConcreteScenario
+
+LIBRARY_SIZE = 3  # as in conftest.py
+
+SMALL = {"library_size": LIBRARY_SIZE}
+IDS = [i for i in tscenv.ENV_IDS if i != "TSC-v0"]
+
+
+def rollout(env: Any, seed: int, steps: int = 10) -> list[Any]:
+    obs, info = env.reset(seed=seed)
+    out: list[Any] = [obs, info]
+    for _ in range(steps):
+        step = env.step(env.action_space.sample())  # seeded by the env's reset
+        out.append(step)
+        if step[2] or step[3]:
+            break
+    return out
+
+
+def test_make_overtake_defaults() -> None:
+    env = gym.make("TSCOvertake-v0")
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    obs, reward, _, truncated, info = env.step(1)
+    assert isinstance(reward, float) and not truncated
+    for key in (
+        "scenario_id",
+        "class_key",
+        "scene",
+        "success",
+        "crashed",
+        "offroad",
+        "min_ttc",
+        "min_gap",
+        "tracking",
+    ):
+        assert key in info
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_id_resets_and_steps(
+    env_id: str, libraries: dict[str, list[ConcreteScenario]]
+) -> None:
+    env = gym.make(env_id, config=SMALL)
+    result = rollout(env, seed=0, steps=3)
+    assert len(result) == 5
+    if env_id == "TSCParking-v0":
+        assert isinstance(env.action_space, gym.spaces.Box)
+    else:
+        assert isinstance(env.action_space, gym.spaces.Discrete)
+
+
+def test_scenario_index_selects(libraries: dict[str, list[ConcreteScenario]]) -> None:
+    env = gym.make("TSCLeftTurn-v0", config=SMALL)
+    for k in range(LIBRARY_SIZE):
+        _, info = env.reset(options={"scenario_index": k})
+        assert info["scenario_id"] == libraries["left_turn"][k].id
+    with pytest.raises(IndexError):
+        env.reset(options={"scenario_index": LIBRARY_SIZE})
+
+
+def test_same_seed_same_rollout(libraries: dict[str, list[ConcreteScenario]]) -> None:
+    runs = []
+    for _ in range(2):
+        env = gym.make("TSCOvertake-v0", config=SMALL)
+        runs.append(rollout(env, seed=7, steps=8))
+    a, b = runs
+    np.testing.assert_array_equal(a[0], b[0])
+    assert repr(a[1]) == repr(b[1])
+    for sa, sb in zip(a[2:], b[2:], strict=True):
+        np.testing.assert_array_equal(sa[0], sb[0])
+        assert sa[1:4] == sb[1:4]
+        assert repr(sa[4]) == repr(sb[4])
+
+
+def test_splits_are_disjoint(libraries: dict[str, list[ConcreteScenario]]) -> None:
+    sample = [sc for lib in libraries.values() for sc in lib]
+    keys = {sc.class_key or sc.id: split_of(sc) for sc in sample}
+    assert set(keys.values()) <= {"train", "test"}
+    env = TSCEnv(config={"library_size": 8, "split": "train"})
+    train = {sc.id for sc in env.scenarios}
+    try:
+        test = {sc.id for sc in TSCEnv(config={"library_size": 8, "split": "test"}).scenarios}
+    except tscenv.SpecError:
+        test = set()
+    assert train and not train & test
+    assert len(train | test) == 8
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_oracle_and_replay_realise_the_demos(
+    env_id: str, libraries: dict[str, list[ConcreteScenario]]
+) -> None:
+    for ego in ("agent", "replay"):
+        env = gym.make(env_id, config=SMALL, ego=ego, action={"type": "ContinuousAction"})
+        agent = OracleAgent(env)
+        for k in range(LIBRARY_SIZE):
+            obs, info = env.reset(options={"scenario_index": k})
+            done = False
+            while not done:
+                obs, _, terminated, truncated, info = env.step(agent.predict(obs)[0])
+                done = terminated or truncated
+            assert truncated and info["success"], (ego, info["scenario_id"], info["violation"])
+            assert not info["crashed"] and not info["offroad"]
+
+
+def test_render_rgb_array_headless(libraries: dict[str, list[ConcreteScenario]]) -> None:
+    env = gym.make("TSCRightTurn-v0", config=SMALL, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
