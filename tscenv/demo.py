@@ -1,50 +1,124 @@
-"""The Quickstart's main job: solve, verify and plot a small scenario end to end."""
+"""The Quickstart's main job: the pipeline end to end on the bundled overtaking.
+
+It solves the overtaking once and plots it (as Fig. 6 of the paper does), enumerates a small
+library of distinct scenarios, checks all of them with the independent verifier and the scene
+monitor, draws the library's feature histograms, decides a small coverage sweep, and writes a
+short Markdown report that links everything. If the replay stage is installed, it also renders
+one scenario replayed in highway-env.
+"""
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
+from tscenv.data import bundled_scenario
 from tscenv.evaluation.plots import plot_scenario
-from tscenv.scenario.io import write_scenario
-from tscenv.solve.single import Manoeuvre, intervals_from_degrees, solve_manoeuvre
+from tscenv.evaluation.stats import library_stats, plot_stats
+from tscenv.scenario.io import read_library, write_scenario
+from tscenv.solve.enumerate import sample_library
+from tscenv.solve.scenario import solve_scenario
+from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
 from tscenv.spec.config import SolverConfig
+from tscenv.spec.loader import load_scenario
 from tscenv.verify import verify_scenario
+from tscenv.verify.monitor import monitor_scenario
 
-LANE_WIDTH = 3.0
-""" Lane width of the demo road [m] """
-
-
-def lane_change() -> Manoeuvre:
-    """A lane change at 20 m/s from the right to the left lane of a two-lane road (6 x 2 s)."""
-    half = LANE_WIDTH / 2
-    return Manoeuvre(
-        name="lane_change",
-        intervals=intervals_from_degrees([(0, 0), (-10, 10)]),
-        n_slices=6,
-        slice_duration=2.0,
-        start=(0.0, -half, 0.0, 20.0),
-        corridor=((-math.inf, math.inf), (-half, half)),
-        final_reference=((-math.inf, math.inf), (half, half)),
-        final_interval=0,
-        road={"type": "straight", "lanes": 2, "lane_width": LANE_WIDTH},
-    )
+LIBRARY_SIZE = 30
+""" Scenarios the demo enumerates """
+SWEEP = ("other.v@0=4:26:2",)
+""" The demo's coverage grid: the overtaken vehicle's initial speed in 2 m/s cells """
 
 
-def run_demo(output: str | Path, *, seed: int = 0) -> int:
-    """Solve the demo manoeuvre, verify it, write its JSON and PNG; return the exit code."""
+def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int:
+    """Run the pipeline on the bundled overtaking into ``output``; return the exit code."""
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
-    m = lane_change()
+    spec = load_scenario(bundled_scenario("overtake"))
+    lines = [f"# tscenv demo: {spec.name}", ""]
+    failed = False
+
     start = time.perf_counter()
-    sc = solve_manoeuvre(m, solver=SolverConfig(seed=seed))
-    seconds = time.perf_counter() - start
-    report = verify_scenario(sc)
-    json_path = out / f"{m.name}.json"
-    write_scenario(json_path, sc)
-    png = plot_scenario(sc, out / f"{m.name}.png")
-    print(f"solved {m.name}: N = {sc.n_slices} slices of {sc.slice_duration} s in {seconds:.3f} s")
-    print(report.summary())
-    print(f"wrote {json_path} and {png}")
-    return 0 if report.ok else 1
+    result = solve_scenario(spec, SolverConfig(seed=seed))
+    sc = result.scenario
+    write_scenario(out / "overtake.json", sc)
+    plot_scenario(sc, out / "overtake.png")
+    ok = verify_scenario(sc).ok and monitor_scenario(spec, sc).ok
+    failed |= not ok
+    print(
+        f"solved {spec.name}: N = {sc.n_slices} slices of {sc.slice_duration:g} s in "
+        f"{result.seconds:.2f} s ({result.variables} variables, {result.assertions} assertions); "
+        f"verifier and scene monitor: {'PASS' if ok else 'FAIL'}"
+    )
+    lines += [
+        "## One solution",
+        "",
+        f"Solved in {result.seconds:.2f} s with N = {sc.n_slices} slices of "
+        f"{sc.slice_duration:g} s; scenes per slice: {' '.join(sc.scene_of_slice)}.",
+        f"Verifier and scene monitor: **{'PASS' if ok else 'FAIL'}**.",
+        "",
+        "![overtake](overtake.png)  ",
+        "[overtake.json](overtake.json) (format `tscenv.concrete/1`)",
+        "",
+    ]
+
+    library = out / "library.jsonl"
+    stats = sample_library(spec, library, n, config=SolverConfig(seed=seed), progress=False)
+    scenarios = read_library(library)
+    passed = sum(verify_scenario(s).ok and monitor_scenario(spec, s).ok for s in scenarios)
+    failed |= passed != len(scenarios)
+    summary = library_stats(scenarios)
+    plot_stats(summary, out / "library_features.png")
+    for k, s in enumerate(scenarios[:3]):
+        plot_scenario(s, out / f"library_{k}.png")
+    print(
+        f"sampled {len(scenarios)} distinct scenarios in {stats.seconds:.1f} s, "
+        f"{summary.classes} classes; {passed} pass the verifier and the scene monitor"
+    )
+    lines += [
+        "## A library of distinct scenarios (all-SMT)",
+        "",
+        f"{len(scenarios)} scenarios with {summary.classes} distinct class keys in "
+        f"{stats.seconds:.1f} s; {passed} of {len(scenarios)} pass the verifier and the "
+        "scene monitor. [library.jsonl](library.jsonl)",
+        "",
+        "![features](library_features.png)",
+        "",
+        *[f"![scenario {k}](library_{k}.png)" for k in range(min(3, len(scenarios)))],
+        "",
+    ]
+
+    axes = [parse_axis(text, spec) for text in SWEEP]
+    cells = run_sweep(spec, axes, config=SolverConfig(seed=seed, timeout=60.0), workers=2)
+    sweep = write_sweep(cells, axes, spec, out / "sweep")
+    print(
+        f"sweep over {', '.join(SWEEP)}: {sweep['SAT']} SAT, {sweep['UNSAT']} UNSAT (proved), "
+        f"{sweep['UNKNOWN']} UNKNOWN"
+    )
+    lines += [
+        "## Coverage sweep",
+        "",
+        f"Grid {', '.join(SWEEP)}: {sweep['SAT']} cells feasible (verified witness), "
+        f"{sweep['UNSAT']} proved infeasible, {sweep['UNKNOWN']} unknown. "
+        "[cells.csv](sweep/cells.csv)",
+        "",
+        "![sweep](sweep/heatmap.png)",
+        "",
+    ]
+    replay = _replay(scenarios[0] if scenarios else sc, out)
+    if replay:
+        lines += ["## Replay in highway-env", "", replay, ""]
+    report = out / "report.md"
+    report.write_text("\n".join(lines), encoding="utf-8")
+    print(f"wrote {report} ({time.perf_counter() - start:.0f} s in all)")
+    return 1 if failed else 0
+
+
+def _replay(sc: object, out: Path) -> str:
+    """Render a replay of ``sc`` if the replay stage is available; return a Markdown line."""
+    try:
+        from tscenv.replay.render import render_replay  # type: ignore[attr-defined]
+    except ImportError:
+        return ""
+    path = render_replay(sc, out / "replay")
+    return f"![replay]({Path(path).relative_to(out)})"

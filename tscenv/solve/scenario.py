@@ -46,8 +46,7 @@ def slice_range(spec: ScenarioSpec, slices: int | None = None) -> range:
     lo = max(spec.time.min_slices, n_scenes)
     if lo > spec.time.max_slices:
         raise SpecError(
-            f"time.slices allows at most {spec.time.max_slices} slices, fewer than the "
-            f"{n_scenes} scenes",
+            f"allows at most {spec.time.max_slices} slices, fewer than the {n_scenes} scenes",
             file=spec.source,
             key="time.slices",
         )

@@ -545,6 +545,17 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
                 "give every scene its own name",
             )
         first[scene.name] = node.line
+    if time.max_slices < len(scenes):
+        node = (
+            m["time"].value.get("slices", m["time"])
+            if isinstance(m["time"].value, dict)
+            else m["time"]
+        )
+        raise r.error(
+            node,
+            f"allows at most {time.max_slices} slices, fewer than the {len(scenes)} scenes: "
+            "every scene needs at least one slice",
+        )
     always = tuple(r.formula(f) for f in _items(r, m, "always"))
     constraints = tuple(r.constraint(c, time) for c in _items(r, m, "constraints"))
     coverage = tuple(r.feature(c, time) for c in _items(r, m, "coverage"))

@@ -1,0 +1,78 @@
+"""All-SMT enumeration rate on the bundled overtaking, with the default class-key features.
+
+Run: ``python -m benchmarks.enumerate [-n 1000] [--seed 0]``. Prints the time to the 10th, 50th,
+200th and n-th verified distinct scenario, the rate per block of 100, the time per model at the
+end against that at 50 (target <= 1.5), and the peak resident memory; writes
+``benchmarks/results/enumerate.json``. Every scenario is verified and monitored, as in
+``tscenv sample``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+
+from benchmarks.common import write_json
+from tscenv.data import bundled_scenario
+from tscenv.solve.enumerate import Enumerator
+from tscenv.spec.config import SolverConfig
+from tscenv.spec.loader import load_scenario
+
+
+def run(n: int, seed: int, name: str = "overtake") -> dict[str, object]:
+    """Enumerate ``n`` scenarios of bundled ``name``; return the figures."""
+    spec = load_scenario(bundled_scenario(name))
+    e = Enumerator(spec, config=SolverConfig(seed=seed))
+    keys = {sc.class_key for sc in e.run(n)}
+    times = e.stats.times
+    found = len(times)
+    marks = {str(k): times[k - 1] for k in (10, 50, 200, 1000, n) if k <= found}
+    blocks = []
+    for start in range(0, found - 99, 100):
+        t0 = times[start - 1] if start else 0.0
+        blocks.append(100 / (times[start + 99] - t0))
+    per_model_50 = (times[49] - times[9]) / 40 if found >= 50 else None
+    tail = min(found, 1000)
+    per_model_end = (times[tail - 1] - times[tail - 41]) / 40 if found >= 50 else None
+    ratio = per_model_end / per_model_50 if per_model_50 and per_model_end else None
+    sustained = (found - 1) / (times[-1] - times[0]) if found > 1 else 0.0
+    return {
+        "scenario": name,
+        "n": found,
+        "distinct_classes": len(keys),
+        "rejected": e.stats.rejected,
+        "n_slices": e.stats.n_slices,
+        "time_to": marks,
+        "rate_per_block_of_100": blocks,
+        "sustained_rate": sustained,
+        "time_per_model_end_over_50": ratio,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark, print the figures, write the JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-n", type=int, default=1000, help="scenarios (default 1000)")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    r = run(args.n, args.seed)
+    print(
+        f"{r['n']} verified scenarios, {r['distinct_classes']} distinct classes "
+        f"(N = {r['n_slices']})"
+    )
+    for k, t in r["time_to"].items():  # type: ignore[attr-defined]
+        print(f"  time to model {k:>5}: {t:7.2f} s")
+    blocks = ", ".join(f"{b:.1f}" for b in r["rate_per_block_of_100"])  # type: ignore[attr-defined]
+    print(f"  models/s per block of 100: {blocks}")
+    print(f"  sustained rate: {r['sustained_rate']:.1f} scenarios/s (target >= 25)")
+    ratio = r["time_per_model_end_over_50"]
+    if ratio is not None:
+        print(f"  time per model at the end / at 50: {ratio:.2f} (target <= 1.5)")
+    print(f"  peak RSS: {r['peak_rss_mb']:.0f} MB")
+    print(f"wrote {write_json('enumerate', r)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
