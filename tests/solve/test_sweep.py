@@ -32,6 +32,11 @@ scenes:
 EXPECTED = ["SAT", "SAT", "SAT", "UNSAT"]
 
 
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path, encoding="utf-8", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
 @pytest.fixture(scope="module")
 def spec() -> object:
     return parse_scenario(SMALL, name="small")
@@ -45,7 +50,7 @@ def test_process_backend_decides_known_cells(spec: object, tmp_path: Path) -> No
     assert set(unsat.core) == {"always: speed(ego, 5, 25)", "cell", "dynamics:ego"}
     summary = write_sweep(results, axes, spec, tmp_path)  # type: ignore[arg-type]
     assert (summary["SAT"], summary["UNSAT"], summary["UNKNOWN"]) == (3, 1, 0)
-    rows = list(csv.DictReader(open(tmp_path / "cells.csv", encoding="utf-8")))
+    rows = _rows(tmp_path / "cells.csv")
     assert [row["verdict"] for row in rows] == EXPECTED
     assert (tmp_path / "heatmap.png").stat().st_size > 1000
     for row in rows[:3]:
@@ -69,11 +74,13 @@ def test_two_axes_and_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     path.write_text(SMALL, encoding="utf-8")
     out = tmp_path / "sweep"
     code = main(
-        ["sweep", str(path), "--grid", "ego.v@0=0:40:20", "--grid", "ego.x@6=0:400:200"]
-        + ["-o", str(out), "-q", "--workers", "1"]
+        [
+            *("sweep", str(path), "--grid", "ego.v@0=0:40:20", "--grid", "ego.x@6=0:400:200"),
+            *("-o", str(out), "-q", "--workers", "1"),
+        ]
     )
     assert code == 0
-    rows = list(csv.DictReader(open(out / "cells.csv", encoding="utf-8")))
+    rows = _rows(out / "cells.csv")
     assert len(rows) == 4
     # x at 6 s is at least 10 + 5 * 6 = 40 m and at most 10 + 25 * 6 = 160 m: never in [200, 400).
     verdicts = {(row["ego.v@0 lo"], row["ego.x@6 lo"]): row["verdict"] for row in rows}

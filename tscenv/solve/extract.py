@@ -23,11 +23,16 @@ def model_value(model: z3.ModelRef, term: z3.ExprRef) -> Fraction:
 
 
 def model_float(model: z3.ModelRef, term: z3.ExprRef) -> float:
-    """Return the value of an arithmetic term as the nearest float (the fast path for output)."""
+    """Return the value of an arithmetic term as the nearest float.
+
+    Python's int / int division rounds correctly, subnormals and huge numerators included;
+    z3's own ``Z3_get_numeral_double`` does not (it overflows to inf for large numerators and
+    denominators, which hypothesis found).
+    """
     value = model.eval(term, model_completion=True)
     if not z3.is_rational_value(value):
         raise TypeError(f"{term} has no rational value in the model: {value}")
-    return float(z3.Z3_get_numeral_double(value.ctx_ref(), value.as_ast()))
+    return float(value.numerator_as_long() / value.denominator_as_long())
 
 
 def model_bool(model: z3.ModelRef, term: z3.BoolRef) -> bool:
