@@ -135,3 +135,18 @@ def test_cli_rejects_a_bad_feature(tmp_path: Path, capsys: pytest.CaptureFixture
     assert code == 2
     err = capsys.readouterr().err
     assert "--feature" in err and "is not a feature" in err
+
+
+def test_recentred_models_keep_their_class_and_leave_the_boundary(overtake_sample: tuple) -> None:
+    spec, raw = overtake_sample
+    e = Enumerator(spec, config=SolverConfig(seed=0), recenter=True)
+    moved = list(e.run(3))
+    assert [sc.class_key for sc in moved] == [sc.class_key for sc in raw[:3]]
+    assert e.stats.not_recentred == 0
+    for before, after in zip(raw, moved, strict=False):
+        report = verify_scenario(after)
+        assert report.ok and monitor_scenario(spec, after).ok
+        assert report.min_gap is not None and report.min_gap > verify_scenario(before).min_gap
+        assert after.actors["ego"].slices[5].points.tolist() != (
+            before.actors["ego"].slices[5].points.tolist()
+        )

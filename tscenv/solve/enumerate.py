@@ -13,9 +13,13 @@ emitted; one that fails (which would be a soundness bug) is blocked and counted,
 
 from __future__ import annotations
 
+import dataclasses
+import multiprocessing
 import os
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +50,8 @@ class EnumerationStats:
     """ Classes blocked up front from an existing library """
     rejected: int = 0
     """ Models the verifier or the monitor rejected (blocked, not emitted); should be 0 """
+    not_recentred: int = 0
+    """ Models ``recenter`` could not move (emitted as found) """
     complete: bool = False
     """ The solver proved that no further class exists """
     stopped_by: str = ""
@@ -65,6 +71,8 @@ class Enumerator:
         config: Seed and per-check timeout.
         slices: A fixed N instead of the first satisfiable N of the spec's range.
         samples_per_slice: Samples per slice of the verifier and the monitor.
+        recenter: Move each model into the interior of its class before it is emitted
+            (``tscenv.solve.recenter``; a few LPs per model, several times slower).
     """
 
     def __init__(
@@ -75,8 +83,10 @@ class Enumerator:
         config: SolverConfig | None = None,
         slices: int | None = None,
         samples_per_slice: int = 100,
+        recenter: bool = False,
     ) -> None:
         self.spec = spec
+        self.recenter = recenter
         self.features = features if features is not None else spec.features()
         self.config = config or SolverConfig()
         self.slices = slices
@@ -87,6 +97,7 @@ class Enumerator:
         self._solver: z3.Solver | None = None
         self._has_model = False
         """ The solver's last answer was SAT and nothing was added since """
+        self._assertions: list[z3.BoolRef] | None = None
 
     def _open(self) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver]:
         if self._solver is not None:
@@ -140,6 +151,7 @@ class Enumerator:
         *,
         first_index: int = 0,
         on_check: Callable[[EnumerationStats], None] | None = None,
+        verify_workers: int = 1,
     ) -> Iterator[ConcreteScenario]:
         """Yield up to ``n`` distinct verified scenarios (fewer if the classes run out).
 
@@ -147,6 +159,9 @@ class Enumerator:
             n: How many scenarios to find.
             first_index: Index (and id suffix) of the first scenario.
             on_check: Called after every solver check (for progress bars).
+            verify_workers: Processes that run the verifier and the scene monitor while the
+                solver looks for the next model (0: check in this process, in turn). Results
+                are taken in model order, so the output does not depend on this number.
 
         Raises:
             UnsatisfiableError: The spec has no scenario at all.
@@ -155,49 +170,113 @@ class Enumerator:
         """
         start = time.perf_counter()
         enc, proj, solver = self._open()
-        index = first_index
-        emitted = 0
-        while emitted < n:
-            answer = z3.sat if self._has_model else solver.check()
-            self._has_model = False
-            self.stats.seconds = time.perf_counter() - start
-            if answer == z3.unsat:
-                self.stats.complete = True
-                self.stats.stopped_by = "complete"
-                break
-            if answer == z3.unknown:
-                self.stats.stopped_by = "timeout"
-                break
-            model = solver.model()
-            key, features = proj.key(model)
-            solver.add(proj.blocking(model))
-            sc = concrete_from_model(
-                enc, model, seed=self.config.seed, index=index, class_key=key, features=features
-            )
-            if not self._accept(sc):
-                self.stats.rejected += 1
+        pool = _verify_pool(verify_workers)
+        pending: deque[tuple[ConcreteScenario, Future[bool] | None]] = deque()
+        depth = 2 * verify_workers if pool is not None else 1
+        exhausted = False
+        try:
+            while self.stats.found < n:
+                # Keep the verifiers busy: look for the next models while the oldest is checked.
+                while (
+                    not exhausted and self.stats.found + len(pending) < n and len(pending) < depth
+                ):
+                    sc = self._next(enc, proj, solver, start)
+                    if sc is None:
+                        exhausted = True
+                        break
+                    job = pool.submit(_accept, self.spec, sc, self.samples) if pool else None
+                    pending.append((sc, job))
+                    head = pending[0][1]
+                    if head is None or head.done():
+                        break
+                if not pending:
+                    break
+                sc, job = pending.popleft()
+                ok = job.result() if job is not None else _accept(self.spec, sc, self.samples)
+                if not ok:
+                    self.stats.rejected += 1
+                    if on_check:
+                        on_check(self.stats)
+                    continue
+                index = first_index + self.stats.found
+                self.stats.found += 1
+                self.stats.seconds = time.perf_counter() - start
+                self.stats.times.append(self.stats.seconds)
                 if on_check:
                     on_check(self.stats)
-                continue
-            index += 1
-            emitted += 1
-            self.stats.found += 1
-            self.stats.seconds = time.perf_counter() - start
-            self.stats.times.append(self.stats.seconds)
-            if on_check:
-                on_check(self.stats)
-            yield sc
-        else:
-            self.stats.stopped_by = "count"
+                yield dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
+            if self.stats.found >= n and not self.stats.stopped_by:
+                self.stats.stopped_by = "count"
+        finally:
+            for _, job in pending:
+                if job is not None:
+                    job.cancel()
+            if pool is not None:
+                pool.shutdown(wait=False, cancel_futures=True)
         self.stats.seconds = time.perf_counter() - start
 
-    def _accept(self, sc: ConcreteScenario) -> bool:
-        from tscenv.verify.config import VerifyConfig
+    def _next(
+        self,
+        enc: ScenarioEncoding,
+        proj: FeatureEncoding,
+        solver: z3.Solver,
+        start: float,
+    ) -> ConcreteScenario | None:
+        """Return the next model's scenario (its class blocked), or None when none is left."""
+        answer = z3.sat if self._has_model else solver.check()
+        self._has_model = False
+        self.stats.seconds = time.perf_counter() - start
+        if answer == z3.unsat:
+            self.stats.complete = True
+            self.stats.stopped_by = "complete"
+            return None
+        if answer == z3.unknown:
+            self.stats.stopped_by = "timeout"
+            return None
+        model = solver.model()
+        key, features = proj.key(model)
+        solver.add(proj.blocking(model))
+        if self.recenter:
+            model = self._recentred(enc, proj, model)
+        return concrete_from_model(
+            enc, model, seed=self.config.seed, class_key=key, features=features
+        )
 
-        config = VerifyConfig(samples_per_slice=self.samples)
-        if not verify_scenario(sc, config).ok:
-            return False
-        return monitor_scenario(self.spec, sc, samples_per_slice=self.samples).ok
+    def _recentred(
+        self, enc: ScenarioEncoding, proj: FeatureEncoding, model: z3.ModelRef
+    ) -> z3.ModelRef:
+        """Return ``model`` moved into its class's interior, or ``model`` if that fails."""
+        from tscenv.solve.recenter import recenter
+
+        if self._assertions is None:
+            self._assertions = [*enc.assertions(), *proj.definitions]
+        booleans = [
+            d() for d in model.decls() if d.arity() == 0 and d.range() == z3.BoolSort(enc.ctx)
+        ]
+        seed = self.config.seed * 1_000_003 + len(self.stats.times) + self.stats.rejected
+        moved = recenter(self._assertions, booleans, model, seed=seed)
+        if moved is None:
+            self.stats.not_recentred += 1
+            return model
+        return moved
+
+
+def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
+    """The verifier and the scene monitor both pass ``sc`` (runs in a worker process)."""
+    from tscenv.verify.config import VerifyConfig
+
+    if not verify_scenario(sc, VerifyConfig(samples_per_slice=samples)).ok:
+        return False
+    return monitor_scenario(spec, sc, samples_per_slice=samples).ok
+
+
+def _verify_pool(workers: int) -> ProcessPoolExecutor | None:
+    """A pool of ``workers`` verifier processes (fork where available: no re-import), or None."""
+    if workers <= 0:
+        return None
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 
 
 def sample_library(
@@ -210,6 +289,7 @@ def sample_library(
     slices: int | None = None,
     resume: bool = False,
     progress: bool = False,
+    recenter: bool = False,
 ) -> EnumerationStats:
     """Enumerate up to ``n`` scenarios of ``spec`` into the JSON Lines library ``path``.
 
@@ -226,6 +306,7 @@ def sample_library(
         resume: Keep the scenarios already in ``path`` (dropping a cut-off last line), block
             their classes and add scenarios until the library holds ``n``.
         progress: Show a progress bar on stderr.
+        recenter: Move each model into the interior of its class (see :class:`Enumerator`).
 
     Raises:
         FormatError: ``resume`` and the existing library is not valid or was made with other
@@ -235,7 +316,9 @@ def sample_library(
 
     from tscenv.scenario.io import TruncatedLibraryWarning, append_to_library, iter_library
 
-    enumerator = Enumerator(spec, features=features, config=config, slices=slices)
+    enumerator = Enumerator(
+        spec, features=features, config=config, slices=slices, recenter=recenter
+    )
     existing: list[ConcreteScenario] = []
     if resume and path.exists():
         with warnings.catch_warnings():

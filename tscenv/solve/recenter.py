@@ -1,0 +1,150 @@
+"""Re-centring: move a model from the boundary into the interior of its class.
+
+Models of an SMT solver are vertices of the feasible region, so raw samples are all boundary
+cases (bodies touching, accelerations at their limits). Given a model, :func:`convex_cell`
+fixes every Boolean to its value and, in every disjunction, the disjunct the model satisfies:
+the result is a conjunction of linear atoms, a convex polytope that contains the model and lies
+inside both the feasible region and the model's class. :func:`recenter` averages the model with
+a few vertices of that polytope (maximising random linear objectives), which is a point of the
+polytope by convexity, and returns the model at that point. Exact rational arithmetic keeps it
+exactly inside; the caller re-verifies the result anyway.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterable, Sequence
+from fractions import Fraction
+
+import z3
+
+
+def _true(model: z3.ModelRef, e: z3.ExprRef) -> bool:
+    return bool(z3.is_true(model.eval(e, model_completion=True)))
+
+
+def convex_cell(assertions: Iterable[z3.BoolRef], model: z3.ModelRef) -> list[z3.BoolRef]:
+    """Return linear atoms that hold at ``model`` and imply ``assertions`` (Booleans fixed).
+
+    The conjunction of the atoms is a convex polytope (module doc).
+    """
+    out: list[z3.BoolRef] = []
+    stack: list[tuple[z3.BoolRef, bool]] = [(a, True) for a in assertions]
+    while stack:
+        e, positive = stack.pop()
+        # Invariant: e evaluates to `positive` in the model.
+        if z3.is_const(e) and e.sort() == z3.BoolSort(e.ctx):
+            continue  # a Boolean variable or literal: fixed separately
+        if z3.is_not(e):
+            stack.append((e.arg(0), not positive))
+        elif z3.is_and(e) or z3.is_or(e):
+            conjunctive = z3.is_and(e) == positive
+            children = [e.arg(k) for k in range(e.num_args())]
+            if conjunctive:
+                stack += [(c, positive) for c in children]
+            else:
+                chosen = next(c for c in children if _true(model, c) == positive)
+                stack.append((chosen, positive))
+        elif z3.is_implies(e):
+            a, b = e.arg(0), e.arg(1)
+            if positive:
+                if _true(model, a):
+                    stack += [(a, True), (b, True)]
+                else:
+                    stack.append((a, False))
+            else:
+                stack += [(a, True), (b, False)]
+        elif z3.is_app_of(e, z3.Z3_OP_ITE) and e.sort() == z3.BoolSort(e.ctx):
+            c = e.arg(0)
+            branch = e.arg(1) if _true(model, c) else e.arg(2)
+            stack += [(c, _true(model, c)), (branch, positive)]
+        elif z3.is_eq(e) and e.arg(0).sort() == z3.BoolSort(e.ctx):
+            a, b = e.arg(0), e.arg(1)
+            va = _true(model, a)
+            stack += [(a, va), (b, va if positive else not va)]
+        elif (
+            z3.is_app_of(e, z3.Z3_OP_PB_EQ)
+            or z3.is_app_of(e, z3.Z3_OP_PB_LE)
+            or z3.is_app_of(e, z3.Z3_OP_PB_GE)
+        ):
+            continue  # over Booleans only: fixed
+        else:
+            out.append(e if positive else z3.Not(e))
+    return out
+
+
+def _variables(atoms: Sequence[z3.BoolRef]) -> list[z3.ArithRef]:
+    seen: dict[int, z3.ArithRef] = {}
+    stack: list[z3.ExprRef] = list(atoms)
+    visited: set[int] = set()
+    while stack:
+        e = stack.pop()
+        h = e.get_id()
+        if h in visited:
+            continue
+        visited.add(h)
+        if z3.is_const(e) and z3.is_arith(e) and not z3.is_rational_value(e):
+            seen[h] = e
+        else:
+            stack += [e.arg(k) for k in range(e.num_args())]
+    return sorted(seen.values(), key=str)
+
+
+def recenter(
+    assertions: Sequence[z3.BoolRef],
+    booleans: Sequence[z3.BoolRef],
+    model: z3.ModelRef,
+    *,
+    vertices: int = 4,
+    seed: int = 0,
+    timeout_ms: int = 10_000,
+) -> z3.ModelRef | None:
+    """Return a model of ``assertions`` in the interior of ``model``'s cell, or None.
+
+    Args:
+        assertions: The constraints the model satisfies.
+        booleans: Every Boolean variable to keep at its value (the class literals among them).
+        model: The model to move.
+        vertices: Vertices to average with the model.
+        seed: Seed of the random objectives.
+        timeout_ms: Budget per LP.
+    """
+    ctx = model.ctx
+    cell = convex_cell(assertions, model)
+    fixed = [b if _true(model, b) else z3.Not(b) for b in booleans]
+    xs = _variables(cell)
+    if not xs:
+        return None
+    rng = random.Random(seed)
+    points = [[_value(model, x) for x in xs]]
+    for _ in range(vertices):
+        opt = z3.Optimize(ctx=ctx)
+        opt.set("timeout", timeout_ms)
+        opt.add(*cell, *fixed)
+        objective = z3.Sum([rng.choice((-1, 1)) * rng.randint(1, 9) * x for x in xs])
+        handle = opt.maximize(objective)
+        if opt.check() != z3.sat:
+            continue
+        upper = opt.upper(handle)
+        if not z3.is_rational_value(upper):
+            continue  # unbounded or strict optimum (epsilon): not a vertex we can use
+        m = opt.model()
+        points.append([_value(m, x) for x in xs])
+    if len(points) == 1:
+        return None
+    k = len(points)
+    centre = [sum((p[i] for p in points), Fraction(0)) / k for i in range(len(xs))]
+    solver = z3.Solver(ctx=ctx)
+    solver.set("timeout", timeout_ms)
+    solver.add(*assertions, *fixed)
+    solver.add(
+        *[x == z3.Q(c.numerator, c.denominator, ctx) for x, c in zip(xs, centre, strict=True)]
+    )
+    if solver.check() != z3.sat:
+        return None
+    return solver.model()
+
+
+def _value(model: z3.ModelRef, x: z3.ArithRef) -> Fraction:
+    v = model.eval(x, model_completion=True)
+    return Fraction(v.numerator_as_long(), v.denominator_as_long())
