@@ -20,7 +20,17 @@ from tscenv.encoding.scenes import AnyActor, SceneEncoder, StaticActor
 from tscenv.geometry.road import drivable_polygons
 from tscenv.geometry.rotation import rational_rotation
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.scene import All, Linear, Term, atoms_of
+from tscenv.spec.scene import All, Formula, Linear, Term
+from tscenv.spec.scene import Any as AnyOf
+
+
+def formula_label(f: Formula) -> str:
+    """The text of a formula in unsat cores: an atom's text, ``all of (...)``, ``any of (...)``."""
+    if isinstance(f, All):
+        return f"all of ({', '.join(formula_label(g) for g in f.items)})"
+    if isinstance(f, AnyOf):
+        return f"any of ({', '.join(formula_label(g) for g in f.items)})"
+    return f.text
 
 
 class ScenarioEncoding(Encoding):
@@ -209,8 +219,17 @@ class ScenarioEncoding(Encoding):
 
     def _always(self) -> None:
         for f in self.spec.always:
-            label = " and ".join(a.text for a in atoms_of(f))
-            self.add(f"always: {label}", [self.scenes.formula(f, i) for i in range(self.n_slices)])
+            name = self._unique(f"always: {formula_label(f)}")
+            self.add(name, [self.scenes.formula(f, i) for i in range(self.n_slices)])
+
+    def _unique(self, name: str) -> str:
+        """``name``, or ``name #k`` if a group of that name exists (groups never merge)."""
+        if name not in self.groups:
+            return name
+        k = 2
+        while f"{name} #{k}" in self.groups:
+            k += 1
+        return f"{name} #{k}"
 
     def _sequence(self) -> None:
         """Parts (a), (b), (c) of section 3, exactly one scene per slice, and s_j^i -> phi_j^i."""
@@ -236,11 +255,8 @@ class ScenarioEncoding(Encoding):
         for j, scene in enumerate(self.spec.scenes):
             items = scene.formula.items if isinstance(scene.formula, All) else (scene.formula,)
             for item in items:
-                label = " and ".join(a.text for a in atoms_of(item))
-                if len(atoms_of(item)) > 1:
-                    label = f"any of ({label.replace(' and ', ', ')})"
                 self.add(
-                    f"scene {scene.name}: {label}",
+                    self._unique(f"scene {scene.name}: {formula_label(item)}"),
                     [
                         z3.Implies(s[i][j], self.scenes.formula(item, i))
                         for i in range(self.n_slices)
