@@ -86,6 +86,7 @@ class ActorEncoding:
         self.params = params
         self.n_slices = n_slices
         self.degree = config.degree
+        self.smoothness = config.continuity
         self.delta = Fraction(slice_duration)
         self.ctx = ctx
         self.may_reverse = reverse
@@ -232,6 +233,13 @@ class ActorEncoding:
         n = self.degree
         end_dx, end_dy = a.x[n] - a.x[n - 1], a.y[n] - a.y[n - 1]
         out = [end_dx == b.x[1] - b.x[0], end_dy == b.y[1] - b.y[0]]
+        if self.smoothness == "C2":
+            # Equal second derivatives (same slice duration on both sides): with C1 this makes
+            # the curvature, and so the steering angle, continuous wherever the actor moves.
+            out += [
+                a.x[n] - 2 * a.x[n - 1] + a.x[n - 2] == b.x[2] - 2 * b.x[1] + b.x[0],
+                a.y[n] - 2 * a.y[n - 1] + a.y[n - 2] == b.y[2] - 2 * b.y[1] + b.y[0],
+            ]
         stopped = z3.And(end_dx == 0, end_dy == 0)
         out.append(z3.Implies(z3.Not(stopped), a.reverse == b.reverse))
         same_heading = [

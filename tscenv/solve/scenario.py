@@ -125,4 +125,5 @@ def concrete_from_model(
         features=dict(features or {}),
         actors=actors,
         road=spec.road.to_json_dict(),
+        extra={"continuity": "C2"} if spec.encoding.continuity == "C2" else {},
     )

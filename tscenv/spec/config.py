@@ -8,6 +8,7 @@ from typing import Literal
 from tscenv.errors import SpecError
 
 AccBound = Literal["paper", "tight"]
+Continuity = Literal["C1", "C2"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -18,12 +19,24 @@ class EncodingConfig:
     """ Bezier degree n of every slice (n >= 2) """
     acc_bound: AccBound = "tight"
     """ Bound on |acc| on curved slices: ``paper`` |Y''|/D^2, or ``tight`` sin(eta)|Y''|/D^2 """
+    continuity: Continuity = "C1"
+    """ Across slice boundaries: ``C1`` (the paper; curvature, hence steering, may jump) or
+    ``C2`` (second derivatives equal too, so curvature and steering are continuous; degree >= 3) """
 
     def __post_init__(self) -> None:
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
             raise SpecError(f"must be an integer >= 2, got {self.degree!r}", key="degree")
         if self.acc_bound not in ("paper", "tight"):
             raise SpecError(f"must be 'paper' or 'tight', got {self.acc_bound!r}", key="acc_bound")
+        if self.continuity not in ("C1", "C2"):
+            raise SpecError(f"must be 'C1' or 'C2', got {self.continuity!r}", key="continuity")
+        if self.continuity == "C2" and self.degree < 3:
+            raise SpecError(
+                f"C2 needs degree >= 3 (a quadratic slice has a constant second derivative, so C2 "
+                f"would make the whole trajectory one parabola), got degree {self.degree}; "
+                "add 'degree: 3'",
+                key="continuity",
+            )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -521,12 +521,18 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     r.actor_names = tuple(a.name for a in actors)
     encoding = EncodingConfig()
     if "encoding" in m:
-        e = r.mapping(m["encoding"], {"degree", "acc_bound"})
+        e = r.mapping(m["encoding"], {"degree", "acc_bound", "continuity"})
         degree = r.integer(e["degree"], minimum=2) if "degree" in e else 2
         acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
         if acc not in ("paper", "tight"):
             raise r.error(e["acc_bound"], f"must be 'paper' or 'tight', got {acc!r}")
-        encoding = EncodingConfig(degree=degree, acc_bound=acc)  # type: ignore[arg-type]
+        cont = r.string(e["continuity"]) if "continuity" in e else "C1"
+        if cont not in ("C1", "C2"):
+            raise r.error(e["continuity"], f"must be 'C1' or 'C2', got {cont!r}")
+        encoding = r.wrap(
+            m["encoding"],
+            lambda: EncodingConfig(degree=degree, acc_bound=acc, continuity=cont),  # type: ignore[arg-type]
+        )
     on_road, collisions = True, False
     if "options" in m:
         o = r.mapping(m["options"], {"on_road", "collisions"})

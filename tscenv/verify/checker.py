@@ -9,7 +9,7 @@ from pathlib import Path
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import iter_library, read_scenario
 from tscenv.verify.config import VerifyConfig
-from tscenv.verify.dynamics import check_actor
+from tscenv.verify.dynamics import check_actor, check_c2
 from tscenv.verify.overlap import check_overlaps
 from tscenv.verify.report import LibraryReport, VerifyReport, Violation
 from tscenv.verify.sampling import sample_actor
@@ -33,9 +33,12 @@ def verify_scenario(
     actors = [sample_actor(name, traj, sc.slice_duration, m) for name, traj in sc.actors.items()]
     violations: list[Violation] = []
     max_ratio: dict[str, float] = {}
+    c2 = sc.extra.get("continuity") == "C2"
     for samples in actors:
         result = check_actor(samples, config)
         violations += result.violations
+        if c2 and not samples.static:
+            violations += check_c2(samples, config)
         for key, value in result.max_ratio.items():
             max_ratio[key] = max(max_ratio.get(key, 0.0), value)
     min_gap = None

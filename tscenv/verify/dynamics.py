@@ -168,6 +168,39 @@ def _check_boundaries(samples: ActorSamples, config: VerifyConfig, out: ActorChe
                 out.violations.append(_boundary(samples, i, time, "standstill_turn", turn, 0.0))
 
 
+def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
+    """C2 at every slice boundary: equal accelerations, hence equal curvature and steering.
+
+    For scenarios that claim ``continuity: C2``; the steering angle atan(L kappa) is compared
+    on both sides wherever the actor moves, so a kink in steering is reported by name.
+    """
+    out: list[Violation] = []
+    rtol = config.rel_tol
+    acc, vel = samples.acceleration, samples.velocity
+    wheelbase = samples.params.wheelbase
+    for i in range(samples.points.shape[0] - 1):
+        time = float(samples.t[i + 1, 0])
+        a_end, a_start = acc[i, -1], acc[i + 1, 0]
+        jump = float(np.hypot(*(a_end - a_start)))
+        scale = max(1.0, float(np.hypot(*a_end)))
+        if jump > config.velocity_tol + rtol * scale:
+            out.append(_boundary(samples, i, time, "continuity_c2", jump, 0.0))
+        speed = float(np.hypot(*vel[i, -1]))
+        if speed > config.min_speed:
+            left = _steering(vel[i, -1], a_end, wheelbase)
+            right = _steering(vel[i + 1, 0], a_start, wheelbase)
+            if abs(left - right) > config.heading_tol + rtol:
+                out.append(_boundary(samples, i, time, "steering_jump", abs(left - right), 0.0))
+    return out
+
+
+def _steering(v: FloatArray, a: FloatArray, wheelbase: float) -> float:
+    """Steering angle atan(L kappa) of the rear-axle path at velocity ``v``, acceleration ``a``."""
+    speed = float(np.hypot(*v))
+    kappa = float(v[0] * a[1] - v[1] * a[0]) / speed**3
+    return math.atan(wheelbase * kappa)
+
+
 def _boundary(
     samples: ActorSamples, i: int, time: float, quantity: str, value: float, limit: float
 ) -> Violation:
