@@ -130,6 +130,7 @@ def _sample(args: argparse.Namespace) -> int:
         slices=args.slices,
         resume=args.resume,
         progress=not args.quiet,
+        recenter=args.recenter,
     )
     total = stats.found + stats.resumed
     rate = stats.found / stats.seconds if stats.seconds > 0 else 0.0
@@ -210,6 +211,43 @@ def _verify(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _evaluate(args: argparse.Namespace) -> int:
+    from tscenv.evaluation.command import run
+
+    return run(args)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tscenv.scenario.io import iter_library, read_scenario
+
+    source = Path(args.scenario)
+    try:
+        if source.suffix == ".jsonl":
+            scenarios = list(iter_library(source))
+            if not 0 <= args.index < len(scenarios):
+                raise FormatError(
+                    f"{source} holds {len(scenarios)} scenarios; --index {args.index} is outside "
+                    f"0..{len(scenarios) - 1}"
+                )
+            sc = scenarios[args.index]
+        else:
+            sc = read_scenario(source)
+    except OSError as exc:
+        raise FormatError(f"cannot read {source}: {exc.strerror or exc}") from None
+    from tscenv.replay.render import record_replay
+
+    path, info = record_replay(sc, args.output, scenario=args.abstract, fps=args.fps)
+    verdict = "success" if info["success"] else "no success"
+    print(f"wrote {path}")
+    print(
+        f"{sc.id}: scene tracker: {verdict} ({info['scenes_reached']} scenes reached"
+        f"{', crashed' if info['crashed'] else ''}{', off road' if info['offroad'] else ''})"
+    )
+    return 0 if info["success"] else 1
+
+
 def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -287,6 +325,11 @@ def build_parser() -> argparse.ArgumentParser:
     sample.add_argument(
         "--timeout", type=_positive_float, default=60.0, help="seconds per solver call"
     )
+    sample.add_argument(
+        "--recenter",
+        action="store_true",
+        help="move each model into the interior of its class (slower; no boundary-only samples)",
+    )
     sample.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sample.set_defaults(handler=_sample)
 
@@ -323,11 +366,39 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=_sweep)
 
+    replay = sub.add_parser(
+        "replay", help="replay a concrete scenario in highway-env (every actor on its plan)"
+    )
+    replay.add_argument("scenario", help="a .json scenario or a .jsonl library")
+    replay.add_argument("--index", type=_non_negative, default=0, help="scenario of a library")
+    replay.add_argument(
+        "-o", "--output", required=True, help="output .gif, or a folder for PNG frames"
+    )
+    replay.add_argument(
+        "--fps", type=_positive_float, default=5.0, help="GIF frames per second (default 5)"
+    )
+    replay.add_argument(
+        "--abstract",
+        default=None,
+        metavar="YAML",
+        help="abstract scenario (bundled name or YAML) the scenes are judged by "
+        "(default: the scenario's own, if bundled)",
+    )
+    replay.set_defaults(handler=_replay)
+
     verify = sub.add_parser("verify", help="check concrete scenarios with the independent verifier")
     from tscenv.verify.command import add_arguments
 
     add_arguments(verify)
     verify.set_defaults(handler=_verify)
+
+    evaluate = sub.add_parser(
+        "evaluate", help="run an agent on held-out scenarios: rates with 95% intervals, report"
+    )
+    from tscenv.evaluation.command import add_arguments as add_evaluate_arguments
+
+    add_evaluate_arguments(evaluate)
+    evaluate.set_defaults(handler=_evaluate)
     return parser
 
 

@@ -98,21 +98,36 @@ def test_splits_are_disjoint(libraries: dict[str, list[ConcreteScenario]]) -> No
     assert len(train | test) == 8
 
 
+def realise_all(env: Any, agent: Any = None) -> None:
+    """Run every scenario of the env's library to its end; assert that each one succeeds."""
+    for k in range(len(env.unwrapped.scenarios)):
+        obs, info = env.reset(options={"scenario_index": k})
+        done = False
+        while not done:
+            action = agent.predict(obs)[0] if agent is not None else env.action_space.sample()
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        assert truncated and info["success"], (info["scenario_id"], info["violation"])
+        assert not info["crashed"] and not info["offroad"], info["scenario_id"]
+
+
 @pytest.mark.parametrize("env_id", IDS)
-def test_oracle_and_replay_realise_the_demos(
+def test_oracle_realises_the_demos(
     env_id: str, libraries: dict[str, list[ConcreteScenario]]
 ) -> None:
-    for ego in ("agent", "replay"):
-        env = gym.make(env_id, config=SMALL, ego=ego, action={"type": "ContinuousAction"})
-        agent = OracleAgent(env)
-        for k in range(LIBRARY_SIZE):
-            obs, info = env.reset(options={"scenario_index": k})
-            done = False
-            while not done:
-                obs, _, terminated, truncated, info = env.step(agent.predict(obs)[0])
-                done = terminated or truncated
-            assert truncated and info["success"], (ego, info["scenario_id"], info["violation"])
-            assert not info["crashed"] and not info["offroad"]
+    env = gym.make(env_id, config=SMALL, action={"type": "ContinuousAction"})
+    realise_all(env, OracleAgent(env))
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_replay_realises_10_per_demo(env_id: str) -> None:
+    realise_all(gym.make(env_id, config={"library_size": 10}, ego="replay"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", IDS)
+def test_replay_realises_50_per_demo(env_id: str) -> None:
+    realise_all(gym.make(env_id, config={"library_size": 50}, ego="replay"))
 
 
 def test_render_rgb_array_headless(libraries: dict[str, list[ConcreteScenario]]) -> None:

@@ -97,10 +97,11 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
 
     ``gym.make("TSC-v0", scenario=..., library=..., split=..., ego=..., observation=...,
     action=...)`` or ``config={...}`` with the keys of :meth:`default_config`. ``scenario`` is a
-    bundled name or a YAML path (the abstract scenario, also used to solve the default library);
-    ``library`` a JSON Lines file of concrete scenarios of it; ``split`` ``"train"`` or ``"test"``
-    (disjoint class keys). ``reset(options={"scenario_index": k})`` selects scenario k of the
-    (split) library, otherwise the reset's random generator picks one.
+    bundled name or a YAML path (the abstract scenario, also used to enumerate the default
+    library); ``library`` a JSON Lines file of concrete scenarios of it (or a list of them);
+    ``split`` ``"train"`` or ``"test"`` (disjoint class keys).
+    ``reset(options={"scenario_index": k})`` selects scenario k of the (split) library,
+    otherwise the reset's random generator picks one.
 
     ## Version History
 
@@ -198,8 +199,11 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         }
 
     def _load_library(self, config: dict[str, Any]) -> list[ConcreteScenario]:
-        if config["library"] is not None:
-            scenarios = read_library(config["library"])
+        library = config["library"]
+        if isinstance(library, (list, tuple)):
+            scenarios = list(library)
+        elif library is not None:
+            scenarios = read_library(library)
         else:
             name = str(config["scenario"])
             if name not in bundled_names():
