@@ -130,7 +130,6 @@ def _sample(args: argparse.Namespace) -> int:
         slices=args.slices,
         resume=args.resume,
         progress=not args.quiet,
-        recenter=args.recenter,
     )
     total = stats.found + stats.resumed
     rate = stats.found / stats.seconds if stats.seconds > 0 else 0.0
@@ -207,12 +206,6 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _verify(args: argparse.Namespace) -> int:
     from tscenv.verify.command import run
-
-    return run(args)
-
-
-def _evaluate(args: argparse.Namespace) -> int:
-    from tscenv.evaluation.command import run
 
     return run(args)
 
@@ -325,11 +318,6 @@ def build_parser() -> argparse.ArgumentParser:
     sample.add_argument(
         "--timeout", type=_positive_float, default=60.0, help="seconds per solver call"
     )
-    sample.add_argument(
-        "--recenter",
-        action="store_true",
-        help="move each model into the interior of its class (slower; no boundary-only samples)",
-    )
     sample.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sample.set_defaults(handler=_sample)
 
@@ -391,14 +379,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_arguments(verify)
     verify.set_defaults(handler=_verify)
-
-    evaluate = sub.add_parser(
-        "evaluate", help="run an agent on held-out scenarios: rates with 95% intervals, report"
-    )
-    from tscenv.evaluation.command import add_arguments as add_evaluate_arguments
-
-    add_evaluate_arguments(evaluate)
-    evaluate.set_defaults(handler=_evaluate)
     return parser
 
 
