@@ -10,12 +10,14 @@ from typing import Any
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 from highway_env.envs.common.action import DiscreteMetaAction
+from highway_env.envs.common.observation import KinematicObservation
 from highway_env.vehicle.graphics import VehicleGraphics
 
 from tscenv.data import bundled_names, bundled_scenario
 from tscenv.errors import SpecError
 from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle
 from tscenv.replay.library import default_library
+from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
 from tscenv.scenario.concrete import ConcreteScenario
@@ -108,6 +110,9 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
     - v0: initial version.
     """
 
+    observation_type: Any
+    """ highway-env's observation type of the env """
+
     def __init__(
         self,
         config: dict[str, Any] | None = None,
@@ -182,9 +187,13 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         """Make the spaces as highway-env does, the action space seeded from the env's generator.
 
         highway-env makes new spaces at every reset; unseeded, their samples (one is drawn for the
-        reset's info) would differ between two runs with the same seed.
+        reset's info) would differ between two runs with the same seed. highway-env's
+        ``Kinematics`` observation is replaced by its pandas-free equivalent
+        (``tscenv.replay.observation``), which gives the same arrays several times faster.
         """
         super().define_spaces()
+        if type(self.observation_type) is KinematicObservation:
+            self.observation_type = FastKinematicObservation(self, **self.config["observation"])
         self.action_space.seed(int(self.np_random.integers(2**31)))
 
     def _action_config(self, reverse: bool) -> dict[str, Any]:

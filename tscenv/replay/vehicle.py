@@ -317,9 +317,16 @@ class TrajectoryVehicle(Vehicle):  # type: ignore[misc]
         e.longitudinal = max(e.longitudinal, abs(ex * c + ey * s))
         e.lateral = max(e.lateral, abs(-ex * s + ey * c))
         e.heading = max(e.heading, abs(wrap_angle(body.heading - hr)))
-        planned = body_corners(xr, yr, hr, self.traj.params)
-        gap = np.hypot(*(body.corners() - planned).T)
-        e.bounds = max(e.bounds, float(np.max(gap)))
+        # Corner k lies at p + R(h) (along_k, across_k); planned minus actual, without arrays.
+        p = self.traj.params
+        ca, sa = math.cos(body.heading), math.sin(body.heading)
+        dc, ds = ca - c, sa - s
+        half = p.width / 2.0
+        for along in (-p.rear_overhang, p.wheelbase + p.front_overhang):
+            for across in (-half, half):
+                gx = ex + along * dc - across * ds
+                gy = ey + along * ds + across * dc
+                e.bounds = max(e.bounds, math.hypot(gx, gy))
 
 
 __all__ = [
