@@ -210,6 +210,12 @@ def _verify(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _evaluate(args: argparse.Namespace) -> int:
+    from tscenv.evaluation.command import run
+
+    return run(args)
+
+
 def _replay(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -379,6 +385,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_arguments(verify)
     verify.set_defaults(handler=_verify)
+
+    evaluate = sub.add_parser(
+        "evaluate", help="run an agent on held-out scenarios: rates with 95% intervals, report"
+    )
+    from tscenv.evaluation.command import add_arguments as add_evaluate_arguments
+
+    add_evaluate_arguments(evaluate)
+    evaluate.set_defaults(handler=_evaluate)
     return parser
 
 

@@ -1,0 +1,181 @@
+"""The ``tscenv evaluate`` sub-command: an agent on held-out scenarios, rates with intervals.
+
+``tscenv evaluate --env TSCOvertake-v0 --agent idm --episodes 200 --split test --seed 0 -o
+results/`` writes ``episodes.csv``, ``summary.json``, ``report.md`` and
+``success_by_feature.png`` (:mod:`tscenv.evaluation.report`). The agent is a baseline name
+(``random``, ``idle``, ``idm``, ``oracle``) or a stable-baselines3 model file; loading a model
+unpickles it, so load only files you trust. Exit status 0, or 2 on bad input (unknown env or
+agent, missing model file, bad library).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from tscenv import ENV_IDS
+from tscenv.errors import SpecError, TscenvError
+
+EXIT_OK = 0
+""" The evaluation ran """
+
+DEFAULT_LIBRARY_SIZES = {"overtake": 500, "left_turn": 500, "right_turn": 500, "parking": 300}
+""" Default library size per bundled scenario (about 20 % of it is the test split); parking
+has 328 classes under the default libraries' features """
+
+FALLBACK_LIBRARY_SIZE = 100
+""" Library size of a bundled scenario missing from DEFAULT_LIBRARY_SIZES """
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``tscenv evaluate`` to ``parser``.
+
+    Destinations: ``env``, ``agent``, ``episodes``, ``split``, ``seed``, ``output`` (Path),
+    ``backend``, ``workers``, ``address``, ``scenario``, ``library``, ``library_size``, ``quiet``.
+    """
+    parser.add_argument("--env", required=True, help="environment id, e.g. TSCOvertake-v0")
+    parser.add_argument(
+        "--agent",
+        required=True,
+        help="random, idle, idm, oracle, or a stable-baselines3 model.zip (trusted files only: "
+        "loading unpickles)",
+    )
+    parser.add_argument("--episodes", type=_positive_int, default=100, help="default 100")
+    parser.add_argument(
+        "--split", choices=("train", "test", "all"), default="test", help="default test"
+    )
+    parser.add_argument(
+        "--seed", type=_non_negative, default=0, help="picks scenarios and reset seeds (default 0)"
+    )
+    parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    parser.add_argument("--backend", choices=("process", "ray"), default="process")
+    parser.add_argument(
+        "--workers", type=_positive_int, default=1, help="parallel workers (default 1: serial)"
+    )
+    parser.add_argument("--address", default=None, help="Ray cluster address (default: local)")
+    parser.add_argument(
+        "--scenario", default=None, help="bundled name or YAML (needed by TSC-v0 with --library)"
+    )
+    parser.add_argument("--library", type=Path, default=None, help="JSON Lines library to play")
+    parser.add_argument(
+        "--library-size",
+        type=_positive_int,
+        default=None,
+        help="size of the default library of a bundled scenario (default: "
+        + ", ".join(f"{k} {v}" for k, v in DEFAULT_LIBRARY_SIZES.items())
+        + "; enumerated once, then cached)",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """Return the ``gym.make`` kwargs of the evaluation env (agent overrides not included).
+
+    Raises:
+        TscenvError: Unknown env id, or TSC-v0 without ``--scenario``.
+    """
+    if args.env not in ENV_IDS:
+        raise TscenvError(f"unknown environment id {args.env!r} (known: {', '.join(ENV_IDS)})")
+    scenario = args.scenario or ENV_IDS[args.env]
+    if scenario is None:
+        raise SpecError(f"{args.env} needs --scenario (and --library for a YAML)", key="--scenario")
+    kwargs: dict[str, Any] = {"scenario": str(scenario)}
+    if args.split != "all":
+        kwargs["split"] = args.split
+    if args.library is not None:
+        if not Path(args.library).is_file():
+            raise SpecError(f"no such library file: {args.library}", key="--library")
+        kwargs["library"] = str(args.library)
+    else:
+        size = args.library_size or DEFAULT_LIBRARY_SIZES.get(str(scenario), FALLBACK_LIBRARY_SIZE)
+        kwargs["config"] = {"library_size": size}
+    return kwargs
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``tscenv evaluate``; return the exit status (bad input raises TscenvError: 2)."""
+    from agents.registry import env_overrides
+    from tscenv.evaluation.episodes import Backend, make_env, plan_episodes, run_episodes
+    from tscenv.evaluation.metrics import summarize
+    from tscenv.evaluation.report import write_report
+    from tscenv.replay.env import resolve_spec
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    kwargs = env_kwargs(args)
+    spec = resolve_spec(kwargs["scenario"])
+    kwargs.update(env_overrides(args.agent, spec))
+    env = make_env(args.env, kwargs)
+    try:
+        n_scenarios = len(env.unwrapped.scenarios)
+    finally:
+        env.close()
+    plans = plan_episodes(n_scenarios, args.episodes, args.seed)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(plans), unit="episode", desc=f"{args.agent} on {args.env}")
+    backend: Backend = "serial" if args.backend == "process" and args.workers <= 1 else args.backend
+    start = time.perf_counter()
+    try:
+        results = run_episodes(
+            args.env,
+            kwargs,
+            str(args.agent),
+            plans,
+            backend=backend,
+            workers=args.workers,
+            address=args.address,
+            on_episode=(lambda _r: bar.update(1)) if bar is not None else None,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    seconds = time.perf_counter() - start
+    rows = [r.row() for r in results]
+    summary = summarize(rows)
+    steps = sum(r.steps for r in results)
+    settings = {
+        "env": args.env,
+        "agent": str(args.agent),
+        "split": args.split,
+        "seed": args.seed,
+        "episodes": args.episodes,
+        "library_scenarios": n_scenarios,
+        "env_kwargs": kwargs,
+        "backend": backend,
+        "workers": args.workers,
+    }
+    timing = {
+        "seconds": round(seconds, 3),
+        "env_steps": steps,
+        "steps_per_second": round(steps / seconds, 1) if seconds > 0 else None,
+    }
+    write_report(Path(args.output), rows, summary, settings, timing)
+    print(
+        f"{args.agent} on {args.env} ({args.split}, {summary.episodes} episodes, "
+        f"{summary.scenarios} scenarios): success {summary.success}, "
+        f"collision {summary.collision}, off-road {summary.offroad}"
+    )
+    print(f"wrote {Path(args.output) / 'episodes.csv'}, summary.json, report.md")
+    return EXIT_OK
+
+
+__all__ = ["DEFAULT_LIBRARY_SIZES", "EXIT_OK", "add_arguments", "env_kwargs", "run"]
