@@ -216,6 +216,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _export(args: argparse.Namespace) -> int:
+    from tscenv.export.command import run
+
+    return run(args)
+
+
 def _replay(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -393,6 +399,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_evaluate_arguments(evaluate)
     evaluate.set_defaults(handler=_evaluate)
+
+    export = sub.add_parser(
+        "export", help="write concrete scenarios as OpenSCENARIO/OpenDRIVE or CommonRoad files"
+    )
+    from tscenv.export.command import add_arguments as add_export_arguments
+
+    add_export_arguments(export)
+    export.set_defaults(handler=_export)
     return parser
 
 

@@ -1,0 +1,132 @@
+"""The ``tscenv export`` sub-command: write scenarios as OpenSCENARIO/OpenDRIVE or CommonRoad files.
+
+Exit status: 0 when every scenario was written, 2 when an input cannot be read, an optional
+package is missing or a scenario cannot be exported (the message says which and why).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import TextIO
+
+from tscenv.errors import TscenvError
+from tscenv.export import MissingDependencyError
+from tscenv.scenario.concrete import ConcreteScenario
+
+EXIT_OK = 0
+""" Every scenario was written """
+EXIT_ERROR = 2
+""" An input, a dependency or a scenario could not be used """
+
+FORMATS = ("openscenario", "commonroad")
+""" Values of ``--to`` """
+
+SHAPES = ("nurbs", "polyline")
+""" Values of ``--shape`` (OpenSCENARIO trajectory shapes) """
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``tscenv export`` to ``parser``.
+
+    Destinations: ``files`` (list of Path), ``to`` (str), ``output`` (Path), ``shape`` (str),
+    ``dt`` (float), ``ego`` (str).
+    """
+    parser.add_argument(
+        "files",
+        nargs="+",
+        type=Path,
+        metavar="LIBRARY",
+        help="scenario files: .json holds one scenario, any other name is a JSON Lines library",
+    )
+    parser.add_argument(
+        "--to", required=True, choices=FORMATS, help="output format: openscenario or commonroad"
+    )
+    parser.add_argument("-o", "--output", required=True, type=Path, help="output folder")
+    parser.add_argument(
+        "--shape",
+        choices=SHAPES,
+        default="nurbs",
+        help="OpenSCENARIO trajectory: exact nurbs, or a polyline sampled every --dt "
+        "(default: %(default)s)",
+    )
+    parser.add_argument(
+        "--dt",
+        type=float,
+        default=0.1,
+        help="sampling step of a polyline or of CommonRoad trajectories [s] (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--ego",
+        default="ego",
+        help="CommonRoad: the actor that becomes the planning problem (default: %(default)s)",
+    )
+
+
+def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Run ``tscenv export`` with parsed ``args``; return the exit status."""
+    out = out or sys.stdout
+    err = err or sys.stderr
+    if not args.dt > 0:
+        print(f"tscenv export: error: --dt must be positive, got {args.dt}", file=err)
+        return EXIT_ERROR
+    written = 0
+    failed = 0
+    try:
+        for sc in _scenarios(args.files):
+            try:
+                paths = _export(sc, args)
+            except MissingDependencyError as exc:
+                print(f"tscenv export: error: {exc}", file=err)
+                return EXIT_ERROR
+            except TscenvError as exc:
+                print(f"tscenv export: error: {sc.id}: {exc}", file=err)
+                failed += 1
+                continue
+            written += 1
+            print(f"{sc.id}: wrote {', '.join(str(p) for p in paths)}", file=out)
+    except TscenvError as exc:
+        print(f"tscenv export: error: {exc}", file=err)
+        return EXIT_ERROR
+    except OSError as exc:
+        print(f"tscenv export: error: {exc.filename or ''}: {exc.strerror or exc}", file=err)
+        return EXIT_ERROR
+    print(f"exported {written} scenario(s) to {args.output} as {args.to}", file=out)
+    if failed:
+        print(f"{failed} scenario(s) could not be exported", file=out)
+        return EXIT_ERROR
+    return EXIT_OK
+
+
+def _scenarios(files: list[Path]) -> Iterator[ConcreteScenario]:
+    from tscenv.scenario.io import iter_library, read_scenario
+
+    for path in files:
+        if path.suffix == ".json":
+            yield read_scenario(path)
+        else:
+            yield from iter_library(path)
+
+
+def _export(sc: ConcreteScenario, args: argparse.Namespace) -> list[Path]:
+    if args.to == "openscenario":
+        from tscenv.export.openscenario import export_openscenario
+
+        files = export_openscenario(sc, args.output, shape=args.shape, dt=args.dt)
+        return [files.xosc, files.xodr]
+    from tscenv.export.commonroad import export_commonroad
+
+    return [export_commonroad(sc, args.output, dt=args.dt, ego=args.ego)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the sub-command standalone (``python -m tscenv.export.command``)."""
+    parser = argparse.ArgumentParser(prog="tscenv export", description=__doc__)
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
