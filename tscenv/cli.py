@@ -130,6 +130,7 @@ def _sample(args: argparse.Namespace) -> int:
         slices=args.slices,
         resume=args.resume,
         progress=not args.quiet,
+        recenter=args.recenter,
     )
     total = stats.found + stats.resumed
     rate = stats.found / stats.seconds if stats.seconds > 0 else 0.0
@@ -202,6 +203,27 @@ def _sweep(args: argparse.Namespace) -> int:
         + (", heatmap.png" if "heatmap" in summary else "")
     )
     return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    import subprocess
+    from pathlib import Path
+
+    root = next(
+        (
+            p
+            for p in (Path.cwd(), *Path.cwd().parents)
+            if (p / "benchmarks" / "__main__.py").is_file()
+        ),
+        None,
+    )
+    if root is None:
+        raise TscenvError(
+            "tscenv bench runs the benchmarks of a checkout: run it inside the tscenv repository "
+            "(the benchmarks are not part of the installed package)"
+        )
+    command = [sys.executable, "-m", "benchmarks", *(["--quick"] if args.quick else [])]
+    return subprocess.call(command, cwd=root)
 
 
 def _verify(args: argparse.Namespace) -> int:
@@ -330,6 +352,11 @@ def build_parser() -> argparse.ArgumentParser:
     sample.add_argument(
         "--timeout", type=_positive_float, default=60.0, help="seconds per solver call"
     )
+    sample.add_argument(
+        "--recenter",
+        action="store_true",
+        help="move each model into the interior of its class (slower; no boundary-only samples)",
+    )
     sample.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sample.set_defaults(handler=_sample)
 
@@ -385,6 +412,10 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: the scenario's own, if bundled)",
     )
     replay.set_defaults(handler=_replay)
+
+    bench = sub.add_parser("bench", help="run the benchmarks (in a checkout), update the README")
+    bench.add_argument("--quick", action="store_true", help="small runs, about three minutes")
+    bench.set_defaults(handler=_bench)
 
     verify = sub.add_parser("verify", help="check concrete scenarios with the independent verifier")
     from tscenv.verify.command import add_arguments

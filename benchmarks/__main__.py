@@ -1,0 +1,192 @@
+"""Run every benchmark, print their tables, and regenerate the README's performance section.
+
+Run: ``python -m benchmarks [--quick] [--only NAME ...] [--no-readme]`` (or ``tscenv bench`` in
+a checkout). Each benchmark writes ``benchmarks/results/NAME.json`` with the machine
+description; the README section between ``<!-- bench:start -->`` and ``<!-- bench:end -->`` is
+rebuilt from those files, so it always shows the last measured figures and where they came from.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from benchmarks.common import RESULTS
+
+BENCHMARKS = ("solve_paper", "enumerate", "peers", "scaling", "tracking", "env_speed")
+""" In the order they run """
+QUICK_ARGS: dict[str, list[str]] = {
+    "solve_paper": ["--seeds", "3"],
+    "enumerate": ["-n", "200"],
+    "peers": ["--quick"],
+    "scaling": ["--quick"],
+    "tracking": ["--quick"],
+    "env_speed": ["--quick"],
+}
+README = Path(__file__).resolve().parents[1] / "README.md"
+START, END = "<!-- bench:start -->", "<!-- bench:end -->"
+
+
+def _load(name: str) -> dict[str, Any] | None:
+    path = RESULTS / f"{name}.json"
+    if not path.is_file():
+        return None
+    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    return data
+
+
+def _f(v: Any, digits: int = 2) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
+def render() -> str:
+    """Return the README's performance section, built from the result files."""
+    out = [START, "", "## Performance", ""]
+    machine = None
+    d = _load("solve_paper")
+    if d:
+        machine = d["machine"]
+        out += [
+            "First solution of the paper's four demonstrations, median over "
+            f"{d['rows'][0]['seeds']} seeds (`python -m benchmarks.solve_paper`; the paper "
+            f"reports < {d['paper_seconds']:g} s each with Z3 4.8):",
+            "",
+            "| scenario | N | variables | assertions | encode s | check s | first solution s |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        out += [
+            f"| {r['scenario']} | {r['n_slices']} | {r['variables']} | {r['assertions']} | "
+            f"{_f(r['encode_s'])} | {_f(r['check_s'])} | {_f(r['first_solution_s'])} |"
+            for r in d["rows"]
+        ]
+        out.append("")
+    d = _load("enumerate")
+    if d:
+        marks = ", ".join(f"{k}: {v:.1f} s" for k, v in d["time_to"].items())
+        out += [
+            f"All-SMT enumeration of the overtaking (`python -m benchmarks.enumerate`): {d['n']} "
+            f"verified, monitored scenarios, {d['distinct_classes']} distinct classes; time to "
+            f"model {marks}; sustained {_f(d['sustained_rate'], 1)} scenarios/s; time per model "
+            f"at the end / at 50: {_f(d['time_per_model_end_over_50'])}; peak RSS "
+            f"{d['peak_rss_mb']:.0f} MB.",
+            "",
+        ]
+    d = _load("peers")
+    if d:
+        out += [
+            "All-SMT against rejection sampling, one judge, same run "
+            "(`python -m benchmarks.peers`):",
+            "",
+            "| generator | attempts | valid | distinct classes | s | valid distinct / s |",
+            "|---|---|---|---|---|---|",
+        ]
+        out += [
+            f"| {r['generator']} | {r['attempts']} | {r['valid']} | {r['distinct_classes']} | "
+            f"{_f(r['seconds'], 1)} | {_f(r['valid_distinct_per_second'])} |"
+            for r in d["rows"]
+        ]
+        ratios = ", ".join(
+            f"all-SMT / {k}: {'no valid run' if v is None else f'{v:.2f}x'}"
+            for k, v in d["ratios"].items()
+        )
+        out += ["", ratios + ".", ""]
+    d = _load("scaling")
+    if d:
+        out += [
+            "Scaling (`python -m benchmarks.scaling`, plot in `benchmarks/results/scaling.png`):",
+            "",
+            "| variant | first solution s | models / s |",
+            "|---|---|---|",
+        ]
+        for items in d["groups"].values():
+            out += [
+                f"| {r['variant']} | {_f(r['first_solution_s'])} | {_f(r['models_per_s'], 1)} |"
+                for r in items
+            ]
+        out.append("")
+    d = _load("tracking")
+    if d:
+        units = d.get("units", {})
+        metrics = list(d.get("max", {}))
+        out += [
+            "Follower tracking error, maximum over the replayed scenarios "
+            "(`python -m benchmarks.tracking`; the paper's Table 3 in brackets):",
+            "",
+            "| | " + " | ".join(f"{m} [{units.get(m, '')}]" for m in metrics) + " |",
+            "|---|" + "---|" * len(metrics),
+        ]
+        paper = d.get("paper_carla_max", {})
+        out.append(
+            "| all | "
+            + " | ".join(f"{_f(d['max'][m], 3)} [{paper.get(m, '-')}]" for m in metrics)
+            + " |"
+        )
+        out.append("")
+    d = _load("env_speed")
+    if d:
+        med = d["median_steps_per_second"]
+        parts = ", ".join(f"{k}: {v:.0f} steps/s" for k, v in med.items())
+        ratio = d.get("ratio")
+        out += [
+            f"Environment speed (`python -m benchmarks.env_speed`): {parts}"
+            + (f"; ratio {ratio:.2f}." if isinstance(ratio, (int, float)) else "."),
+            "",
+        ]
+    if machine:
+        out += [
+            f"Measured with Python {machine['python']}, z3 {machine['z3']}, on {machine['cpus']} "
+            f"CPUs ({machine['platform']}). Regenerate with `python -m benchmarks` "
+            "(`--quick`: about three minutes).",
+            "",
+        ]
+    out.append(END)
+    return "\n".join(out)
+
+
+def update_readme(path: Path = README) -> bool:
+    """Replace the README's performance section (or append one); return whether it changed."""
+    text = path.read_text(encoding="utf-8")
+    section = render()
+    if START in text and END in text:
+        head, rest = text.split(START, 1)
+        _, tail = rest.split(END, 1)
+        new = head + section + tail
+    else:
+        new = text.rstrip("\n") + "\n\n" + section + "\n"
+    if new == text:
+        return False
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(new, encoding="utf-8")
+    tmp.replace(path)
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmarks and regenerate the README section."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small runs (about three minutes)")
+    parser.add_argument("--only", nargs="+", choices=BENCHMARKS, help="run only these")
+    parser.add_argument("--no-readme", action="store_true", help="do not touch README.md")
+    args = parser.parse_args(argv)
+    failed = []
+    for name in args.only or BENCHMARKS:
+        print(f"== {name}", flush=True)
+        start = time.perf_counter()
+        module = importlib.import_module(f"benchmarks.{name}")
+        code = module.main(QUICK_ARGS[name] if args.quick else [])
+        print(f"== {name}: {time.perf_counter() - start:.0f} s", flush=True)
+        if code:
+            failed.append(name)
+    if not args.no_readme and update_readme():
+        print(f"updated the performance section of {README}")
+    if failed:
+        print(f"failed: {', '.join(failed)}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
