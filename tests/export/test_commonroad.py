@@ -34,6 +34,21 @@ def exported(
     return {sc.id: export_commonroad(sc, folder, dt=DT) for sc in scenarios}
 
 
+def test_files_validate_against_the_commonroad_schema(exported: dict[str, Path]) -> None:
+    import commonroad
+    from lxml import etree
+
+    xsd = (
+        Path(commonroad.__file__).parent
+        / "scenario_definition"
+        / "xml_definition_files"
+        / "XML_commonRoad_XSD.xsd"
+    )
+    schema = etree.XMLSchema(etree.parse(str(xsd)))
+    for path in exported.values():
+        assert schema.validate(etree.parse(str(path))), (path, schema.error_log)
+
+
 def written_states(obstacle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     states = [obstacle.initial_state]
     if getattr(obstacle, "prediction", None) is not None:
