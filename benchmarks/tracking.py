@@ -104,7 +104,7 @@ def table(r: dict[str, Any]) -> str:
         lines.append(f"| {key} | {row['vehicles']} | " + " | ".join(cells) + " |")
     cells = [_fmt(r["max"][m], units[m]) for m in METRICS]
     lines.append("| **all, max** | | " + " | ".join(cells) + " |")
-    cells = [f"{PAPER[m]:g} {units[m]}" for m in METRICS]
+    cells = [f"{PAPER[m]:.1f} {units[m]}" for m in METRICS]
     lines.append("| paper (CARLA), max | | " + " | ".join(cells) + " |")
     cells = [f"<= {TARGET[m]:g} {units[m]}" for m in METRICS]
     lines.append("| target (issue 5) | | " + " | ".join(cells) + " |")
