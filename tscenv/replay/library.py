@@ -124,7 +124,9 @@ def _enumerate(yaml_path: Path, n: int, seed: int) -> list[ConcreteScenario]:
 
     spec = load_scenario(yaml_path)
     enumerator = Enumerator(spec, features=library_features(spec), config=SolverConfig(seed=seed))
-    out = list(enumerator.run(n))
+    # Verified in this process: an env may be made in a daemonic process (a vector-env worker),
+    # which may not start the enumerator's verifier processes.
+    out = list(enumerator.run(n, verify_workers=0))
     if len(out) < n and enumerator.stats.stopped_by == "timeout":
         raise SolverTimeout(
             f"z3 gave up on {spec.name} after {len(out)} of {n} scenarios",
