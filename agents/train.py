@@ -27,6 +27,10 @@ from tscenv.errors import TscenvError
 MODEL_FILE = "model.zip"
 """ Name of the trained model in the output folder """
 
+TORCH_THREADS = 1
+""" Default torch threads: the envs step in this one process and the networks are small, so
+more threads only contend with the envs (a DQN gradient step per env step ran 10x slower with 2) """
+
 
 def env_kwargs(config: TrainConfig, split: str = "train") -> dict[str, Any]:
     """Return the ``gym.make`` kwargs of the training envs (``split`` added)."""
@@ -57,7 +61,9 @@ def _progress_callback(total: int) -> Any:
     return TqdmProgress()
 
 
-def train(config: TrainConfig, output: Path, *, progress: bool = True) -> dict[str, Any]:
+def train(
+    config: TrainConfig, output: Path, *, progress: bool = True, threads: int = TORCH_THREADS
+) -> dict[str, Any]:
     """Train ``config`` and save the model, config and meta data in ``output``; return the meta.
 
     Raises:
@@ -71,8 +77,11 @@ def train(config: TrainConfig, output: Path, *, progress: bool = True) -> dict[s
     except ImportError:
         raise TscenvError("training needs stable-baselines3: pip install 'tscenv[rl]'") from None
     import gymnasium as gym
+    import torch
 
     import tscenv  # registers the environments
+
+    torch.set_num_threads(threads)
 
     if config.env not in gym.registry:
         raise TscenvError(f"unknown environment id {config.env!r}")
@@ -117,8 +126,6 @@ def train(config: TrainConfig, output: Path, *, progress: bool = True) -> dict[s
     model.save(str(output / MODEL_FILE))
     venv.close()
     (output / "config.yaml").write_text(yaml.safe_dump(config.to_dict(), sort_keys=False))
-    import torch
-
     meta = {
         "algo": config.algo,
         "env": config.env,
@@ -128,6 +135,7 @@ def train(config: TrainConfig, output: Path, *, progress: bool = True) -> dict[s
         "seconds": round(seconds, 3),
         "steps_per_second": round(model.num_timesteps / seconds, 2) if seconds > 0 else None,
         "n_envs": config.n_envs,
+        "torch_threads": threads,
         "versions": {
             "python": platform.python_version(),
             "stable_baselines3": sb3.__version__,
@@ -155,6 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--steps", type=int, default=None, help="environment steps")
     parser.add_argument("--seed", type=int, default=None, help="seed of algorithm and envs")
     parser.add_argument("--n-envs", type=int, default=None, help="vectorised environments")
+    parser.add_argument(
+        "--threads", type=int, default=TORCH_THREADS, help="torch threads (default 1)"
+    )
     parser.add_argument("-o", "--output", required=True, help="output folder")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     return parser
@@ -172,7 +183,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             seed=args.seed,
             n_envs=args.n_envs,
         )
-        meta = train(config, Path(args.output), progress=not args.quiet)
+        if args.threads < 1:
+            raise TscenvError(f"--threads must be a positive integer, got {args.threads}")
+        meta = train(config, Path(args.output), progress=not args.quiet, threads=args.threads)
     except TscenvError as exc:
         print(f"agents.train: error: {exc}", file=sys.stderr)
         return 2

@@ -1,22 +1,24 @@
 # DQN on the train split of TSCOvertake-v0 (python -m agents.train --config this -o runs/dqn).
-# Meta-actions and the default Kinematics observation, as highway-env's DQN examples.
+# Meta-actions and the default Kinematics observation; highway-env's DQN recipe (MLP 256x256,
+# small buffer, frequent target updates) with a longer horizon (gamma 0.95, about 4 s at 5 Hz)
+# because the overtaking's scenes take seconds to realise.
 algo: dqn
 env: TSCOvertake-v0
 env_kwargs:
   config:
-    library_size: 500
+    library_size: 500   # the bundled overtaking's first 500 enumerated classes (~400 train)
 total_timesteps: 100000
 n_envs: 2
 policy: MlpPolicy
 hyperparams:
   learning_rate: 5.0e-4
-  buffer_size: 50000
-  learning_starts: 1000
-  batch_size: 64
-  gamma: 0.99
+  buffer_size: 15000
+  learning_starts: 200
+  batch_size: 32
+  gamma: 0.95
   train_freq: 1
   gradient_steps: 1
-  target_update_interval: 500
+  target_update_interval: 50
   exploration_fraction: 0.3
   exploration_final_eps: 0.05
 policy_kwargs:

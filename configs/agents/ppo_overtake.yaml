@@ -1,6 +1,8 @@
 # PPO on the train split of TSCOvertake-v0 (python -m agents.train --config this -o runs/ppo).
 # Meta-actions (lane changes, 5 target speeds) and the default Kinematics observation; 100k steps
-# on 2 DummyVecEnv environments.
+# on 2 DummyVecEnv environments, an update every 512 steps (about 2.5 episodes) so that 100k
+# steps give about 200 updates, and a horizon of about 4 s (gamma 0.95) because each scene takes
+# seconds to realise.
 algo: ppo
 env: TSCOvertake-v0
 env_kwargs:
@@ -10,11 +12,11 @@ total_timesteps: 100000
 n_envs: 2
 policy: MlpPolicy
 hyperparams:
-  learning_rate: 5.0e-4
-  n_steps: 1024          # per env: 2048 steps per update, about 10 episodes
-  batch_size: 128
+  learning_rate: 3.0e-4
+  n_steps: 256           # per env: 512 steps per update
+  batch_size: 64
   n_epochs: 10
-  gamma: 0.99
+  gamma: 0.95
   gae_lambda: 0.95
   ent_coef: 0.01
   clip_range: 0.2
