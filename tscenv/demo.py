@@ -15,6 +15,7 @@ from pathlib import Path
 from tscenv.data import bundled_scenario
 from tscenv.evaluation.plots import plot_scenario
 from tscenv.evaluation.stats import library_stats, plot_stats
+from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library, write_scenario
 from tscenv.solve.enumerate import sample_library
 from tscenv.solve.scenario import solve_scenario
@@ -114,11 +115,9 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
     return 1 if failed else 0
 
 
-def _replay(sc: object, out: Path) -> str:
-    """Render a replay of ``sc`` if the replay stage is available; return a Markdown line."""
-    try:
-        from tscenv.replay.render import render_replay  # type: ignore[attr-defined]
-    except ImportError:
-        return ""
+def _replay(sc: ConcreteScenario, out: Path) -> str:
+    """Render a replay of ``sc`` in highway-env; return a Markdown line linking the GIF."""
+    from tscenv.replay.render import render_replay
+
     path = render_replay(sc, out / "replay")
     return f"![replay]({Path(path).relative_to(out)})"

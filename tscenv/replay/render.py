@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -139,7 +139,7 @@ def record_replay(
     return write_frames(frames, out, fps=fps), info
 
 
-def _render_replay(sc: ConcreteScenario, out: Path) -> Path:
+def render_replay(sc: ConcreteScenario, out: Path) -> Path:
     """Write a GIF of a replay of ``sc`` (``ego="replay"``) to ``out.gif``; return its path.
 
     The abstract scenario is ``sc.abstract`` (a bundled name); frames are 400 px wide at
@@ -151,13 +151,6 @@ def _render_replay(sc: ConcreteScenario, out: Path) -> Path:
     height = 400 if sc.road.get("type") == "crossing" else 200
     path, _ = record_replay(sc, Path(out).with_suffix(".gif"), width=400, height=height)
     return path
-
-
-if not TYPE_CHECKING:
-    # tscenv/demo.py imports this with a ``type: ignore[attr-defined]`` written before it
-    # existed (and passes an ``object``); hidden from mypy until that line is updated, so that
-    # the ignore is not reported unused. Then: rename ``_render_replay`` and drop this block.
-    render_replay = _render_replay
 
 
 __all__ = [

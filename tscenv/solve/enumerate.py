@@ -272,11 +272,38 @@ def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
 
 def _verify_pool(workers: int) -> ProcessPoolExecutor | None:
     """A pool of ``workers`` verifier processes (fork where available: no re-import), or None."""
-    if workers <= 0:
-        return None
+    if workers <= 0 or multiprocessing.current_process().daemon:
+        return None  # daemonic processes (e.g. vector-env workers) may not have children
     methods = multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
+    )
+
+
+def _die_with_parent(parent: int) -> None:
+    """Make a verifier process end when the enumerating process does, even on SIGKILL."""
+    import signal
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(0)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 def sample_library(
