@@ -107,3 +107,12 @@ def test_no_test_class_key_in_the_train_split() -> None:
             env.close()
         assert keys["train"] and keys["test"]
         assert not keys["train"] & keys["test"], env_id
+
+
+@pytest.mark.slow
+def test_ray_backend_gives_the_serial_rows(tmp_path: Path) -> None:
+    args = ("--episodes", "3", "--seed", "7")
+    assert _evaluate(tmp_path / "serial", *args) == 0
+    assert _evaluate(tmp_path / "ray", *args, "--backend", "ray", "--workers", "2") == 0
+    serial = (tmp_path / "serial" / "episodes.csv").read_text()
+    assert serial == (tmp_path / "ray" / "episodes.csv").read_text()

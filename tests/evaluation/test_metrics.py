@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from tscenv.evaluation.metrics import by_feature, feature_bins, summarize, wilson
+from tscenv.evaluation.metrics import BinRate, by_feature, coarsen, feature_bins, summarize, wilson
 
 
 @pytest.mark.parametrize(
@@ -41,6 +41,7 @@ def _row(success: bool, crashed: bool, speed_bin: str, ttc: float = math.inf) ->
         "min_ttc": ttc,
         "return": 1.0 if success else 0.0,
         "steps": 10,
+        "scenes_reached": 5 if success else 2,
         "time_to_success": 4.0 if success else None,
         "bin:other.v@0 in 0:34:2": speed_bin,
         "slices:pass": 2,
@@ -59,6 +60,7 @@ def test_summary_and_bins_count_by_hand() -> None:
     assert (s.collision.k, s.offroad.k) == (1, 0)
     assert s.mean_return == 0.75
     assert s.mean_time_to_success == 4.0
+    assert s.mean_scenes_reached == 4.25
     assert s.median_min_ttc == 2.0
     assert s.scenarios == 2
     bins = {"other.v@0 in 0:34:2": ("8:10", 8.0), "slices:pass": ("2", 2.0)}
@@ -67,3 +69,16 @@ def test_summary_and_bins_count_by_hand() -> None:
     assert [(b.bin, b.success.k, b.success.n) for b in speed] == [("8:10", 1, 2), ("10:12", 2, 2)]
     data = s.to_dict()
     assert data["success"]["ci95"] == [s.success.low, s.success.high]
+
+
+def test_coarsen_merges_counts_into_few_ranges() -> None:
+    fine = [
+        BinRate(feature="x", bin=f"{2 * i}:{2 * i + 2}", order=2.0 * i, success=wilson(i % 2, 1))
+        for i in range(30)
+    ]
+    merged = coarsen(fine, 6)
+    assert len(merged) <= 6
+    assert sum(b.success.n for b in merged) == 30
+    assert sum(b.success.k for b in merged) == 15
+    assert merged[0].bin.startswith("0..")
+    assert coarsen(fine[:4], 6) == fine[:4]

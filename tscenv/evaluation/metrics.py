@@ -99,6 +99,8 @@ class EvaluationSummary:
     offroad: Rate
     mean_return: float | None
     mean_steps: float | None
+    mean_scenes_reached: float | None
+    """ Mean number of the abstract scenario's scenes realised in order """
     mean_time_to_success: float | None
     """ Mean over successful episodes [s] (None without any) """
     median_min_ttc: float | None
@@ -120,6 +122,7 @@ class EvaluationSummary:
             "offroad": self.offroad.to_dict(),
             "mean_return": self.mean_return,
             "mean_steps": self.mean_steps,
+            "mean_scenes_reached": self.mean_scenes_reached,
             "mean_time_to_success": self.mean_time_to_success,
             "median_min_ttc": self.median_min_ttc,
             "success_by_feature": groups,
@@ -161,6 +164,30 @@ def by_feature(
     )
 
 
+def coarsen(bins: Sequence[BinRate], max_bins: int) -> list[BinRate]:
+    """Merge one feature's bins (sorted) into at most ``max_bins`` equal-width ranges of ``order``.
+
+    Counts are summed and the intervals recomputed; labels become ``lo:hi`` of the range's
+    lower ends. Returns the bins unchanged when there are few enough.
+    """
+    if len(bins) <= max_bins:
+        return list(bins)
+    lo, hi = bins[0].order, bins[-1].order
+    width = (hi - lo) / max_bins or 1.0
+    groups: dict[int, list[BinRate]] = {}
+    for b in bins:
+        groups.setdefault(min(int((b.order - lo) / width), max_bins - 1), []).append(b)
+    out = []
+    for _, group in sorted(groups.items()):
+        k = sum(b.success.k for b in group)
+        n = sum(b.success.n for b in group)
+        label = f"{group[0].order:g}..{group[-1].order:g}"
+        out.append(
+            BinRate(feature=group[0].feature, bin=label, order=group[0].order, success=wilson(k, n))
+        )
+    return out
+
+
 def summarize(rows: Sequence[Mapping[str, Any]]) -> EvaluationSummary:
     """Return the summary of episode rows (``tscenv.evaluation.episodes.EpisodeResult.row()``)."""
     ttc = sorted(float(r["min_ttc"]) for r in rows if math.isfinite(float(r["min_ttc"])))
@@ -175,6 +202,7 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> EvaluationSummary:
         offroad=rate_of(rows, "offroad"),
         mean_return=_mean([float(r["return"]) for r in rows]),
         mean_steps=_mean([float(r["steps"]) for r in rows]),
+        mean_scenes_reached=_mean([float(r["scenes_reached"]) for r in rows]),
         mean_time_to_success=_mean(
             [float(r["time_to_success"]) for r in rows if r["time_to_success"] not in (None, "")]
         ),
@@ -190,6 +218,7 @@ __all__ = [
     "EvaluationSummary",
     "Rate",
     "by_feature",
+    "coarsen",
     "feature_bins",
     "rate_of",
     "summarize",

@@ -23,10 +23,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from tscenv.evaluation.metrics import BinRate, EvaluationSummary
+from tscenv.evaluation.metrics import BinRate, EvaluationSummary, coarsen
 
 MAX_PLOTS = 6
 """ Features drawn in ``success_by_feature.png`` at most """
+
+MAX_BARS = 12
+""" Bars per feature at most: finer bins are merged into equal-width ranges for the plot """
 
 PLOT_FILE = "success_by_feature.png"
 """ File name of the plot """
@@ -63,7 +66,11 @@ def _json_safe(value: Any) -> Any:
 
 
 def plot_by_feature(bins: Sequence[BinRate], path: Path, title: str) -> Path | None:
-    """Draw success per bin (Wilson 95 % error bars, n above) of features with >= 2 bins."""
+    """Draw success per bin (Wilson 95 % error bars, n above) of features with >= 2 bins.
+
+    A feature with more than :data:`MAX_BARS` bins (positions in 2 m bins) is drawn with its
+    bins merged into equal-width ranges labelled by their lower ends.
+    """
     groups: dict[str, list[BinRate]] = {}
     for b in bins:
         groups.setdefault(b.feature, []).append(b)
@@ -76,7 +83,7 @@ def plot_by_feature(bins: Sequence[BinRate], path: Path, title: str) -> Path | N
     rows = math.ceil(len(shown) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 3.2 * rows), squeeze=False)
     for ax, name in zip(axes.flat, shown, strict=False):
-        g = groups[name]
+        g = coarsen(groups[name], MAX_BARS)
         x = range(len(g))
         rates = [b.success.value for b in g]
         err = [
@@ -149,12 +156,13 @@ def _markdown(
         lines.append(f"| {name} | {value} | {ci} | {rate.k}/{rate.n} |")
     lines += [
         "",
-        f"Mean return {_fmt(s.mean_return)}; mean policy steps {_fmt(s.mean_steps)}; "
+        f"Mean return {_fmt(s.mean_return)}; mean scenes realised in order "
+        f"{_fmt(s.mean_scenes_reached)}; mean policy steps {_fmt(s.mean_steps)}; "
         f"mean time to success {_fmt(s.mean_time_to_success, ' s')}; "
         f"median minimum TTC {_fmt(s.median_min_ttc, ' s')}.",
         "",
         f"Ran in {timing.get('seconds', 0):.1f} s ({timing.get('steps_per_second', 0):.0f} env "
-        f"steps/s, backend {settings.get('backend')}, {settings.get('workers')} workers).",
+        f"steps/s; backend {settings.get('backend')}, workers: {settings.get('workers')}).",
         "",
     ]
     if plot is not None:
