@@ -92,6 +92,8 @@ def _model_path(name_or_path: str | Path) -> Path:
     if not path.is_file() and path.suffix != ".zip" and path.with_suffix(".zip").is_file():
         path = path.with_suffix(".zip")
     if not path.is_file():
+        if path.suffix == ".zip" or len(path.parts) > 1:
+            raise AgentError(f"no such model file: {name_or_path}")
         raise AgentError(
             f"unknown agent {str(name_or_path)!r}: not one of {', '.join(BASELINES)} and no "
             "such model file"
@@ -117,7 +119,7 @@ def load_model(path: str | Path, algo: str | None = None) -> Policy:
         ) from None
     name = algo or read_meta(model).get("algo")
     candidates = (str(name).lower(),) if name else ALGOS
-    errors = []
+    errors: dict[str, list[str]] = {}
     for candidate in candidates:
         cls = getattr(sb3, candidate.upper(), None)
         if cls is None:
@@ -125,10 +127,11 @@ def load_model(path: str | Path, algo: str | None = None) -> Policy:
         try:
             loaded: Policy = cls.load(str(model), device="cpu")
         except Exception as exc:  # SB3 raises many kinds for a file of another algorithm
-            errors.append(f"{candidate}: {type(exc).__name__}: {exc}")
+            errors.setdefault(f"{type(exc).__name__}: {exc}", []).append(candidate)
             continue
         return loaded
-    raise AgentError(f"{model}: not a stable-baselines3 model ({'; '.join(errors)})")
+    reasons = "; ".join(f"{'/'.join(algos)}: {text}" for text, algos in errors.items())
+    raise AgentError(f"{model}: not a stable-baselines3 model ({reasons})")
 
 
 def make_agent(name_or_path: str | Path, env: Any, seed: int = 0) -> Policy:

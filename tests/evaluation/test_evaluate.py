@@ -116,3 +116,11 @@ def test_ray_backend_gives_the_serial_rows(tmp_path: Path) -> None:
     assert _evaluate(tmp_path / "ray", *args, "--backend", "ray", "--workers", "2") == 0
     serial = (tmp_path / "serial" / "episodes.csv").read_text()
     assert serial == (tmp_path / "ray" / "episodes.csv").read_text()
+
+
+def test_unreadable_model_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    model = tmp_path / "model.zip"
+    model.write_bytes(b"not a zip file")
+    argv = ["evaluate", "--env", "TSCLeftTurn-v0", "--agent", str(model), "--episodes", "1"]
+    assert main([*argv, "--library-size", str(SMALL_LIBRARY), "-o", str(tmp_path / "x"), "-q"]) == 2
+    assert "not a stable-baselines3 model" in capsys.readouterr().err
