@@ -59,3 +59,23 @@ def test_smoke_training_saves_a_model_evaluate_loads(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 2
     assert summary["settings"]["agent"].endswith("model.zip")
+
+
+def test_benchmark_table_lists_every_agent() -> None:
+    from agents.benchmark import table_markdown
+
+    rate = {"rate": 0.5, "ci95": [0.2, 0.8]}
+    rows = [
+        {
+            "agent": name,
+            "success": rate,
+            "collision": rate,
+            "offroad": {"rate": None, "ci95": [0.0, 1.0]},
+            "mean_scenes_reached": 3.0,
+            "mean_return": 0.5,
+        }
+        for name in ("oracle", "ppo")
+    ]
+    text = table_markdown(rows)
+    assert "| ppo | 50.0% [20.0%, 80.0%] |" in text
+    assert text.count("\n") == 4
