@@ -19,6 +19,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 
 from tscenv.errors import TscenvError
 from tscenv.replay.road import arm_of
+from tscenv.spec.vehicle import VehicleParams
 
 
 class AgentError(TscenvError):
@@ -128,10 +129,17 @@ class _RearAxleIDM(IDMVehicle):  # type: ignore[misc]
     """highway-env's IDM/MOBIL vehicle whose steering is computed for a rear-axle single track.
 
     Used as the planner of :class:`IDMAgent`: it is never stepped or added to the road.
+
+    Args:
+        road: The road (a :class:`_LaneStrictRoad` view).
+        params: The ego's dimensions and limits (wheelbase, max_steering).
+        **kwargs: ``IDMVehicle``'s arguments.
     """
 
-    wheelbase: float = 2.8
-    """ Wheelbase the steering angle is computed for [m] (set per episode from the ego) """
+    def __init__(self, road: Any, params: VehicleParams, **kwargs: Any) -> None:
+        super().__init__(road, **kwargs)
+        self.params = params
+        """ The ego's dimensions and limits """
 
     def steering_control(self, target_lane_index: Any) -> float:
         """Follow the lane centre: highway-env's cascade, delta = atan(L omega / v)."""
@@ -142,8 +150,9 @@ class _RearAxleIDM(IDMVehicle):  # type: ignore[misc]
         heading_command = np.arcsin(np.clip(lateral_speed / utils.not_zero(self.speed), -1, 1))
         heading_ref = future_heading + np.clip(heading_command, -np.pi / 4, np.pi / 4)
         rate = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
-        steering = math.atan(self.wheelbase * rate / utils.not_zero(self.speed))
-        return float(min(max(steering, -self.MAX_STEERING_ANGLE), self.MAX_STEERING_ANGLE))
+        steering = math.atan(self.params.wheelbase * rate / utils.not_zero(self.speed))
+        limit = self.params.max_steering
+        return float(min(max(steering, -limit), limit))
 
 
 class IDMAgent:
@@ -185,17 +194,15 @@ class IDMAgent:
         # The ego's route pins its lane ids; MOBIL would never leave them, so keep the roads only.
         route = [(a, b, None) for a, b, _ in ego.route] if getattr(ego, "route", None) else None
         planner = _RearAxleIDM(
-            env.road,
-            np.array(ego.position, dtype=float),
+            _LaneStrictRoad(env.road),
+            params,
+            position=np.array(ego.position, dtype=float),
             heading=float(ego.heading),
             speed=float(ego.speed),
             target_lane_index=ego.lane_index,
             target_speed=target,
             route=route,
         )
-        planner.road = _LaneStrictRoad(env.road)
-        planner.wheelbase = params.wheelbase
-        planner.MAX_STEERING_ANGLE = params.max_steering
         road = env.road_spec
         if route is None and road.kind == "crossing":
             end = env.scenario.actors["ego"].slices[-1].points[-1]

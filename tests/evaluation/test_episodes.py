@@ -12,6 +12,10 @@ def test_plans_are_fixed_by_the_seed() -> None:
     assert plan_episodes(13, 40, 0) != plan_episodes(13, 40, 1)
 
 
+def test_a_short_run_is_a_prefix_of_a_long_one() -> None:
+    assert plan_episodes(13, 200, 4)[:5] == plan_episodes(13, 5, 4)
+
+
 def test_plans_cover_every_scenario_before_repeating() -> None:
     plans = plan_episodes(7, 20, 3)
     first = [p.scenario_index for p in plans[:7]]

@@ -124,18 +124,19 @@ def plan_episodes(n_scenarios: int, episodes: int, seed: int) -> tuple[EpisodePl
     """Return the episodes' scenarios and reset seeds, fixed by ``seed``.
 
     Scenarios are drawn as successive random permutations of the library (every scenario once
-    before any twice); reset seeds are drawn from the same generator.
+    before any twice) and reset seeds from a second generator, both seeded by ``seed``; so the
+    first k plans of a longer run are the plans of a run of k episodes.
 
     Raises:
         ValueError: No scenarios, or fewer than one episode.
     """
     if n_scenarios < 1 or episodes < 1:
         raise ValueError(f"need scenarios and episodes, got {n_scenarios} and {episodes}")
-    rng = np.random.default_rng(seed)
+    scenarios = np.random.default_rng([seed, 0])
     order: list[int] = []
     while len(order) < episodes:
-        order += [int(i) for i in rng.permutation(n_scenarios)]
-    seeds = rng.integers(0, 2**31 - 1, size=episodes)
+        order += [int(i) for i in scenarios.permutation(n_scenarios)]
+    seeds = np.random.default_rng([seed, 1]).integers(0, 2**31 - 1, size=episodes)
     return tuple(
         EpisodePlan(episode=i, scenario_index=order[i], seed=int(seeds[i])) for i in range(episodes)
     )
