@@ -72,3 +72,37 @@ def test_verifier_flags_a_steering_kink_in_a_scenario_that_claims_c2() -> None:
     report = verify_scenario(claimed)
     assert not report.ok
     assert {v.quantity for v in report.violations} >= {"continuity_c2", "steering_jump"}
+
+
+RATE = LANE_CHANGE.replace(
+    "continuity: %s}", "continuity: C2, steering_rate_max_deg: %s, turn_speed_min: 10}"
+)
+
+
+def test_steering_rate_needs_c2() -> None:
+    with pytest.raises(SpecError, match="needs 'continuity: C2'"):
+        EncodingConfig(degree=3, steering_rate_max=0.1)
+
+
+@pytest.mark.parametrize("limit_deg", [5.0, 1.0])
+def test_steering_rate_bound_holds_on_dense_samples(limit_deg: float) -> None:
+    spec = parse_scenario(RATE % limit_deg, name="lane_change_rate")
+    sc = solve_scenario(spec, SolverConfig(seed=0, timeout=120)).scenario
+    assert sc.extra["steering_rate_max_deg"] == pytest.approx(limit_deg)
+    report = verify_scenario(sc)
+    assert report.ok, report.summary()
+    assert 0 < report.max_ratio["steering_rate"] <= 1
+    # Independently of the verifier's formula: finite differences of the steering angle.
+    t = np.linspace(0, sc.duration, 40001)
+    steering = actor_state(sc.actors["ego"], sc.slice_duration, t).steering
+    rate = np.abs(np.diff(steering)) / np.diff(t)
+    assert rate.max() <= math.radians(limit_deg) * 1.001
+
+
+def test_verifier_flags_a_steering_rate_above_the_claimed_limit() -> None:
+    spec = parse_scenario(LANE_CHANGE % "C2", name="lane_change")
+    sc = solve_scenario(spec, SolverConfig(seed=0, timeout=120)).scenario
+    claimed = dataclasses.replace(sc, extra={**sc.extra, "steering_rate_max_deg": 0.1})
+    report = verify_scenario(claimed)
+    assert "steering_rate" in {v.quantity for v in report.violations}
+    assert report.max_ratio["steering_rate"] > 1

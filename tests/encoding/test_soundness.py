@@ -111,3 +111,35 @@ def test_margins_seen(capsys: pytest.CaptureFixture[str]) -> None:
         for key, value in sorted(MARGINS.items()):
             print(f"  {key:<28} {value:.9f}")
     assert all(value <= 1.0 + 1e-9 for value in MARGINS.values())
+
+
+@settings(
+    max_examples=100,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    derandomize=True,
+)
+@given(
+    m=manoeuvres(),
+    degree=st.sampled_from([3, 4]),
+    rate_deg=st.one_of(st.none(), st.floats(1.0, 60.0)),
+    turn_speed=st.floats(1.0, 15.0),
+)
+def test_c2_and_steering_rate_solutions_pass_the_verifier(
+    m: Manoeuvre, degree: int, rate_deg: float | None, turn_speed: float
+) -> None:
+    """With C2 (and a steering-rate bound), the verifier checks C2 and the rate too."""
+    config = EncodingConfig(
+        degree=degree,
+        continuity="C2",
+        steering_rate_max=None if rate_deg is None else math.radians(rate_deg),
+        turn_speed_min=turn_speed,
+    )
+    try:
+        sc = solve_manoeuvre(m, encoding=config, solver=SOLVER, core=False)
+    except (UnsatisfiableError, SolverTimeout):
+        assume(False)
+        return
+    assert sc.extra["continuity"] == "C2"
+    report = verify_scenario(sc)
+    assert report.ok, report.summary()

@@ -11,6 +11,7 @@ derivative control points of their natural degree (no elevation is needed inside
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -20,6 +21,7 @@ import z3
 from tscenv.encoding.constants import IntervalConstants, interval_constants
 from tscenv.encoding.expr import apply_matrix, const, linear
 from tscenv.geometry.bezier import derivative_matrix
+from tscenv.geometry.rational import round_down
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
@@ -87,6 +89,8 @@ class ActorEncoding:
         self.n_slices = n_slices
         self.degree = config.degree
         self.smoothness = config.continuity
+        self.rate_max = config.steering_rate_max
+        self.turn_speed_min = config.turn_speed_min
         self.delta = Fraction(slice_duration)
         self.ctx = ctx
         self.may_reverse = reverse
@@ -190,7 +194,41 @@ class ActorEncoding:
             lat = const(Fraction(self.params.a_lat_max) * self.delta**2, self.ctx)
             out += [e == 0 for e in ddx]  # X''(I) = 0: constant speed on curved slices
             out += [z3.And(e <= lat, -e <= lat) for e in ddy]  # |Y''| / D^2 <= a_lat_max
+            if self.rate_max is not None:
+                out += self._steering_rate(sv, c)
         return out
+
+    def _steering_rate(self, sv: SliceVars, c: IntervalConstants) -> list[z3.BoolRef]:
+        """|d(steering)/dt| <= rate_max on a curved slice, as a linear bound on Y'''.
+
+        With X'' = 0 the along-axis derivative X' = c is constant, and kappa =
+        c Y'' / (c^2 + Y'^2)^(3/2). Differentiating, with |Y'| <= tan(eta) c (Phi_H, the rounded
+        cone that is encoded), |Y''| <= A = a_lat D^2 and c >= c_min = turn_speed_min D:
+        |d kappa / ds| <= |Y'''| / c_min^2 + 3 B^2 tan(eta) / c_min^3. As delta = atan(L kappa),
+        |d delta / dt| <= (L / D) |d kappa / ds|, so |Y'''| <= c_min^2 rate D / L
+        - 3 B^2 tan(eta) / c_min suffices for any B >= |Y''| (exact rationals; B is chosen so
+        that this spends half the budget). c >= c_min is stated in the directed part.
+        """
+        assert self.rate_max is not None
+        d = self.delta
+        c_min = Fraction(self.turn_speed_min) * d
+        a_lat = Fraction(self.params.a_lat_max) * d**2
+        wheelbase = Fraction(self.params.wheelbase)
+        tan_eta = Fraction(c.tan_eta)
+        budget = c_min**2 * Fraction(self.rate_max) * d / wheelbase
+        # Split the budget: a bound |Y''| <= B (B <= A; tighter is still sound) spends at most
+        # half of it on the second term, the rest bounds the third derivative.
+        b = a_lat
+        if tan_eta > 0:
+            b = min(a_lat, round_down(math.sqrt(float(budget * c_min / (6 * tan_eta)))))
+            while 3 * b**2 * tan_eta / c_min > budget / 2:  # float rounding of the root
+                b = b * Fraction(999, 1000)
+        jerk = budget - 3 * b**2 * tan_eta / c_min
+        _, ddy = self._rotated(sv, c, 2)
+        _, dddy = self._rotated(sv, c, 3)
+        lat, limit = const(b, self.ctx), const(jerk, self.ctx)
+        out = [z3.And(e <= lat, -e <= lat) for e in ddy]
+        return out + [z3.And(e <= limit, -e <= limit) for e in dddy]
 
     def _interval_directed(
         self, sv: SliceVars, c: IntervalConstants, sign: int
@@ -213,8 +251,11 @@ class ActorEncoding:
                 out += [sv.a_lo[k] == acc, sv.a_hi[k] == acc]
         else:
             tan_eta, tan_half = const(c.tan_eta, ctx), const(c.tan_half_eta, ctx)
+            floor = Fraction(c.min_dx)
+            if self.rate_max is not None:
+                floor = max(floor, Fraction(self.turn_speed_min) * delta)
             for k, e in enumerate(fwd):
-                out += [e >= const(c.min_dx, ctx), dy[k] <= tan_eta * e, -dy[k] <= tan_eta * e]
+                out += [e >= const(floor, ctx), dy[k] <= tan_eta * e, -dy[k] <= tan_eta * e]
                 out += [sv.v_lo[k] <= inv_d * e]
                 out += [sv.v_hi[k] >= inv_d * (e + tan_half * dy[k])]
                 out += [sv.v_hi[k] >= inv_d * (e - tan_half * dy[k])]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
@@ -12,6 +13,7 @@ import z3
 from tscenv.encoding.dynamics import ActorEncoding
 from tscenv.encoding.problem import Encoding
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
+from tscenv.spec.config import EncodingConfig
 
 
 def model_value(model: z3.ModelRef, term: z3.ExprRef) -> Fraction:
@@ -87,4 +89,18 @@ def to_concrete(
         features=dict(features or {}),
         actors={name: actor_trajectory(actor, model) for name, actor in encoding.actors.items()},
         road=dict(road or {}),
+        extra=smoothness_record(encoding.config),
     )
+
+
+def smoothness_record(config: EncodingConfig) -> dict[str, Any]:
+    """The ``continuity`` and ``steering_rate_max_deg`` fields a concrete scenario records.
+
+    The verifier checks C2 and the steering rate of scenarios that claim them.
+    """
+    out: dict[str, Any] = {}
+    if config.continuity == "C2":
+        out["continuity"] = "C2"
+    if config.steering_rate_max is not None:
+        out["steering_rate_max_deg"] = math.degrees(config.steering_rate_max)
+    return out

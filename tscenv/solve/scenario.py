@@ -13,7 +13,7 @@ import numpy as np
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SpecError, UnsatisfiableError
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
-from tscenv.solve.extract import actor_trajectory
+from tscenv.solve.extract import actor_trajectory, smoothness_record
 from tscenv.solve.solver import check
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.scenario import ScenarioSpec
@@ -125,5 +125,5 @@ def concrete_from_model(
         features=dict(features or {}),
         actors=actors,
         road=spec.road.to_json_dict(),
-        extra={"continuity": "C2"} if spec.encoding.continuity == "C2" else {},
+        extra=smoothness_record(spec.encoding),
     )

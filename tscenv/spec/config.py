@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -22,6 +23,11 @@ class EncodingConfig:
     continuity: Continuity = "C1"
     """ Across slice boundaries: ``C1`` (the paper; curvature, hence steering, may jump) or
     ``C2`` (second derivatives equal too, so curvature and steering are continuous; degree >= 3) """
+    steering_rate_max: float | None = None
+    """ Bound on |d(steering angle)/dt| of every moving actor [rad/s]; needs ``C2`` (None: none) """
+    turn_speed_min: float = 2.0
+    """ With ``steering_rate_max``: the least speed along a curved slice's axis [m/s], which
+    makes the rate bound linear (curvature changes fastest at low speed) """
 
     def __post_init__(self) -> None:
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
@@ -36,6 +42,22 @@ class EncodingConfig:
                 f"would make the whole trajectory one parabola), got degree {self.degree}; "
                 "add 'degree: 3'",
                 key="continuity",
+            )
+        if self.steering_rate_max is not None:
+            if not self.steering_rate_max > 0 or not math.isfinite(self.steering_rate_max):
+                raise SpecError(
+                    f"must be a positive number, got {self.steering_rate_max!r}",
+                    key="steering_rate_max_deg",
+                )
+            if self.continuity != "C2":
+                raise SpecError(
+                    "a steering-rate bound needs 'continuity: C2' (with C1 the steering angle "
+                    "jumps at slice boundaries, an infinite rate)",
+                    key="steering_rate_max_deg",
+                )
+        if not self.turn_speed_min > 0 or not math.isfinite(self.turn_speed_min):
+            raise SpecError(
+                f"must be a positive number, got {self.turn_speed_min!r}", key="turn_speed_min"
             )
 
 

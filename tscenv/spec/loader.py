@@ -521,7 +521,10 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     r.actor_names = tuple(a.name for a in actors)
     encoding = EncodingConfig()
     if "encoding" in m:
-        e = r.mapping(m["encoding"], {"degree", "acc_bound", "continuity"})
+        e = r.mapping(
+            m["encoding"],
+            {"degree", "acc_bound", "continuity", "steering_rate_max_deg", "turn_speed_min"},
+        )
         degree = r.integer(e["degree"], minimum=2) if "degree" in e else 2
         acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
         if acc not in ("paper", "tight"):
@@ -529,9 +532,21 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         cont = r.string(e["continuity"]) if "continuity" in e else "C1"
         if cont not in ("C1", "C2"):
             raise r.error(e["continuity"], f"must be 'C1' or 'C2', got {cont!r}")
+        rate = (
+            math.radians(r.number(e["steering_rate_max_deg"], positive=True))
+            if "steering_rate_max_deg" in e
+            else None
+        )
+        turn_min = r.number(e["turn_speed_min"], positive=True) if "turn_speed_min" in e else 2.0
         encoding = r.wrap(
             m["encoding"],
-            lambda: EncodingConfig(degree=degree, acc_bound=acc, continuity=cont),  # type: ignore[arg-type]
+            lambda: EncodingConfig(
+                degree=degree,
+                acc_bound=acc,  # type: ignore[arg-type]
+                continuity=cont,  # type: ignore[arg-type]
+                steering_rate_max=rate,
+                turn_speed_min=turn_min,
+            ),
         )
     on_road, collisions = True, False
     if "options" in m:

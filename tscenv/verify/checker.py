@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -9,7 +10,7 @@ from pathlib import Path
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import iter_library, read_scenario
 from tscenv.verify.config import VerifyConfig
-from tscenv.verify.dynamics import check_actor, check_c2
+from tscenv.verify.dynamics import check_actor, check_c2, check_steering_rate
 from tscenv.verify.overlap import check_overlaps
 from tscenv.verify.report import LibraryReport, VerifyReport, Violation
 from tscenv.verify.sampling import sample_actor
@@ -34,11 +35,17 @@ def verify_scenario(
     violations: list[Violation] = []
     max_ratio: dict[str, float] = {}
     c2 = sc.extra.get("continuity") == "C2"
+    rate_deg = sc.extra.get("steering_rate_max_deg")
+    rate_limit = math.radians(float(rate_deg)) if rate_deg is not None else None
     for samples in actors:
         result = check_actor(samples, config)
         violations += result.violations
         if c2 and not samples.static:
             violations += check_c2(samples, config)
+        if rate_limit is not None and not samples.static:
+            found, ratio = check_steering_rate(samples, rate_limit, sc.slice_duration, config)
+            violations += found
+            max_ratio["steering_rate"] = max(max_ratio.get("steering_rate", 0.0), ratio)
         for key, value in result.max_ratio.items():
             max_ratio[key] = max(max_ratio.get(key, 0.0), value)
     min_gap = None

@@ -19,7 +19,13 @@ from numpy.typing import NDArray
 
 from tscenv.verify.config import VerifyConfig
 from tscenv.verify.report import Violation
-from tscenv.verify.sampling import ActorSamples, FloatArray, derivative_points, wrap_angle
+from tscenv.verify.sampling import (
+    ActorSamples,
+    FloatArray,
+    derivative_points,
+    evaluate_curves,
+    wrap_angle,
+)
 
 RATIO_QUANTITIES = ("speed", "heading", "curvature", "lateral_acceleration", "acceleration")
 """ Quantities whose largest value / limit ratio a report shows """
@@ -192,6 +198,53 @@ def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
             if abs(left - right) > config.heading_tol + rtol:
                 out.append(_boundary(samples, i, time, "steering_jump", abs(left - right), 0.0))
     return out
+
+
+def check_steering_rate(
+    samples: ActorSamples, limit: float, slice_duration: float, config: VerifyConfig
+) -> tuple[list[Violation], float]:
+    """|d(steering)/dt| <= ``limit`` [rad/s] at every sample where the actor moves.
+
+    The rate is computed exactly from the spline, not by differences: with v, a, j the first
+    three time derivatives of the rear-axle path, kappa = (v x a) / |v|^3,
+    d kappa / dt = (v x j) / |v|^3 - 3 (v x a)(v . a) / |v|^5, and
+    d delta / dt = L (d kappa / dt) / (1 + L^2 kappa^2). Returns the violations and the largest
+    rate / limit.
+    """
+    n = samples.points.shape[-2] - 1
+    if n < 3:
+        jerk = np.zeros_like(samples.acceleration)
+    else:
+        third = derivative_points(derivative_points(derivative_points(samples.points)))
+        s = np.linspace(0.0, 1.0, samples.t.shape[1])
+        jerk = evaluate_curves(third, s) / slice_duration**3
+    v, a = samples.velocity, samples.acceleration
+    speed = np.hypot(v[..., 0], v[..., 1])
+    moving = speed > config.min_speed
+    safe = np.where(moving, speed, 1.0)
+    cross_va = v[..., 0] * a[..., 1] - v[..., 1] * a[..., 0]
+    cross_vj = v[..., 0] * jerk[..., 1] - v[..., 1] * jerk[..., 0]
+    dot_va = v[..., 0] * a[..., 0] + v[..., 1] * a[..., 1]
+    kappa = cross_va / safe**3
+    dkappa = cross_vj / safe**3 - 3 * cross_va * dot_va / safe**5
+    wheelbase = samples.params.wheelbase
+    rate = np.where(moving, np.abs(wheelbase * dkappa / (1 + (wheelbase * kappa) ** 2)), 0.0)
+    out: list[Violation] = []
+    bad = rate > limit * (1 + config.rel_tol) + config.heading_tol
+    for i in np.unique(np.nonzero(bad)[0]):
+        j = int(np.argmax(np.where(bad[i], rate[i], -1.0)))
+        out.append(
+            Violation(
+                actor=samples.name,
+                slice=int(i),
+                time=float(samples.t[i, j]),
+                quantity="steering_rate",
+                value=float(rate[i, j]),
+                limit=limit,
+                count=int(np.count_nonzero(bad[i])),
+            )
+        )
+    return out, float(rate.max() / limit) if rate.size else 0.0
 
 
 def _steering(v: FloatArray, a: FloatArray, wheelbase: float) -> float:
