@@ -9,15 +9,16 @@ rebuilt from those files, so it always shows the last measured figures and where
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from benchmarks.common import RESULTS
 
-BENCHMARKS = ("solve_paper", "enumerate", "peers", "scaling", "tracking", "env_speed")
+BENCHMARKS = ("solve_paper", "enumerate", "peers", "scaling", "tracking", "env_speed", "profile")
 """ In the order they run """
 QUICK_ARGS: dict[str, list[str]] = {
     "solve_paper": ["--seeds", "3"],
@@ -26,8 +27,10 @@ QUICK_ARGS: dict[str, list[str]] = {
     "scaling": ["--quick"],
     "tracking": ["--quick"],
     "env_speed": ["--quick"],
+    "profile": ["--quick"],
 }
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 START, END = "<!-- bench:start -->", "<!-- bench:end -->"
 
 
@@ -176,8 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.only or BENCHMARKS:
         print(f"== {name}", flush=True)
         start = time.perf_counter()
-        module = importlib.import_module(f"benchmarks.{name}")
-        code = module.main(QUICK_ARGS[name] if args.quick else [])
+        # Each benchmark in its own process: clean peak-memory figures, no shared caches.
+        extra = QUICK_ARGS[name] if args.quick else []
+        code = subprocess.call([sys.executable, "-m", f"benchmarks.{name}", *extra], cwd=ROOT)
         print(f"== {name}: {time.perf_counter() - start:.0f} s", flush=True)
         if code:
             failed.append(name)
