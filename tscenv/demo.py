@@ -107,12 +107,67 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
         "",
     ]
     replay = _replay(scenarios[0] if scenarios else sc, out)
-    if replay:
-        lines += ["## Replay in highway-env", "", replay, ""]
+    lines += ["## Replay in highway-env", "", replay, ""]
+    lines += _evaluate(library, out, seed)
     report = out / "report.md"
     report.write_text("\n".join(lines), encoding="utf-8")
     print(f"wrote {report} ({time.perf_counter() - start:.0f} s in all)")
     return 1 if failed else 0
+
+
+EVAL_AGENTS = ("oracle", "idm", "idle")
+""" Baselines the demo evaluates on the held-out scenarios of its library """
+EVAL_EPISODES = 8
+
+
+def _evaluate(library: Path, out: Path, seed: int) -> list[str]:
+    """Evaluate a few baselines on the library's held-out split; return report lines."""
+    import argparse
+    import json
+
+    from tscenv.evaluation.command import run
+
+    lines = [
+        "## Baselines on held-out scenarios",
+        "",
+        f"`tscenv evaluate` on the test split of the library ({EVAL_EPISODES} episodes each; "
+        "success: the ego realised every scene in order without a collision):",
+        "",
+        "| agent | success | collision | off-road | report |",
+        "|---|---|---|---|---|",
+    ]
+    for agent in EVAL_AGENTS:
+        folder = out / f"eval_{agent}"
+        args = argparse.Namespace(
+            env="TSCOvertake-v0",
+            agent=agent,
+            episodes=EVAL_EPISODES,
+            split="test",
+            seed=seed,
+            output=folder,
+            backend="process",
+            workers=1,
+            address=None,
+            scenario=None,
+            library=library,
+            library_size=None,
+            quiet=True,
+        )
+        run(args)
+        summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+        rates = summary.get("rates", summary)
+
+        def pct(key: str, rates: dict[str, object] = rates) -> str:
+            value = rates.get(key)
+            if isinstance(value, dict):
+                value = value.get("rate")
+            return f"{100 * float(value):.0f} %" if isinstance(value, (int, float)) else "-"
+
+        lines.append(
+            f"| {agent} | {pct('success')} | {pct('collision')} | {pct('offroad')} | "
+            f"[report](eval_{agent}/report.md) |"
+        )
+    return [*lines, ""]
 
 
 def _replay(sc: ConcreteScenario, out: Path) -> str:
