@@ -193,11 +193,24 @@ def _sweep(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    summary = write_sweep(results, axes, spec, Path(args.output))
+    rates = None
+    if args.agent is not None:
+        from tscenv.evaluation.sweep_agent import cell_success_rates
+
+        rates = cell_success_rates(
+            results, args.scenario, args.agent, args.episodes_per_cell, seed=args.seed
+        )
+    summary = write_sweep(
+        results, axes, spec, Path(args.output), rates=rates, agent=args.agent or ""
+    )
     print(
         f"{spec.name}: {summary['cells']} cells: {summary['SAT']} SAT (verified witness), "
         f"{summary['UNSAT']} UNSAT (proved), {summary['UNKNOWN']} UNKNOWN (solver gave up)"
     )
+    if rates is not None and summary.get("agent_mean_success") is not None:
+        print(
+            f"{args.agent}: mean success {100 * summary['agent_mean_success']:.0f} % over SAT cells"
+        )
     print(
         f"wrote {Path(args.output) / 'cells.csv'}, summary.json"
         + (", heatmap.png" if "heatmap" in summary else "")
@@ -389,6 +402,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_float,
         default=60.0,
         help="seconds per cell and N (UNKNOWN after)",
+    )
+    sweep.add_argument(
+        "--agent",
+        default=None,
+        help="also play this agent (random, idle, idm, oracle, model.zip) on each SAT cell",
+    )
+    sweep.add_argument(
+        "--episodes-per-cell", type=_positive_int, default=4, help="episodes per cell (default 4)"
     )
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=_sweep)

@@ -274,7 +274,13 @@ def _run_ray(
 
 
 def write_sweep(
-    results: Sequence[CellResult], axes: Sequence[Axis], spec: ScenarioSpec, out: Path
+    results: Sequence[CellResult],
+    axes: Sequence[Axis],
+    spec: ScenarioSpec,
+    out: Path,
+    *,
+    rates: dict[tuple[int, ...], float] | None = None,
+    agent: str = "",
 ) -> dict[str, Any]:
     """Write ``cells.csv``, ``summary.json``, ``heatmap.png`` and the witnesses into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
@@ -300,6 +306,8 @@ def write_sweep(
             reason=r.reason,
             witness=path,
         )
+        if rates is not None:
+            row[f"{agent} success"] = rates.get(r.index, "")
         rows.append(row)
     tmp = out / ".cells.csv.tmp"
     with open(tmp, "w", newline="", encoding="utf-8") as fh:
@@ -308,16 +316,22 @@ def write_sweep(
         writer.writerows(rows)
     os.replace(tmp, out / "cells.csv")
     counts = {v: sum(r.verdict == v for r in results) for v in ("SAT", "UNSAT", "UNKNOWN")}
-    summary = {
+    summary: dict[str, Any] = {
         "scenario": spec.name,
         "axes": [{"expr": a.text, "lo": a.lo, "hi": a.hi, "step": a.step} for a in axes],
         "cells": len(results),
         **counts,
         "seconds_total": sum(r.seconds for r in results),
     }
-    _atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    if rates is not None:
+        summary["agent"] = agent
+        summary["agent_mean_success"] = sum(rates.values()) / len(rates) if rates else None
     if 1 <= len(axes) <= 2:
-        summary["heatmap"] = str(plot_sweep(results, axes, spec.name, out / "heatmap.png"))
+        heatmap = plot_sweep(
+            results, axes, spec.name, out / "heatmap.png", rates=rates, agent=agent
+        )
+        summary["heatmap"] = heatmap.name
+    _atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     return summary
 
 
@@ -327,62 +341,79 @@ def plot_sweep(
     title: str,
     path: Path,
     rates: dict[tuple[int, ...], float] | None = None,
+    agent: str = "",
 ) -> Path:
-    """Draw the verdict of every cell (1 or 2 axes): feasible, proved infeasible, unknown."""
+    """Draw every cell (1 or 2 axes): feasible, proved infeasible, unknown.
+
+    With ``rates`` (an agent's success rate per feasible cell), feasible cells are shaded by the
+    rate and labelled with it, so cells where the agent fails stand apart from the hatched,
+    proved-infeasible ones.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch, Rectangle
 
     ax_x = axes[0]
     ax_y = axes[1] if len(axes) > 1 else None
     nx = len(ax_x.bins())
     ny = len(ax_y.bins()) if ax_y else 1
-    code = {"UNSAT": 0, "UNKNOWN": 1, "SAT": 2}
-    grid = np.zeros((ny, nx))
-    for r in results:
-        i = r.index[0]
-        j = r.index[1] if ax_y else 0
-        grid[j, i] = code[r.verdict]
     fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), max(3.0, 1.4 + 0.45 * ny)))
-    cmap = ListedColormap(["#c0392b", "#bdc3c7", "#27ae60"])
-    ax.imshow(
-        grid,
-        origin="lower",
-        cmap=cmap,
-        vmin=0,
-        vmax=2,
-        extent=(ax_x.lo, ax_x.hi, ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1),
-        aspect="auto",
-    )
+    cmap = plt.get_cmap("RdYlGn")
     for r in results:
-        if r.verdict == "UNSAT":
-            (x0, x1) = r.bounds[0]
-            (y0, y1) = r.bounds[1] if ax_y else (0.0, 1.0)
-            ax.plot([x0, x1], [y0, y1], color="white", lw=0.8)
+        (x0, x1) = r.bounds[0]
+        (y0, y1) = r.bounds[1] if ax_y else (0.0, 1.0)
+        if r.verdict == "SAT":
+            rate = None if rates is None else rates.get(r.index)
+            color = "#27ae60" if rate is None else cmap(rate)
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=color, lw=0))
+            if rate is not None:
+                ax.text(
+                    (x0 + x1) / 2,
+                    (y0 + y1) / 2,
+                    f"{100 * rate:.0f}",
+                    ha="center",
+                    va="center",
+                    fontsize=6,
+                )
+        elif r.verdict == "UNSAT":
+            ax.add_patch(
+                Rectangle(
+                    (x0, y0),
+                    x1 - x0,
+                    y1 - y0,
+                    facecolor="#7f8c8d",
+                    hatch="xx",
+                    edgecolor="white",
+                    lw=0,
+                )
+            )
+        else:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#ecf0f1", lw=0))
+    ax.set_xlim(ax_x.lo, ax_x.hi)
+    ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
     ax.set_xlabel(ax_x.text)
     if ax_y:
         ax.set_ylabel(ax_y.text)
+        ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
     else:
         ax.set_yticks([])
     ax.set_xticks([a for a, _ in ax_x.bins()] + [ax_x.hi])
-    if ax_y:
-        ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
     ax.tick_params(labelsize=7)
-    ax.set_title(f"{title}: feasibility of each cell", fontsize=9)
-    ax.legend(
-        handles=[
-            Patch(color="#27ae60", label="SAT (verified witness)"),
-            Patch(color="#c0392b", label="UNSAT (proved)"),
-            Patch(color="#bdc3c7", label="UNKNOWN (timeout)"),
-        ],
-        fontsize=7,
-        loc="upper left",
-        bbox_to_anchor=(1.01, 1.0),
-    )
+    what = f"{agent} success [%] per feasible cell" if rates is not None else "feasibility"
+    ax.set_title(f"{title}: {what}", fontsize=9)
+    handles = [
+        Patch(
+            color="#27ae60" if rates is None else cmap(1.0),
+            label="SAT (verified witness)" if rates is None else f"SAT, {agent} succeeds",
+        ),
+        Patch(facecolor="#7f8c8d", hatch="xx", edgecolor="white", label="UNSAT (proved)"),
+        Patch(color="#ecf0f1", label="UNKNOWN (timeout)"),
+    ]
+    if rates is not None:
+        handles.insert(1, Patch(color=cmap(0.0), label=f"SAT, {agent} fails"))
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
