@@ -200,9 +200,10 @@ def _sweep(args: argparse.Namespace) -> int:
         rates = cell_success_rates(
             results, args.scenario, args.agent, args.episodes_per_cell, seed=args.seed
         )
-    summary = write_sweep(
-        results, axes, spec, Path(args.output), rates=rates, agent=args.agent or ""
-    )
+    label = args.agent or ""
+    if label.endswith(".zip"):  # a model: name it by its run folder (runs/ppo_overtake/model.zip)
+        label = Path(label).parent.name or Path(label).stem
+    summary = write_sweep(results, axes, spec, Path(args.output), rates=rates, agent=label)
     print(
         f"{spec.name}: {summary['cells']} cells: {summary['SAT']} SAT (verified witness), "
         f"{summary['UNSAT']} UNSAT (proved), {summary['UNKNOWN']} UNKNOWN (solver gave up)"

@@ -101,3 +101,12 @@ def test_two_axes_and_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
 def test_bad_axes_are_clear_errors(spec: object, text: str, message: str) -> None:
     with pytest.raises(SpecError, match=message):
         parse_axis(text, spec)  # type: ignore[arg-type]
+
+
+def test_witnesses_do_not_depend_on_the_workers(spec: object) -> None:
+    axes = [parse_axis("ego.v@0=0:30:2", spec)]  # type: ignore[arg-type]
+    config = SolverConfig(timeout=30)
+    one = run_sweep(spec, axes, config=config, workers=1)  # type: ignore[arg-type]
+    two = run_sweep(spec, axes, config=config, workers=2)  # type: ignore[arg-type]
+    assert [r.verdict for r in one] == [r.verdict for r in two]
+    assert [r.witness for r in one] == [r.witness for r in two]

@@ -5,8 +5,9 @@ each cell is one bin per axis, ``10 <= other.v@0 < 12`` and so on. A cell is SAT
 witness scenario, UNSAT when every N of the spec's slice range is infeasible (with the unsat
 core at the largest N), or UNKNOWN when the solver gave up (never counted as infeasible).
 
-Cells are independent and run in parallel on a process pool or on Ray (``tscenv[distributed]``);
-both give the same verdicts, as each cell is decided by its own fresh z3 context and seed.
+Cells are independent and run in parallel, in chunks of consecutive cells, on a process pool or
+on Ray (``tscenv[distributed]``). Each chunk starts from fresh solvers, so verdicts and witnesses
+are the same for any number of workers and either backend.
 """
 
 from __future__ import annotations
@@ -188,10 +189,21 @@ def decide_cell(
     )
 
 
-def _decide(
-    args: tuple[ScenarioSpec, tuple[Axis, ...], tuple[int, ...], SolverConfig],
-) -> CellResult:
-    return decide_cell(*args)
+CELLS_PER_CHUNK = 8
+""" Cells one worker decides in a row on its incremental solvers. The solvers start fresh for
+every chunk, so a cell's witness depends only on the chunk it is in: the same for any number of
+workers and either backend """
+
+Chunk = tuple[ScenarioSpec, tuple[Axis, ...], tuple[tuple[int, ...], ...], SolverConfig]
+
+
+def _decide(args: Chunk) -> list[CellResult]:
+    spec, axes, indices, config = args
+    _WORKER_CACHE.clear()
+    try:
+        return [decide_cell(spec, axes, index, config) for index in indices]
+    finally:
+        _WORKER_CACHE.clear()
 
 
 def run_sweep(
@@ -221,13 +233,17 @@ def run_sweep(
     config = config or SolverConfig()
     axes = tuple(axes)
     cells = list(itertools.product(*(range(len(a.bins())) for a in axes)))
-    jobs = [(spec, axes, index, config) for index in cells]
+    jobs: list[Chunk] = [
+        (spec, axes, tuple(cells[k : k + CELLS_PER_CHUNK]), config)
+        for k in range(0, len(cells), CELLS_PER_CHUNK)
+    ]
     results: dict[tuple[int, ...], CellResult] = {}
 
-    def done(r: CellResult) -> None:
-        results[r.index] = r
-        if on_cell:
-            on_cell(r)
+    def done(batch: list[CellResult]) -> None:
+        for r in batch:
+            results[r.index] = r
+            if on_cell:
+                on_cell(r)
 
     if backend == "ray":
         _run_ray(jobs, workers, address, done)
@@ -236,16 +252,16 @@ def run_sweep(
             done(_decide(job))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            for r in pool.map(_decide, jobs, chunksize=1):
-                done(r)
+            for batch in pool.map(_decide, jobs, chunksize=1):
+                done(batch)
     return [results[index] for index in cells]
 
 
 def _run_ray(
-    jobs: list[tuple[ScenarioSpec, tuple[Axis, ...], tuple[int, ...], SolverConfig]],
+    jobs: list[Chunk],
     workers: int,
     address: str | None,
-    done: Callable[[CellResult], None],
+    done: Callable[[list[CellResult]], None],
 ) -> None:
     try:
         import ray
