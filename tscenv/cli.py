@@ -8,6 +8,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
+from tscenv.arguments import non_negative_int, positive_float, positive_int
 from tscenv.errors import FormatError, SolverTimeout, SpecError, TscenvError, UnsatisfiableError
 
 if TYPE_CHECKING:
@@ -289,27 +290,6 @@ def _replay(args: argparse.Namespace) -> int:
     return 0 if info["success"] else 1
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of every sub-command."""
     parser = argparse.ArgumentParser(
@@ -330,29 +310,29 @@ def build_parser() -> argparse.ArgumentParser:
     solve = sub.add_parser("solve", help="find one concrete scenario of an abstract scenario")
     solve.add_argument("scenario", help="abstract scenario YAML file")
     solve.add_argument("-o", "--output", required=True, help="output file (tscenv.concrete/1 JSON)")
-    solve.add_argument("--seed", type=_non_negative, default=0, help="z3 random seed (default 0)")
+    solve.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
     solve.add_argument(
-        "--slices", type=_positive_int, default=None, help="solve with exactly N slices"
+        "--slices", type=positive_int, default=None, help="solve with exactly N slices"
     )
     solve.add_argument(
-        "--timeout", type=_positive_float, default=60.0, help="seconds per solver call (default 60)"
+        "--timeout", type=positive_float, default=60.0, help="seconds per solver call (default 60)"
     )
     solve.set_defaults(handler=_solve)
 
     plot = sub.add_parser("plot", help="draw a concrete scenario (paths, boxes, bodies, speeds)")
     plot.add_argument("scenario", help="a .json scenario or a .jsonl library")
     plot.add_argument("-o", "--output", required=True, help="output PNG file")
-    plot.add_argument("--index", type=_non_negative, default=0, help="scenario of a library")
+    plot.add_argument("--index", type=non_negative_int, default=0, help="scenario of a library")
     plot.set_defaults(handler=_plot)
 
     sample = sub.add_parser(
         "sample", help="enumerate distinct concrete scenarios (all-SMT) into a JSONL library"
     )
     sample.add_argument("scenario", help="abstract scenario YAML file")
-    sample.add_argument("-n", type=_positive_int, default=100, help="scenarios (default 100)")
+    sample.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")
     sample.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
-    sample.add_argument("--seed", type=_non_negative, default=0, help="z3 random seed")
-    sample.add_argument("--slices", type=_positive_int, default=None, help="exactly N slices")
+    sample.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
+    sample.add_argument("--slices", type=positive_int, default=None, help="exactly N slices")
     sample.add_argument(
         "--feature",
         action="append",
@@ -364,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--resume", action="store_true", help="keep the library's scenarios and add to them"
     )
     sample.add_argument(
-        "--timeout", type=_positive_float, default=60.0, help="seconds per solver call"
+        "--timeout", type=positive_float, default=60.0, help="seconds per solver call"
     )
     sample.add_argument(
         "--recenter",
@@ -395,12 +375,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("-o", "--output", required=True, help="output folder")
     sweep.add_argument("--backend", choices=("process", "ray"), default="process")
-    sweep.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1)
+    sweep.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1)
     sweep.add_argument("--address", default=None, help="Ray cluster address (default: local)")
-    sweep.add_argument("--seed", type=_non_negative, default=0, help="z3 random seed")
+    sweep.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
     sweep.add_argument(
         "--timeout",
-        type=_positive_float,
+        type=positive_float,
         default=60.0,
         help="seconds per cell and N (UNKNOWN after)",
     )
@@ -410,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also play this agent (random, idle, idm, oracle, model.zip) on each SAT cell",
     )
     sweep.add_argument(
-        "--episodes-per-cell", type=_positive_int, default=4, help="episodes per cell (default 4)"
+        "--episodes-per-cell", type=positive_int, default=4, help="episodes per cell (default 4)"
     )
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=_sweep)
@@ -419,12 +399,12 @@ def build_parser() -> argparse.ArgumentParser:
         "replay", help="replay a concrete scenario in highway-env (every actor on its plan)"
     )
     replay.add_argument("scenario", help="a .json scenario or a .jsonl library")
-    replay.add_argument("--index", type=_non_negative, default=0, help="scenario of a library")
+    replay.add_argument("--index", type=non_negative_int, default=0, help="scenario of a library")
     replay.add_argument(
         "-o", "--output", required=True, help="output .gif, or a folder for PNG frames"
     )
     replay.add_argument(
-        "--fps", type=_positive_float, default=5.0, help="GIF frames per second (default 5)"
+        "--fps", type=positive_float, default=5.0, help="GIF frames per second (default 5)"
     )
     replay.add_argument(
         "--abstract",

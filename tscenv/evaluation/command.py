@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from tscenv import ENV_IDS
+from tscenv.arguments import non_negative_int, positive_int
 from tscenv.errors import SpecError, TscenvError
 
 EXIT_OK = 0
@@ -28,20 +29,6 @@ has 328 classes under the default libraries' features """
 
 FALLBACK_LIBRARY_SIZE = 100
 """ Library size of a bundled scenario missing from DEFAULT_LIBRARY_SIZES """
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -57,17 +44,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="random, idle, idm, oracle, or a stable-baselines3 model.zip (trusted files only: "
         "loading unpickles)",
     )
-    parser.add_argument("--episodes", type=_positive_int, default=100, help="default 100")
+    parser.add_argument("--episodes", type=positive_int, default=100, help="default 100")
     parser.add_argument(
         "--split", choices=("train", "test", "all"), default="test", help="default test"
     )
     parser.add_argument(
-        "--seed", type=_non_negative, default=0, help="picks scenarios and reset seeds (default 0)"
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        help="picks scenarios and reset seeds (default 0)",
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
     parser.add_argument("--backend", choices=("process", "ray"), default="process")
     parser.add_argument(
-        "--workers", type=_positive_int, default=1, help="parallel workers (default 1: serial)"
+        "--workers", type=positive_int, default=1, help="parallel workers (default 1: serial)"
     )
     parser.add_argument("--address", default=None, help="Ray cluster address (default: local)")
     parser.add_argument(
@@ -76,7 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--library", type=Path, default=None, help="JSON Lines library to play")
     parser.add_argument(
         "--library-size",
-        type=_positive_int,
+        type=positive_int,
         default=None,
         help="size of the default library of a bundled scenario (default: "
         + ", ".join(f"{k} {v}" for k, v in DEFAULT_LIBRARY_SIZES.items())

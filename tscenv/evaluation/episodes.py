@@ -17,6 +17,7 @@ from typing import Any, Literal
 import numpy as np
 
 from tscenv.errors import TscenvError
+from tscenv.parallel import ray_map
 from tscenv.scenario.concrete import ConcreteScenario
 
 Backend = Literal["serial", "process", "ray"]
@@ -268,44 +269,12 @@ def run_episodes(
             for c in chunk(plans, workers * CHUNKS_PER_WORKER)
         ]
         if backend == "ray":
-            _run_ray(jobs, workers, address, done)
+            ray_map(run_job, jobs, workers=workers, address=address, done=done)
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 for batch in pool.map(run_job, jobs):
                     done(batch)
     return [results[p.episode] for p in plans]
-
-
-def _run_ray(
-    jobs: list[EvaluationJob],
-    workers: int,
-    address: str | None,
-    done: Callable[[list[EpisodeResult]], None],
-) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise TscenvError(
-            "the ray backend needs Ray: pip install 'tscenv[distributed]' "
-            "(or use --backend process)"
-        ) from None
-    started = False
-    if not ray.is_initialized():
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
-        started = True
-    try:
-        remote = ray.remote(run_job)
-        pending = [remote.remote(job) for job in jobs]
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            for ref in ready:
-                done(ray.get(ref))
-    finally:
-        if started:
-            ray.shutdown()
 
 
 __all__ = [

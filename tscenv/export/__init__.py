@@ -14,21 +14,8 @@ from collections.abc import Mapping
 from types import ModuleType
 from typing import Any
 
-from tscenv.errors import FormatError, TscenvError
+from tscenv.errors import TscenvError
 from tscenv.spec.road import RoadSpec
-
-_ROAD_FIELDS = (
-    "lanes",
-    "lane_width",
-    "length",
-    "x_start",
-    "corner_radius",
-    "arm_length",
-    "bay_length",
-    "bay_width",
-    "bays",
-    "bays_start",
-)
 
 
 class ExportError(TscenvError):
@@ -69,16 +56,7 @@ def road_spec(data: Mapping[str, Any]) -> RoadSpec:
     Raises:
         FormatError: The field is empty, a value is missing or has the wrong type.
     """
-    if not data:
-        raise FormatError("the scenario records no road; export needs one")
-    try:
-        kwargs: dict[str, Any] = {"kind": data["type"]}
-        for name in _ROAD_FIELDS:
-            if name in data:
-                kwargs[name] = int(data[name]) if name in ("lanes", "bays") else float(data[name])
-        return RoadSpec(**kwargs)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise FormatError(f"the scenario's road is malformed: {exc}") from None
+    return RoadSpec.from_json_dict(data)
 
 
 __all__ = ["ExportError", "MissingDependencyError", "require", "road_spec"]

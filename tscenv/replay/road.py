@@ -55,26 +55,7 @@ def road_spec_from_dict(data: Mapping[str, Any]) -> RoadSpec:
     Raises:
         FormatError: A field is missing or has the wrong type.
     """
-    fields = (
-        "lanes",
-        "lane_width",
-        "length",
-        "x_start",
-        "corner_radius",
-        "arm_length",
-        "bay_length",
-        "bay_width",
-        "bays",
-        "bays_start",
-    )
-    try:
-        kwargs: dict[str, Any] = {"kind": data["type"]}
-        for name in fields:
-            if name in data:
-                kwargs[name] = int(data[name]) if name in ("lanes", "bays") else float(data[name])
-        return RoadSpec(**kwargs)
-    except (KeyError, TypeError, ValueError) as error:
-        raise FormatError(f"road of a concrete scenario is malformed: {error}") from error
+    return RoadSpec.from_json_dict(data)
 
 
 def build_network(road: RoadSpec) -> RoadNetwork:

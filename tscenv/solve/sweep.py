@@ -28,7 +28,8 @@ import z3
 
 from tscenv.encoding.expr import const
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.errors import SpecError, TscenvError
+from tscenv.errors import SpecError
+from tscenv.parallel import ray_map
 from tscenv.scenario.io import dumps_scenario
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import make_solver, unsat_core
@@ -246,7 +247,7 @@ def run_sweep(
                 on_cell(r)
 
     if backend == "ray":
-        _run_ray(jobs, workers, address, done)
+        ray_map(_decide, jobs, workers=workers, address=address, done=done)
     elif workers <= 1:
         for job in jobs:
             done(_decide(job))
@@ -255,38 +256,6 @@ def run_sweep(
             for batch in pool.map(_decide, jobs, chunksize=1):
                 done(batch)
     return [results[index] for index in cells]
-
-
-def _run_ray(
-    jobs: list[Chunk],
-    workers: int,
-    address: str | None,
-    done: Callable[[list[CellResult]], None],
-) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise TscenvError(
-            "the ray backend needs Ray: pip install 'tscenv[distributed]' "
-            "(or use --backend process)"
-        ) from None
-    started = False
-    if not ray.is_initialized():
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=max(1, workers), include_dashboard=False, log_to_driver=False)
-        started = True
-    try:
-        remote = ray.remote(_decide)
-        pending = [remote.remote(job) for job in jobs]
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            for ref in ready:
-                done(ray.get(ref))
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def write_sweep(

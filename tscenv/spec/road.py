@@ -8,10 +8,25 @@ drivable area is a union of boxes plus, for the crossing, the rounded corner fil
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from tscenv.errors import SpecError
+
+_JSON_FIELDS = (
+    "lanes",
+    "lane_width",
+    "length",
+    "x_start",
+    "corner_radius",
+    "arm_length",
+    "bay_length",
+    "bay_width",
+    "bays",
+    "bays_start",
+)
+""" The numeric fields of a road record """
 
 RoadKind = Literal["straight", "crossing", "parking"]
 INF = math.inf
@@ -181,6 +196,27 @@ class RoadSpec:
                     )
                 )
         return out
+
+    @classmethod
+    def from_json_dict(cls, data: Mapping[str, Any]) -> RoadSpec:
+        """Return the road a concrete scenario records (:meth:`to_json_dict`; regions ignored).
+
+        Raises:
+            FormatError: The record is empty, a value is missing or has the wrong type.
+        """
+        from tscenv.errors import FormatError
+
+        if not data:
+            raise FormatError("the scenario records no road")
+        try:
+            kwargs: dict[str, Any] = {"kind": data["type"]}
+            for name in _JSON_FIELDS:
+                if name in data:
+                    value = data[name]
+                    kwargs[name] = int(value) if name in ("lanes", "bays") else float(value)
+            return cls(**kwargs)
+        except (KeyError, TypeError, ValueError, SpecError) as exc:
+            raise FormatError(f"the scenario's road is malformed: {exc}") from None
 
     def to_json_dict(self) -> dict[str, Any]:
         """Return the road as a concrete scenario records it (``type`` plus every field)."""
