@@ -11,7 +11,7 @@ projection takes another value.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -189,19 +189,10 @@ class FeatureEncoding:
         return ";".join(parts), record
 
     def blocking(self, model: z3.ModelRef) -> z3.BoolRef:
-        """Return the clause "some literal of the projection differs from ``model``".
-
-        Where exactly one literal of a position is true in every model (scenes, headings,
-        directions, bins), negating the true one says it all; lane positions may have several
-        true literals (a point on a lane boundary), so all of theirs are stated.
-        """
-        differ = []
+        """Return the clause "some literal of the projection differs from ``model``"."""
+        differ: list[z3.BoolRef] = []
         for ef, per in self.values(model):
-            for p, ks in zip(ef.positions, per, strict=True):
-                if ef.feature.kind == "lane":
-                    differ += [z3.Not(lit) if k in ks else lit for k, lit in enumerate(p.literals)]
-                else:
-                    differ += [z3.Not(p.literals[k]) for k in ks]
+            differ += _differ(ef, [set(ks) for ks in per])
         return z3.Or(differ)
 
     def blocking_from_record(self, record: Mapping[str, Any]) -> z3.BoolRef:
@@ -233,22 +224,24 @@ class FeatureEncoding:
             else:
                 bounds = None if value is None else tuple(value)
                 true = [{ef.bounds.index(bounds)}] if bounds in ef.bounds else [set()]
-            for p, ks in zip(ef.positions, true, strict=True):
-                if f.kind == "lane":
-                    differ += [z3.Not(lit) if k in ks else lit for k, lit in enumerate(p.literals)]
-                else:
-                    differ += [z3.Not(p.literals[k]) for k in ks]
+            differ += _differ(ef, true)
         return z3.Or(differ)
 
-    def fixing(self, model: z3.ModelRef) -> list[z3.BoolRef]:
-        """Return literals that fix the projection to ``model``'s values (re-centring)."""
-        out = []
-        for ef in self.features:
-            for p in ef.positions:
-                for lit in p.literals:
-                    true = z3.is_true(model.eval(lit, model_completion=True))
-                    out.append(lit if true else z3.Not(lit))
-        return out
+
+def _differ(ef: EncodedFeature, true: Sequence[set[int]]) -> list[z3.BoolRef]:
+    """Literals one of which must differ from a class whose true literals are ``true``.
+
+    Where exactly one literal of a position is true in every model (scenes, headings,
+    directions, bins), negating the true one says it all; lane positions may have several true
+    literals (a point on a lane boundary), so all of theirs are stated.
+    """
+    out: list[z3.BoolRef] = []
+    for p, ks in zip(ef.positions, true, strict=True):
+        if ef.feature.kind == "lane":
+            out += [z3.Not(lit) if k in ks else lit for k, lit in enumerate(p.literals)]
+        else:
+            out += [z3.Not(p.literals[k]) for k in ks]
+    return out
 
 
 def _count(value: object) -> int:

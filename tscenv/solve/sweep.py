@@ -34,7 +34,7 @@ from tscenv.scenario.io import dumps_scenario
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import make_solver, unsat_core
 from tscenv.spec.config import SolverConfig
-from tscenv.spec.coverage import parse_expression, parse_range
+from tscenv.spec.coverage import parse_expression, parse_range, range_edges
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
@@ -54,9 +54,7 @@ class Axis:
 
     def bins(self) -> list[tuple[float, float]]:
         """Return the (lo, hi) of every bin."""
-        n = round((self.hi - self.lo) / self.step)
-        edges = [self.lo + k * self.step for k in range(n)] + [self.hi]
-        return list(itertools.pairwise(edges))
+        return list(itertools.pairwise(range_edges(self.lo, self.hi, self.step)))
 
 
 def parse_axis(text: str, spec: ScenarioSpec) -> Axis:

@@ -63,8 +63,13 @@ class Feature:
 
     def edges(self) -> list[float]:
         """Return the bin edges lo, lo + width, ..., hi of a ``bins`` feature."""
-        n = round((self.hi - self.lo) / self.width)
-        return [self.lo + k * self.width for k in range(n)] + [self.hi]
+        return range_edges(self.lo, self.hi, self.width)
+
+
+def range_edges(lo: float, hi: float, step: float) -> list[float]:
+    """Return lo, lo + step, ..., hi for a range that :func:`parse_range` accepted."""
+    n = round((hi - lo) / step)
+    return [lo + k * step for k in range(n)] + [hi]
 
 
 def parse_range(text: str) -> tuple[float, float, float]:
