@@ -101,13 +101,10 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
 
 
 def _scenarios(files: list[Path]) -> Iterator[ConcreteScenario]:
-    from tscenv.scenario.io import iter_library, read_scenario
+    from tscenv.scenario.io import iter_scenarios
 
     for path in files:
-        if path.suffix == ".json":
-            yield read_scenario(path)
-        else:
-            yield from iter_library(path)
+        yield from iter_scenarios(path)
 
 
 def _export(sc: ConcreteScenario, args: argparse.Namespace) -> list[Path]:

@@ -168,6 +168,16 @@ def iter_library(
             yield scenario_from_json_dict(data, source=source, line=number)
 
 
+def iter_scenarios(
+    path: PathLike, *, allow_truncated_tail: bool = False
+) -> Iterator[ConcreteScenario]:
+    """Yield the scenarios of a ``.json`` file (one scenario) or of a JSON Lines library."""
+    if Path(path).suffix.lower() == ".json":
+        yield read_scenario(path)
+    else:
+        yield from iter_library(path, allow_truncated_tail=allow_truncated_tail)
+
+
 def read_library(path: PathLike, *, allow_truncated_tail: bool = False) -> list[ConcreteScenario]:
     """Read every scenario of a JSON Lines library (see ``iter_library``)."""
     return list(iter_library(path, allow_truncated_tail=allow_truncated_tail))

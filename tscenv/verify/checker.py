@@ -5,10 +5,9 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable
-from pathlib import Path
 
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.scenario.io import iter_library, read_scenario
+from tscenv.scenario.io import iter_scenarios
 from tscenv.verify.config import VerifyConfig
 from tscenv.verify.dynamics import check_actor, check_c2, check_steering_rate
 from tscenv.verify.overlap import check_overlaps
@@ -92,6 +91,4 @@ def load_scenarios(
     path: str | os.PathLike[str], *, allow_truncated_tail: bool = False
 ) -> list[ConcreteScenario]:
     """Read a ``.json`` file (one scenario) or a JSON Lines library (any other name)."""
-    if Path(path).suffix.lower() == ".json":
-        return [read_scenario(path)]
-    return list(iter_library(path, allow_truncated_tail=allow_truncated_tail))
+    return list(iter_scenarios(path, allow_truncated_tail=allow_truncated_tail))
