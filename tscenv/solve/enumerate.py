@@ -31,6 +31,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.scenario import concrete_from_model, slice_range
+from tscenv.solve.solver import make_solver
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
@@ -107,9 +108,7 @@ class Enumerator:
         for n in slice_range(self.spec, self.slices):
             enc = ScenarioEncoding(self.spec, n)
             proj = FeatureEncoding(enc, self.features)
-            solver = z3.Solver(ctx=enc.ctx)
-            solver.set("random_seed", self.config.seed)
-            solver.set("timeout", self.config.timeout_ms)
+            solver = make_solver(enc, self.config)
             solver.add(*enc.assertions())
             solver.add(*proj.definitions)
             # Incremental from the first check on: without a push, z3 may pick its
