@@ -401,10 +401,14 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("scenario", help="a .json scenario or a .jsonl library")
     replay.add_argument("--index", type=non_negative_int, default=0, help="scenario of a library")
     replay.add_argument(
-        "-o", "--output", required=True, help="output .gif, or a folder for PNG frames"
+        "-o",
+        "--output",
+        "--video",
+        required=True,
+        help="output .mp4 (needs the video extra) or .gif, or a folder for PNG frames",
     )
     replay.add_argument(
-        "--fps", type=positive_float, default=5.0, help="GIF frames per second (default 5)"
+        "--fps", type=positive_float, default=5.0, help="video frames per second (default 5)"
     )
     replay.add_argument(
         "--abstract",

@@ -135,3 +135,52 @@ def test_render_rgb_array_headless(libraries: dict[str, list[ConcreteScenario]])
     env.reset(seed=0)
     frame = env.render()
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
+
+
+def replay_episode(config: dict[str, Any]) -> tuple[list[float], list[dict[str, float]], Any]:
+    env = gym.make("TSCOvertake-v0", config={**SMALL, **config}, ego="replay")
+    env.reset(seed=0, options={"scenario_index": 0})
+    rewards, terms = [], []
+    done = False
+    info: Any = None
+    while not done:
+        _, reward, terminated, truncated, info = env.step(1)
+        rewards.append(float(reward))
+        terms.append(info["rewards"])
+        done = terminated or truncated
+    return rewards, terms, info
+
+
+def test_reward_terms_of_a_realised_episode() -> None:
+    rewards, terms, info = replay_episode({"normalize_reward": False})
+    assert info["success"]
+    total = {k: sum(t[k] for t in terms) for k in terms[0]}
+    # Every scene after the first is realised once; success is paid once, at the last step.
+    assert 0.0 < total["progress"] <= 1.0
+    assert total["success"] == 1.0 and terms[-1]["success"] == 1.0
+    assert total["collision"] == total["offroad"] == total["violation"] == 0.0
+    # The replayed ego drives its plan: most of its top planned speed, never above it.
+    assert 0.3 < total["high_speed"] <= 1.0
+    weighted = total["progress"] + 0.5 * total["high_speed"] + total["success"]
+    assert sum(rewards) == pytest.approx(weighted)
+
+
+def test_normalised_reward_maps_each_step_onto_unit_interval() -> None:
+    raw, _, _ = replay_episode({"normalize_reward": False})
+    normalised, _, _ = replay_episode({})
+    assert all(0.0 <= r <= 1.0 for r in normalised)
+    # lmap from [-2.5, 2.5] (default weights) onto [0, 1]
+    expected = [(r + 2.5) / 5.0 for r in raw]
+    assert normalised == pytest.approx(expected)
+
+
+def test_collision_ends_the_episode_with_the_lowest_reward() -> None:
+    env = TSCEnv(config={**SMALL, "normalize_reward": False})
+    env.reset(seed=0, options={"scenario_index": 0})
+    other = env.road.vehicles[1]
+    # Put the ego's rear axle where the other car's is: the bodies overlap at the next step.
+    env.vehicle.body.x, env.vehicle.body.y = other.body.x, other.body.y
+    _, reward, terminated, _, info = env.step(1)
+    assert info["crashed"] and terminated
+    assert info["rewards"]["collision"] == 1.0
+    assert reward < -0.9

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from PIL import Image
 
 from tscenv.cli import main
-from tscenv.replay.render import render_replay
+from tscenv.errors import FormatError
+from tscenv.replay.render import render_replay, write_frames
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import write_library, write_scenario
 
@@ -63,3 +65,40 @@ def test_cli_replay_bad_input(
     bad.write_text("not json\n", encoding="utf-8")
     assert main(["replay", str(bad), "-o", out]) == 2
     assert not Path(out).exists()
+
+
+def test_cli_replay_writes_an_mp4_of_every_step(
+    tmp_path: Path, libraries: dict[str, list[ConcreteScenario]]
+) -> None:
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    sc = libraries["overtake"][0]
+    write_scenario(tmp_path / "one.json", sc)
+    out = tmp_path / "video" / "out.mp4"
+    assert main(["replay", str(tmp_path / "one.json"), "--video", str(out)]) == 0
+    assert [p.name for p in out.parent.iterdir()] == ["out.mp4"]  # no partial file left
+    reader = imageio_ffmpeg.read_frames(str(out))
+    meta = next(reader)
+    frames = [np.frombuffer(f, dtype=np.uint8) for f in reader]
+    assert meta["size"] == (600, 300) and meta["fps"] == 5.0
+    assert len(frames) == round(sc.duration * 5) + 1
+    # Not a blank video: road, markings and vehicles differ in colour.
+    assert frames[0].std() > 10
+
+
+def test_write_frames_pads_odd_sizes_and_explains_a_missing_encoder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    frames = [np.full((31, 45, 3), k * 20, dtype=np.uint8) for k in range(6)]
+    path = write_frames(frames, tmp_path / "odd.mp4", fps=2.0)
+    meta = next(imageio_ffmpeg.read_frames(str(path)))
+    assert meta["size"] == (46, 32)
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda n, *a: None if n == "imageio_ffmpeg" else real(n, *a)
+    )
+    with pytest.raises(FormatError, match=r"tscenv\[video\]"):
+        write_frames(frames, tmp_path / "none.mp4")
+    assert not (tmp_path / "none.mp4").exists()

@@ -83,10 +83,23 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
 
     ## Rewards
 
-    The sum of: ``progress_reward`` (1) times the share of scenes newly realised at this step;
-    ``success_reward`` (1) at the last step if the run realised the scenario; ``violation_reward``
-    (-0.5) once when the run stops realising it; ``collision_reward`` (-1) on a crash and
-    ``offroad_reward`` (-1) when leaving the road. An episode's return lies in [-2.5, 2].
+    Built as highway-env builds its rewards: a weighted sum of terms, each weight a config key,
+    mapped to [0, 1] when ``normalize_reward`` is True (the default). The terms of a step:
+
+    - ``progress_reward`` (1) times the share of the scenes newly realised at this step;
+    - ``high_speed_reward`` (0.5) times the ego's speed mapped from ``reward_speed_range``
+      (default: 0 to the ego's top planned speed) onto [0, 1], clipped, and divided by the number
+      of policy steps of the scenario, so that it adds at most 0.5 over an episode;
+    - ``success_reward`` (1) at the last step if the run realised the scenario;
+    - ``violation_reward`` (-0.5) once, when the run stops realising it;
+    - ``collision_reward`` (-1) on a crash and ``offroad_reward`` (-1) on leaving the road.
+
+    Normalised, the sum is mapped linearly from [collision + offroad + violation, progress +
+    high_speed + success] (the lowest and highest a step can give, -2.5 and 2.5 by default) onto
+    [0, 1], as highway-env maps [collision, high_speed + right_lane]: a step that gives nothing is
+    worth 0.5, so ending an episode early by a crash or off the road costs the rest of it.
+    ``info["rewards"]`` holds the terms before weighting. Unnormalised, an episode's return lies
+    in [-2.5, 2.5].
 
     ## Episode End
 
@@ -143,6 +156,8 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         self._reached = -1
         self._violated = False
         self._offroad = False
+        self._last_rewards: dict[str, float] = {}
+        self._speed_range_ = (0.0, 1.0)
         self._min_gap = math.inf
         self._min_ttc = math.inf
         self._names: list[str] = []
@@ -171,10 +186,13 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
                 "monitor_speed_tolerance": 0.1,
                 "offroad_tolerance": 0.3,
                 "progress_reward": 1.0,
+                "high_speed_reward": 0.5,
+                "reward_speed_range": None,
                 "success_reward": 1.0,
                 "violation_reward": -0.5,
                 "collision_reward": -1.0,
                 "offroad_reward": -1.0,
+                "normalize_reward": True,
                 "screen_width": 600,
                 "screen_height": 300,
                 "centering_position": [0.5, 0.5],
@@ -261,6 +279,8 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         self._reached = -1
         self._violated = self._offroad = False
         self._min_gap = self._min_ttc = math.inf
+        self._last_rewards = {}
+        self._speed_range_ = self._speed_range()
         self._create_road()
         self._create_vehicles()
         self._observe_state()
@@ -406,8 +426,21 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         """Whether the run so far realises the scenario, without a collision."""
         return self.tracker.completed and not self.vehicle.crashed
 
+    def _speed_range(self) -> tuple[float, float]:
+        configured = self.config["reward_speed_range"]
+        if configured is not None:
+            low, high = (float(v) for v in configured)
+            return low, high
+        sc = self.scenario
+        t = np.linspace(0.0, sc.duration, 20 * sc.n_slices + 1)
+        top = float(np.max(actor_state(sc.actors["ego"], sc.slice_duration, t).speed))
+        return 0.0, max(top, 1.0)
+
     def _rewards(self, action: Any) -> dict[str, float]:
         n = len(self.spec_.scenes)
+        low, high = self._speed_range_
+        speed = (abs(float(self.vehicle.speed)) - low) / max(high - low, 1e-9)
+        steps = max(math.ceil(self.scenario.duration * self.config["policy_frequency"] - 1e-9), 1)
         reached = self.tracker.reached
         progress = max(reached - self._reached, 0) / n
         self._reached = max(self._reached, reached)
@@ -415,6 +448,7 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         self._violated = self._violated or violated
         return {
             "progress": progress,
+            "high_speed": float(np.clip(speed, 0.0, 1.0)) / steps,
             "success": float(self._is_truncated() and self.success),
             "violation": float(violated),
             "collision": float(self.vehicle.crashed),
@@ -423,7 +457,14 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
 
     def _reward(self, action: Any) -> float:
         rewards = self._rewards(action)
-        return float(sum(self.config[f"{k}_reward"] * v for k, v in rewards.items()))
+        self._last_rewards = rewards
+        reward = float(sum(self.config[f"{k}_reward"] * v for k, v in rewards.items()))
+        if self.config["normalize_reward"]:
+            weights = [float(self.config[f"{k}_reward"]) for k in rewards]
+            low = sum(w for w in weights if w < 0)
+            high = sum(w for w in weights if w > 0)
+            reward = (reward - low) / (high - low)
+        return reward
 
     def _is_terminated(self) -> bool:
         return bool(self.vehicle.crashed or self._offroad)
@@ -454,6 +495,7 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
             "tracking": tracking,
             "lat_acc_breaches": int(getattr(self.vehicle, "lat_acc_breaches", 0)),
             "speed": float(self.vehicle.speed),
+            "rewards": dict(self._last_rewards),
         }
 
 

@@ -1,13 +1,14 @@
 """Render an episode of a TSC environment to PNG frames or an animated GIF, headless.
 
 Rendering uses highway-env's ``rgb_array`` mode with SDL's dummy video driver (set here unless
-``SDL_VIDEODRIVER`` is already set), so no display is needed. GIFs are written with Pillow; an
-``.mp4`` needs an encoder that tscenv does not require, so any other suffix gets PNG frames in a
-folder of that name.
+``SDL_VIDEODRIVER`` is already set), so no display is needed. GIFs are written with Pillow,
+``.mp4`` videos (H.264) with imageio-ffmpeg (the ``video`` extra); any other suffix gets PNG
+frames in a folder of that name.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tscenv.errors import FormatError
 from tscenv.scenario.concrete import ConcreteScenario
 
 Frame = NDArray[np.uint8]
@@ -61,31 +63,80 @@ def episode_frames(
 
 
 def write_frames(frames: list[Frame], out: str | Path, *, fps: float = 5.0) -> Path:
-    """Write frames as an animated GIF (``.gif``) or as numbered PNGs in folder ``out``.
+    """Write frames as a video (``.mp4``), an animated GIF (``.gif``) or PNGs in folder ``out``.
+
+    The file is written beside its destination and renamed into place, so an interrupted run
+    leaves no partial video. ``.mp4`` (H.264) needs the ``video`` extra
+    (``pip install "tscenv[video]"``, which brings a static ffmpeg build with imageio-ffmpeg).
 
     Returns:
-        The path written (the GIF, or the folder of PNGs).
+        The path written (the video or GIF, or the folder of PNGs).
 
     Raises:
         ValueError: No frames.
+        FormatError: ``.mp4`` asked for without the ``video`` extra.
     """
-    from PIL import Image
-
     if not frames:
         raise ValueError("no frames to write")
     path = Path(out)
-    images = [Image.fromarray(f) for f in frames]
-    if path.suffix.lower() == ".gif":
-        path.parent.mkdir(parents=True, exist_ok=True)
-        images[0].save(
-            path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+    suffix = path.suffix.lower()
+    if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise FormatError(
+            f'{path}: writing .mp4 needs the video extra: pip install "tscenv[video]" '
+            "(or write a .gif, or a folder of PNG frames)"
         )
+    if suffix in (".gif", ".mp4"):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f".{path.name}.partial{suffix}")
+        try:
+            if suffix == ".gif":
+                _write_gif(frames, partial, fps)
+            else:
+                _write_mp4(frames, partial, fps)
+            os.replace(partial, path)
+        finally:
+            partial.unlink(missing_ok=True)
         return path
+    from PIL import Image
+
     folder = path.with_suffix("") if path.suffix else path
     folder.mkdir(parents=True, exist_ok=True)
-    for k, image in enumerate(images):
-        image.save(folder / f"frame_{k:04d}.png")
+    for k, frame in enumerate(frames):
+        Image.fromarray(frame).save(folder / f"frame_{k:04d}.png")
     return folder
+
+
+def _write_gif(frames: list[Frame], path: Path, fps: float) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    images[0].save(
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=int(1000 / fps),
+        loop=0,
+    )
+
+
+def _write_mp4(frames: list[Frame], path: Path, fps: float) -> None:
+    import imageio_ffmpeg
+
+    # H.264 in yuv420p needs even frame sizes: pad by one black row/column where odd.
+    h, w = frames[0].shape[:2]
+    ph, pw = h + h % 2, w + w % 2
+    writer = imageio_ffmpeg.write_frames(
+        str(path), (pw, ph), fps=fps, macro_block_size=2, ffmpeg_log_level="error"
+    )
+    writer.send(None)
+    try:
+        for frame in frames:
+            padded = np.zeros((ph, pw, 3), dtype=np.uint8)
+            padded[:h, :w] = frame[..., :3]
+            writer.send(padded.tobytes())
+    finally:
+        writer.close()
 
 
 def record_replay(
@@ -101,10 +152,10 @@ def record_replay(
 
     Args:
         sc: The concrete scenario.
-        out: A ``.gif`` file, or a folder for PNG frames (:func:`write_frames`).
+        out: A ``.mp4`` or ``.gif`` file, or a folder for PNG frames (:func:`write_frames`).
         scenario: The abstract scenario (bundled name or YAML) the scene tracker judges the run
             by; None: ``sc.abstract``, which must then be a bundled name.
-        fps: Frames per second of the GIF (one frame per policy step).
+        fps: Frames per second of the video (one frame per policy step).
         width: Frame width [px]; None: the env's default.
         height: Frame height [px]; None: the env's default.
 
