@@ -62,7 +62,7 @@ def test_smoke_training_saves_a_model_evaluate_loads(tmp_path: Path) -> None:
 
 
 def test_benchmark_table_lists_every_agent() -> None:
-    from agents.benchmark import table_markdown
+    from benchmarks.agents import table_markdown
 
     rate = {"rate": 0.5, "ci95": [0.2, 0.8]}
     rows = [
@@ -77,5 +77,30 @@ def test_benchmark_table_lists_every_agent() -> None:
         for name in ("oracle", "ppo")
     ]
     text = table_markdown(rows)
-    assert "| ppo | 50.0% [20.0%, 80.0%] |" in text
+    assert "| PPO, `configs/agents/ppo_overtake.yaml` | 50.0% [20.0%, 80.0%] |" in text
     assert text.count("\n") == 4
+
+
+def test_benchmark_rewrites_only_the_readme_agent_section(tmp_path: Path) -> None:
+    from benchmarks.agents import END, START, update_readme
+
+    rate = {"rate": 0.25, "ci95": [0.1, 0.5]}
+    row = {"agent": "idm", "success": rate, "collision": rate, "offroad": rate}
+    result = {
+        "env": "TSCOvertake-v0",
+        "episodes": 4,
+        "seed": 0,
+        "training": {"ppo": {"total_timesteps": 2048, "seconds": 10.0, "steps_per_second": 204.8}},
+        "rows": [{**row, "mean_scenes_reached": 1.0, "mean_return": 2.0}],
+    }
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# t\n\nbefore\n{START}\nold table\n{END}\nafter\n", encoding="utf-8")
+    assert update_readme(result, readme)
+    text = readme.read_text(encoding="utf-8")
+    assert text.startswith("# t\n\nbefore\n") and text.endswith(f"{END}\nafter\n")
+    assert "old table" not in text and "| IDM/MOBIL | 25.0% [10.0%, 50.0%] |" in text
+    assert "PPO 2048 steps in 10 s (205 env steps/s)" in text
+    assert not update_readme(result, readme)  # unchanged
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers\n", encoding="utf-8")
+    assert not update_readme(result, bare) and bare.read_text() == "no markers\n"
