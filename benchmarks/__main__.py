@@ -3,7 +3,9 @@
 Run: ``python -m benchmarks [--quick] [--only NAME ...] [--no-readme]`` (or ``tscenv bench`` in
 a checkout). Each benchmark writes ``benchmarks/results/NAME.json`` with the machine
 description; the README section between ``<!-- bench:start -->`` and ``<!-- bench:end -->`` is
-rebuilt from those files, so it always shows the last measured figures and where they came from.
+rebuilt from those files, so it always shows the last measured figures and where they came from
+(the agent table, between ``<!-- agents:start -->`` and ``<!-- agents:end -->``, is rewritten by
+a full run of ``benchmarks.agents``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,16 @@ from typing import Any
 
 from benchmarks.common import RESULTS
 
-BENCHMARKS = ("solve_paper", "enumerate", "peers", "scaling", "tracking", "env_speed", "profile")
+BENCHMARKS = (
+    "solve_paper",
+    "enumerate",
+    "peers",
+    "scaling",
+    "tracking",
+    "env_speed",
+    "profile",
+    "agents",
+)
 """ In the order they run """
 QUICK_ARGS: dict[str, list[str]] = {
     "solve_paper": ["--seeds", "3"],
@@ -28,6 +39,7 @@ QUICK_ARGS: dict[str, list[str]] = {
     "tracking": ["--quick"],
     "env_speed": ["--quick"],
     "profile": ["--quick"],
+    "agents": ["--quick"],
 }
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -137,6 +149,18 @@ def render() -> str:
         out += [
             f"Environment speed (`python -m benchmarks.env_speed`): {parts}"
             + (f"; ratio {ratio:.2f}." if isinstance(ratio, (int, float)) else "."),
+            "",
+        ]
+    d = _load("agents")
+    if d and d.get("training"):
+        trained = "; ".join(
+            f"{algo.upper()} {t['total_timesteps']} steps in {t['seconds']:.0f} s "
+            f"({t['steps_per_second']:.0f} env steps/s)"
+            for algo, t in d["training"].items()
+        )
+        out += [
+            f"Agent training (`python -m benchmarks.agents`{' --quick' if d.get('quick') else ''}"
+            f"): {trained}; the agent table is in [Environments](#environments).",
             "",
         ]
     if machine:
