@@ -105,6 +105,7 @@ def _features(spec: ScenarioSpec, texts: Sequence[str] | None) -> tuple[Feature,
                     tuple(a.name for a in spec.actors),
                     end_time=t.max_slices * t.slice_duration,
                     slice_duration=t.slice_duration,
+                    quantities=spec.quantities,
                 )
             )
         except SpecError as exc:

@@ -69,7 +69,7 @@ def parse_axis(text: str, spec: ScenarioSpec) -> Axis:
         )
     left, _, right = text.rpartition("=")
     try:
-        expr = parse_expression(left)
+        expr = parse_expression(left, spec.quantities)
         lo, hi, step = parse_range(right.strip())
     except SpecError as exc:
         raise SpecError(exc.message, key="--grid") from None

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -97,15 +98,17 @@ def parse_range(text: str) -> tuple[float, float, float]:
     return lo, hi, step
 
 
-def parse_expression(text: str) -> Linear:
+def parse_expression(text: str, quantities: Mapping[str, Linear] | None = None) -> Linear:
     """Parse a linear expression over timed attributes (``other.rear@0 - ego.front@0``).
+
+    Named ``quantities`` may stand for their expressions, with a time: ``gap@0``.
 
     Raises:
         SpecError: The text is not such an expression.
     """
     if any(op in text for op in (">", "<", "=")):
         raise SpecError(f"{text!r} must be an expression, not a relation (no >=, <=, ==)")
-    atom = parse_atom(f"{text} >= 0", timed=True)
+    atom = parse_atom(f"{text} >= 0", timed=True, quantities=quantities)
     assert isinstance(atom, Linear)
     return Linear(atom.terms, atom.constant, atom.op, text.strip())
 
@@ -116,6 +119,7 @@ def parse_feature(
     *,
     end_time: float | None = None,
     slice_duration: float | None = None,
+    quantities: Mapping[str, Linear] | None = None,
 ) -> Feature:
     """Parse one feature (module doc), checking its actors and times.
 
@@ -124,6 +128,7 @@ def parse_feature(
         actors: The scenario's actor names.
         end_time: The latest time of the scenario [s] (the max slices times the duration).
         slice_duration: The slice duration [s]; times must be multiples of it.
+        quantities: The scenario's named quantities, usable in binned expressions (``gap@0``).
 
     Raises:
         SpecError: The text is no feature, names an unknown actor or a time after the end.
@@ -173,7 +178,7 @@ def parse_feature(
         return Feature("lane", norm, actor=known(m.group(1)), time=t)
     m = _BINS.match(norm)
     if m:
-        expr = parse_expression(m.group(1))
+        expr = parse_expression(m.group(1), quantities)
         for term in expr.terms:
             known(term.actor)
             if term.time is not None:

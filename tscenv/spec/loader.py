@@ -31,7 +31,17 @@ from tscenv.spec.scenario import (
     StaticPose,
     TimeSpec,
 )
-from tscenv.spec.scene import All, Any, Formula, InRegion, Linear, actors_of, atoms_of, parse_atom
+from tscenv.spec.scene import (
+    All,
+    Any,
+    Formula,
+    InRegion,
+    Linear,
+    actors_of,
+    atoms_of,
+    parse_atom,
+    parse_quantity,
+)
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
 T = TypeVar("T")
@@ -80,6 +90,7 @@ class _Reader:
         self.actor_names: tuple[str, ...] = ()
         self.regions: dict[str, Box] = {}
         self.road_kind = ""
+        self.quantities: dict[str, Linear] = {}
 
     def error(self, node: Node, message: str) -> SpecError:
         return SpecError(message, file=self.source, line=node.line, key=node.key or None)
@@ -363,7 +374,7 @@ class _Reader:
 
     def formula(self, node: Node) -> Formula:
         if isinstance(node.value, str):
-            atom = self.wrap(node, lambda: parse_atom(node.value))
+            atom = self.wrap(node, lambda: parse_atom(node.value, quantities=self.quantities))
             self.check_atoms(node, atom)
             return atom
         if isinstance(node.value, dict):
@@ -409,12 +420,27 @@ class _Reader:
                 self.actor_names,
                 end_time=time.max_slices * time.slice_duration,
                 slice_duration=time.slice_duration,
+                quantities=self.quantities,
             ),
         )
 
+    def quantity_defs(self, node: Node) -> dict[str, Linear]:
+        """The ``quantities:`` section: name -> linear expression over the actors' attributes."""
+        out: dict[str, Linear] = {}
+        for name, value in self.named(
+            node, "a linear expression, e.g. gap: other.rear - ego.front"
+        ).items():
+            if name in self.actor_names:
+                raise self.error(value, f"quantity name {name!r} is an actor's; choose another")
+            text = self.string(value)
+            q = self.wrap(value, functools.partial(parse_quantity, name, text, dict(out)))
+            self.check_atoms(value, q)
+            out[name] = q
+        return out
+
     def constraint(self, node: Node, time: TimeSpec) -> Linear:
         text = self.string(node)
-        atom = self.wrap(node, lambda: parse_atom(text, timed=True))
+        atom = self.wrap(node, lambda: parse_atom(text, timed=True, quantities=self.quantities))
         if not isinstance(atom, Linear):  # parse_atom(timed=True) returns only linear relations
             raise self.error(node, f"{text!r} is not a linear relation")
         self.check_atoms(node, atom)
@@ -485,7 +511,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     r = _Reader(source)
     allowed = {
         "name", "description", "road", "time", "encoding", "actors", "vehicles",
-        "regions", "options", "always", "constraints", "scenes", "coverage",
+        "regions", "options", "quantities", "always", "constraints", "scenes", "coverage",
     }  # fmt: skip
     if not isinstance(root.value, dict):
         raise r.error(
@@ -519,6 +545,8 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             actors_node, "needs at least one moving actor (one with heading_intervals_deg)"
         )
     r.actor_names = tuple(a.name for a in actors)
+    if "quantities" in m:
+        r.quantities = r.quantity_defs(m["quantities"])
     encoding = EncodingConfig()
     if "encoding" in m:
         e = r.mapping(
@@ -595,6 +623,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             on_road=on_road,
             collisions=collisions,
             coverage=coverage,
+            quantities=r.quantities,
             source=source,
         ),
     )

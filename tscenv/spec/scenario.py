@@ -125,6 +125,8 @@ class ScenarioSpec:
     """ Whether actors may overlap (False: no overlap of any pair, on every slice) """
     coverage: tuple[Feature, ...] = ()
     """ The class-key features (``coverage:``); empty: :meth:`features` gives the defaults """
+    quantities: dict[str, Linear] = field(default_factory=dict)
+    """ Named linear expressions (``quantities:``), usable as ``gap`` or ``gap@0`` """
     source: str | None = None
     """ File the spec was read from """
 

@@ -4,7 +4,9 @@ An atom is written as a call, ``in_lane(ego, right)``, or as a linear relation o
 attributes, ``ego.front - other.rear >= 2``. Attributes: ``x``, ``y`` (the rear-axle reference
 point), ``front``, ``rear``, ``left``, ``right`` (the body's bounding-box extremes in the road
 frame: max x, min x, max y, min y) and ``v`` (speed). In time constraints every attribute carries a
-time, ``other.v@0`` or ``ego.x@end``.
+time, ``other.v@0`` or ``ego.x@end``. A named quantity (the scenario's ``quantities:``, e.g.
+``gap: other.rear - ego.front``) stands for its linear expression wherever an attribute may,
+with a time where attributes take one: ``gap >= 5`` in a scene, ``gap@0 >= 10`` in a constraint.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -197,13 +200,16 @@ def _tokens(text: str) -> list[str]:
     return out
 
 
-def parse_atom(text: str, *, timed: bool = False) -> Atom:
+def parse_atom(
+    text: str, *, timed: bool = False, quantities: Mapping[str, Linear] | None = None
+) -> Atom:
     """Parse one atom from its text.
 
     Args:
         text: ``in_lane(ego, right)``, ``ego.front - other.rear >= 2``, ...
         timed: Whether attributes carry times (``ego.x@0``); required in time constraints and
             forbidden in scenes, which hold over whole slices.
+        quantities: Named quantities (:func:`parse_quantity`) the text may use like attributes.
 
     Raises:
         SpecError: The text is not an atom; the message says what is allowed.
@@ -227,7 +233,41 @@ def parse_atom(text: str, *, timed: bool = False) -> Atom:
         )
     if tokens[0] in _CALLS and (len(tokens) == 1 or tokens[1] != "."):
         raise SpecError(f"{tokens[0]!r} in {text!r} is a call atom: write {_signature(tokens[0])}")
-    return _parse_linear(tokens, text, timed)
+    return _parse_linear(tokens, text, timed, quantities or {})
+
+
+def parse_quantity(name: str, text: str, quantities: Mapping[str, Linear] | None = None) -> Linear:
+    """Parse a named quantity's definition, a linear expression without times.
+
+    Args:
+        name: The quantity's name, ``gap``.
+        text: Its expression, ``other.rear - ego.front``; it may use earlier ``quantities``.
+        quantities: The quantities defined before it.
+
+    Returns:
+        The expression as ``Linear(terms, constant, ">=", text)`` (the relation is unused).
+
+    Raises:
+        SpecError: A bad name or expression.
+    """
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise SpecError(f"quantity name {name!r} must be a name such as gap (letters, digits, _)")
+    if name in _CALLS or name == "end":
+        raise SpecError(f"quantity name {name!r} is reserved; choose another name")
+    if not isinstance(text, str) or not text.strip():
+        raise SpecError(f"quantity {name!r} must be a linear expression such as other.rear - ego.x")
+    if any(op in text for op in (">", "<", "=")):
+        raise SpecError(
+            f"quantity {name!r} must be an expression, not a relation (no >=, <=, ==): {text!r}"
+        )
+    if "@" in text:
+        raise SpecError(
+            f"quantity {name!r} takes no times ({text!r}): write the expression without @ "
+            f"and the time where it is used, {name}@0"
+        )
+    tokens = _tokens(f"{text} >= 0")
+    atom = _parse_linear(tokens, text.strip(), False, quantities or {})
+    return Linear(atom.terms, atom.constant, ">=", text.strip())
 
 
 def _signature(name: str) -> str:
@@ -327,7 +367,9 @@ def _parse_call(tokens: list[str], text: str) -> Atom:
     return NoOverlap(args[0], args[1], text)
 
 
-def _parse_linear(tokens: list[str], text: str, timed: bool) -> Linear:
+def _parse_linear(
+    tokens: list[str], text: str, timed: bool, quantities: Mapping[str, Linear]
+) -> Linear:
     ops = [i for i, t in enumerate(tokens) if t in (">=", "<=", "==", ">", "<", "=")]
     if len(ops) != 1:
         raise SpecError(
@@ -345,15 +387,17 @@ def _parse_linear(tokens: list[str], text: str, timed: bool) -> Linear:
             f"'==' in {text!r} is allowed only in time constraints; scenes use >= or <= "
             "(for equality write both)"
         )
-    left, c_left = _parse_sum(tokens[: ops[0]], text, timed)
-    right, c_right = _parse_sum(tokens[ops[0] + 1 :], text, timed)
+    left, c_left = _parse_sum(tokens[: ops[0]], text, timed, quantities)
+    right, c_right = _parse_sum(tokens[ops[0] + 1 :], text, timed, quantities)
     terms = left + tuple(Term(-t.coefficient, t.actor, t.attribute, t.time) for t in right)
     if not terms:
         raise SpecError(f"{text!r} mentions no actor attribute such as ego.x")
     return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
 
 
-def _parse_sum(tokens: list[str], text: str, timed: bool) -> tuple[tuple[Term, ...], float]:
+def _parse_sum(
+    tokens: list[str], text: str, timed: bool, quantities: Mapping[str, Linear]
+) -> tuple[tuple[Term, ...], float]:
     terms: list[Term] = []
     constant = 0.0
     i, sign = 0, 1.0
@@ -382,47 +426,57 @@ def _parse_sum(tokens: list[str], text: str, timed: bool) -> tuple[tuple[Term, .
                 i += 1
                 sign, expect_term = 1.0, False
                 continue
+        name = tokens[i] if i < len(tokens) else ""
+        if name in quantities and (i + 1 >= len(tokens) or tokens[i + 1] != "."):
+            time, i = _time(tokens, i + 1, name, text, timed)
+            q = quantities[name]
+            factor = sign * coefficient
+            terms += [Term(factor * t.coefficient, t.actor, t.attribute, time) for t in q.terms]
+            constant += factor * q.constant
+            sign, expect_term = 1.0, False
+            continue
         if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
             at = " ".join(tokens[i:]) or "end"
-            raise SpecError(f"expected actor.attribute (like ego.x) at {at!r} in {text!r}")
+            known = f"; quantities: {', '.join(quantities)}" if quantities else ""
+            raise SpecError(f"expected actor.attribute (like ego.x) at {at!r} in {text!r}{known}")
         actor, attribute = tokens[i], tokens[i + 2]
         if attribute not in ATTRIBUTES:
             raise SpecError(
                 f"unknown attribute {attribute!r} in {text!r}; allowed: {', '.join(ATTRIBUTES)} "
                 "(v is the speed)"
             )
-        i += 3
-        time: float | None = None
-        if i < len(tokens) and tokens[i] == "@":
-            if not timed:
-                raise SpecError(
-                    f"{actor}.{attribute}@... in {text!r}: scenes hold over whole slices and take "
-                    "no times; put timed relations under 'constraints'"
-                )
-            if i + 1 >= len(tokens):
-                raise SpecError(f"missing time after '@' in {text!r}")
-            stamp = tokens[i + 1]
-            if stamp == "end":
-                time = math.inf
-            elif _is_number(stamp):
-                time = _finite(stamp, text)
-            elif stamp in ("+", "-"):
-                raise SpecError(
-                    f"time {''.join(tokens[i + 1 : i + 3])} in {text!r} has a sign; times are "
-                    "seconds from the start, >= 0, or 'end'"
-                )
-            else:
-                raise SpecError(
-                    f"time {stamp!r} in {text!r} must be a number of seconds (>= 0) or 'end'"
-                )
-            i += 2
-        elif timed:
-            raise SpecError(f"{actor}.{attribute} in {text!r} needs a time: {actor}.{attribute}@0")
+        time, i = _time(tokens, i + 3, f"{actor}.{attribute}", text, timed)
         terms.append(Term(sign * coefficient, actor, attribute, time))
         sign, expect_term = 1.0, False
     if expect_term:
         raise SpecError(f"{text!r} ends with an operator")
     return tuple(terms), constant
+
+
+def _time(tokens: list[str], i: int, what: str, text: str, timed: bool) -> tuple[float | None, int]:
+    """Read the optional ``@TIME`` of ``what`` at token i; return the time and the next index."""
+    if i < len(tokens) and tokens[i] == "@":
+        if not timed:
+            raise SpecError(
+                f"{what}@... in {text!r}: scenes hold over whole slices and take "
+                "no times; put timed relations under 'constraints'"
+            )
+        if i + 1 >= len(tokens):
+            raise SpecError(f"missing time after '@' in {text!r}")
+        stamp = tokens[i + 1]
+        if stamp == "end":
+            return math.inf, i + 2
+        if _is_number(stamp):
+            return _finite(stamp, text), i + 2
+        if stamp in ("+", "-"):
+            raise SpecError(
+                f"time {''.join(tokens[i + 1 : i + 3])} in {text!r} has a sign; times are "
+                "seconds from the start, >= 0, or 'end'"
+            )
+        raise SpecError(f"time {stamp!r} in {text!r} must be a number of seconds (>= 0) or 'end'")
+    if timed:
+        raise SpecError(f"{what} in {text!r} needs a time: {what}@0")
+    return None, i
 
 
 def _finite(tok: str, text: str) -> float:
