@@ -7,6 +7,11 @@ env: TSCOvertake-v0
 env_kwargs:
   config:
     library_size: 500   # the bundled overtaking's first 500 enumerated classes (~400 train)
+    # Train on the unnormalised reward. Normalised (the env's default, as highway-env), every
+    # step that gives nothing is worth 0.5, so a crash costs the rest of the episode, about 50
+    # times a scene's progress at gamma 0.95: PPO trained on it (100k steps) never crashed but
+    # never completed the overtaking either (0 of 50 held-out scenarios, 3.7 of 5 scenes).
+    normalize_reward: false
 total_timesteps: 100000
 n_envs: 2
 policy: MlpPolicy

@@ -99,7 +99,9 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
     [0, 1], as highway-env maps [collision, high_speed + right_lane]: a step that gives nothing is
     worth 0.5, so ending an episode early by a crash or off the road costs the rest of it.
     ``info["rewards"]`` holds the terms before weighting. Unnormalised, an episode's return lies
-    in [-2.5, 2.5].
+    in [-2.5, 2.5]; the shipped training configs (``configs/agents/``) use it, because the
+    normalised reward's survival value makes a crash far costlier than a scene's progress and
+    PPO then learns not to finish the overtaking (docs/evaluation.md).
 
     ## Episode End
 
