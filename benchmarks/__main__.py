@@ -92,23 +92,7 @@ def render() -> str:
         ]
     d = _load("peers")
     if d:
-        out += [
-            "All-SMT against rejection sampling, one judge, same run "
-            "(`python -m benchmarks.peers`):",
-            "",
-            "| generator | attempts | valid | distinct classes | s | valid distinct / s |",
-            "|---|---|---|---|---|---|",
-        ]
-        out += [
-            f"| {r['generator']} | {r['attempts']} | {r['valid']} | {r['distinct_classes']} | "
-            f"{_f(r['seconds'], 1)} | {_f(r['valid_distinct_per_second'])} |"
-            for r in d["rows"]
-        ]
-        ratios = ", ".join(
-            f"all-SMT / {k}: {'no valid run' if v is None else f'{v:.2f}x'}"
-            for k, v in d["ratios"].items()
-        )
-        out += ["", ratios + ".", ""]
+        out += _peers_section(d)
     d = _load("scaling")
     if d:
         out += [
@@ -172,6 +156,61 @@ def render() -> str:
         ]
     out.append(END)
     return "\n".join(out)
+
+
+def _peers_section(d: dict[str, Any]) -> list[str]:
+    """The peers' table, ratios, grid coverage and rejection reasons (``benchmarks.peers``)."""
+    budget = d.get("budget_s")
+    grid = d.get("grid") or {}
+    feasible = grid.get("feasible")
+    out = [
+        "All-SMT against rejection sampling, one judge, same run "
+        "(`python -m benchmarks.peers`; the peers are described in its module doc):",
+        "",
+        f"| generator | attempts | valid | distinct classes | s | valid distinct / s | "
+        f"classes in {_f(budget, 0)} s | grid cells hit |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in d["rows"]:
+        cells = "-" if r.get("cells_hit") is None else f"{r['cells_hit']} / {feasible}"
+        out.append(
+            f"| {r['generator']} | {r['attempts']} | {r['valid']} | {r['distinct_classes']} | "
+            f"{_f(r['seconds'], 1)} | {_f(r['valid_distinct_per_second'])} | "
+            f"{r.get('classes_in_budget', '-')} | {cells} |"
+        )
+    ratios = []
+    for k, v in d["ratios"].items():
+        if not isinstance(v, dict):  # results written before the budget column existed
+            v = {"valid_distinct_per_second": v}
+        parts = [
+            f"{what} {'-' if v.get(key) is None else f'{v[key]:.2f}x'}"
+            for key, what in (
+                ("valid_distinct_per_second", "per second"),
+                ("classes_in_budget", "in the budget"),
+            )
+            if key in v
+        ]
+        ratios.append(f"{k}: {', '.join(parts)}")
+    out += ["", "all-SMT / peer (- where the peer found none): " + "; ".join(ratios) + "."]
+    smt = d["rows"][-1]
+    if grid:
+        out += [
+            "",
+            f"Grid `{' x '.join(grid['axes'])}`: the sweep decides {feasible} cells feasible "
+            f"and {grid['infeasible']} infeasible in {_f(grid['sweep_s'], 1)} s; with its "
+            f"witnesses all-SMT hits {smt.get('cells_hit', '-')} of them "
+            f"({smt.get('cells_hit_by_enumeration', '-')} by the enumerated models alone). "
+            f"all-SMT's models are distinct by its own class key "
+            f"({smt.get('own_distinct_classes', '-')}); the table counts the judge's key.",
+        ]
+    reasons = [
+        f"{r['generator']}: " + ", ".join(f"{k} {v}" for k, v in list(r["rejections"].items())[:4])
+        for r in d["rows"]
+        if r.get("rejections")
+    ]
+    if reasons:
+        out += ["", "Rejected by (first failing check): " + "; ".join(reasons) + "."]
+    return [*out, ""]
 
 
 def update_readme(path: Path = README) -> bool:

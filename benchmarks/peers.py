@@ -1,6 +1,6 @@
-"""All-SMT enumeration against two rejection-sampling peers, in one run, on the overtaking.
+"""All-SMT enumeration against rejection-sampling peers, in one run, on the overtaking.
 
-Run: ``python -m benchmarks.peers [--attempts 1000] [--quick]``.
+Run: ``python -m benchmarks.peers [--attempts 1000] [--budget 20] [--quick]``.
 
 Every generator must produce overtakings that a judge accepts. The judge is the same for all: on
 states sampled every 0.1 s it checks the vehicle limits (speed, curvature, lateral and
@@ -9,7 +9,8 @@ overlap, the ``always`` formulas, and that the scenes of ``overtake.yaml`` are r
 order (a consistent split of the samples into scenes, as ``SceneTracker`` defines it). Two runs
 are distinct when their class keys differ, computed from the sampled states: the scene of every
 slice (at the slice's midpoint, on the canonical split that moves to the next scene as early as
-the rest of the run allows) and whether each slice drives straight or turns.
+the rest of the run allows) and whether each slice drives straight or turns. A rejected run is
+counted under the first check that fails, in the order above.
 
 - Peer (a), naive: initial states and piecewise-constant steering and acceleration inputs (one
   per second) drawn uniformly within the vehicle limits, simulated with the rear-axle
@@ -18,7 +19,37 @@ the rest of the run allows) and whether each slice drives straight or turns.
   random constant speed; the ego follows at a random gap and speed, speeds up with a random
   acceleration, changes lane at a random time over a random duration (a smooth lateral
   profile), and cuts back in at a random time over a random duration.
-- all-SMT: ``tscenv``'s enumerator (every model verified and monitored as well).
+- Peer (b), IDM/MOBIL, the way Scenic and highway-env users do it: highway-env's
+  ``IDMVehicle`` drives the ego, with a random desired speed (above the other car's) and
+  politeness, behind the other car in the right lane at a random gap and speed, on a bare
+  highway-env ``Road`` whose ``StraightLane`` lanes match the scenario's road; the other car
+  drives at a random constant speed in the scenario's allowed range. Both bodies have the
+  scenario's dimensions. highway-env is stepped at 10 Hz; its body-centre states are converted
+  to the judge's rear-axle reference (``tscenv.replay.frame``). MOBIL has no keep-right rule:
+  it pulls out but never cuts back in, since the lane behind the other car gains it nothing.
+  So the scenario program does what a Scenic user would: at a random time, once the ego is
+  ahead of the other car, it sets the ego's target lane back to the right lane and ends
+  MOBIL's lane changes. Two variants, in the same run:
+
+  - ``shipped``: every IDM/MOBIL and controller constant as highway-env ships it. Almost no
+    run is valid: IDM speeds up at up to ``COMFORT_ACC_MAX`` = 3 m/s^2 (the limit is 1), and
+    the lateral controller (``KP_LATERAL`` = 1/0.6 s, ``KP_HEADING`` = 1/0.2 s) changes lane
+    in about 2 s, with lateral accelerations several times the limit (0.4 g). Which check
+    rejects them, counted on a full run, is in the JSON (``rejections``) and the table.
+  - ``tuned``: the constants chosen for the limits (``peer_generators.tuned_constants``):
+    IDM's comfortable acceleration below ``a_max``, its braking clipped at ``a_min``, MOBIL's
+    acceleration gain threshold scaled down with it, and a critically damped lateral loop slow
+    enough that a lane change keeps well inside the lateral acceleration limit.
+- all-SMT: ``tscenv``'s enumerator (every model verified and monitored as well); its models are
+  sampled every 0.1 s and judged like the peers', and counted distinct by the judge's key.
+
+Reported for every generator, in one run: valid runs and distinct classes after ``--attempts``
+attempts (models for all-SMT) and the valid distinct classes per second (the generator's time,
+judge included); the classes each reaches within the same wall-time budget ``--budget``; and the
+share of the feasible cells of a small coverage grid (``GRID``: the other car's initial speed
+by the initial gap) that its valid runs hit. The feasible cells are those ``tscenv``'s sweep
+(``tscenv.solve.sweep``) decides SAT, each with a verified witness, so all-SMT hits them all;
+the infeasible ones are UNSAT, with an unsat core.
 
 Writes ``benchmarks/results/peers.json``.
 """
@@ -28,22 +59,38 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from dataclasses import dataclass
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from benchmarks.common import write_json
+from benchmarks.peer_generators import DT, Actors, Make, generators
 from tscenv.data import bundled_scenario
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import loads_scenario
 from tscenv.solve.enumerate import Enumerator
+from tscenv.solve.sweep import Axis, parse_axis, run_sweep
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.vehicle import VehicleParams
-from tscenv.verify.semantics import SampledActor, evaluate_formula, road_margin, separation
+from tscenv.verify.monitor import sample_slice
+from tscenv.verify.semantics import (
+    SampledActor,
+    attribute,
+    evaluate_formula,
+    formula_text,
+    road_margin,
+    separation,
+)
 
-DT = 0.1
-""" Sample and integration step of the peers [s] """
+GRID = ("other.v@0=8:32:4", "other.rear@0 - ego.front@0=0:75:15")
+""" The coverage grid: the other car's initial speed [m/s] by the initial gap [m] """
+
+CELL_TOL = 1e-6
+""" Slack at a bin's edges when a sweep's witness is checked to lie in its cell [m, m/s] """
 
 
 @dataclass
@@ -57,37 +104,46 @@ class Judge:
         self.slices = self.spec.time.max_slices
         self.delta = self.spec.time.slice_duration
 
-    def limits_hold(self, a: SampledActor) -> bool:
-        """Speed, curvature, lateral and longitudinal acceleration within the actor's limits."""
+    def limit_failures(self, a: SampledActor) -> Iterator[str]:
+        """Yield the limits the actor breaks (speed, curvature, lateral acceleration, ...)."""
         p = a.params
         if np.any(a.speed > p.v_max + 1e-9) or np.any(a.speed < -1e-9):
-            return False
+            yield "speed"
         dh = np.diff(np.unwrap(a.heading))
         ds = np.hypot(np.diff(a.x), np.diff(a.y))
         moving = ds > 1e-6
         kappa = np.zeros_like(ds)
         kappa[moving] = dh[moving] / ds[moving]
         if np.any(np.abs(kappa) > math.tan(p.max_steering) / p.wheelbase + 1e-6):
-            return False
+            yield "curvature"
         v_mid = (a.speed[1:] + a.speed[:-1]) / 2
         if np.any(np.abs(kappa) * v_mid**2 > p.a_lat_max + 1e-6):
-            return False
+            yield "lateral acceleration"
         acc = np.diff(a.speed) / np.diff(a.t)
-        return not (np.any(acc > p.a_max + 1e-6) or np.any(acc < p.a_min - 1e-6))
+        if np.any(acc > p.a_max + 1e-6):
+            yield "acceleration"
+        if np.any(acc < p.a_min - 1e-6):
+            yield "braking"
 
-    def key(self, actors: dict[str, SampledActor]) -> str | None:
-        """Return the class key of a valid overtaking, or None if the judge rejects it."""
-        if not all(self.limits_hold(a) for a in actors.values()):
-            return None
-        for a in actors.values():
+    def limits_hold(self, a: SampledActor) -> bool:
+        """Speed, curvature, lateral and longitudinal acceleration within the actor's limits."""
+        return next(self.limit_failures(a), None) is None
+
+    def _failures(self, actors: Actors) -> Iterator[str]:
+        """Yield the failing checks before the scenes, in the judge's order (lazily)."""
+        for name, a in actors.items():
+            yield from (f"{limit}({name})" for limit in self.limit_failures(a))
+        for name, a in actors.items():
             if np.any(road_margin(a, self.spec.road) < -self.tol):
-                return None
-        ego, other = actors["ego"], actors["other"]
-        if np.any(separation(ego.corners(), other.corners()) < -self.tol):
-            return None
+                yield f"road({name})"
+        if np.any(separation(actors["ego"].corners(), actors["other"].corners()) < -self.tol):
+            yield "overlap"
         for f in self.spec.always:
             if not np.all(evaluate_formula(f, actors, self.spec, tol=self.tol, speed_tol=self.tol)):
-                return None
+                yield f"always({formula_text(f)})"
+
+    def _scenes(self, actors: Actors) -> tuple[list[int] | None, str]:
+        """Return the canonical split into scenes, or None and how far the scenes got."""
         holds = np.array(
             [
                 evaluate_formula(s.formula, actors, self.spec, tol=self.tol, speed_tol=self.tol)
@@ -95,8 +151,37 @@ class Judge:
             ]
         )
         split = _canonical_split(holds)
+        if split is not None:
+            return split, ""
+        reached = _furthest_scene(holds)
+        names = [s.name for s in self.spec.scenes]
+        if reached < 0:
+            return None, f"scenes(never {names[0]})"
+        if reached == len(names) - 1:
+            return None, f"scenes({names[-1]} not kept)"
+        return None, f"scenes(no {names[reached + 1]} after {names[reached]})"
+
+    def check(self, actors: Actors) -> tuple[str | None, str]:
+        """Return (class key, "") of a valid overtaking, or (None, the first failing check)."""
+        reason = next(self._failures(actors), None)
+        if reason is not None:
+            return None, reason
+        split, reason = self._scenes(actors)
         if split is None:
-            return None
+            return None, reason
+        return self._key(actors["ego"], split), ""
+
+    def failures(self, actors: Actors) -> list[str]:
+        """Return every failing check of a run (empty for a valid overtaking)."""
+        out = list(self._failures(actors))
+        split, reason = self._scenes(actors)
+        return out if split is not None else [*out, reason]
+
+    def key(self, actors: Actors) -> str | None:
+        """Return the class key of a valid overtaking, or None if the judge rejects it."""
+        return self.check(actors)[0]
+
+    def _key(self, ego: SampledActor, split: list[int]) -> str:
         m = len(ego)
         per_slice = max(1, round(self.delta / DT))
         scenes, turns = [], []
@@ -131,150 +216,283 @@ def _canonical_split(holds: np.ndarray) -> list[int] | None:
     return out
 
 
-def simulate(
-    params: VehicleParams,
-    x: float,
-    y: float,
-    v: float,
-    steering: np.ndarray,
-    acceleration: np.ndarray,
-    duration: float,
-) -> SampledActor:
-    """Integrate the rear-axle single-track model with inputs held for 1 s each (Euler, DT)."""
-    n = round(duration / DT) + 1
-    xs, ys, hs, vs = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    h = 0.0
-    for j in range(n):
-        xs[j], ys[j], hs[j], vs[j] = x, y, h, v
-        k = min(int(j * DT), len(steering) - 1)
-        x += v * math.cos(h) * DT
-        y += v * math.sin(h) * DT
-        h += v * math.tan(steering[k]) / params.wheelbase * DT
-        v = min(max(v + acceleration[k] * DT, 0.0), params.v_max)
-    return SampledActor.of(params, t=np.arange(n) * DT, x=xs, y=ys, heading=hs, speed=vs)
+def _furthest_scene(holds: np.ndarray) -> int:
+    """Return the last scene some in-order split of a prefix of the samples reaches (-1: none)."""
+    k, m = holds.shape
+    reach = np.zeros(k, dtype=bool)
+    reach[0] = holds[0, 0]
+    furthest = 0 if reach[0] else -1
+    for j in range(1, m):
+        reach = holds[:, j] & (reach | np.concatenate([[False], reach[:-1]]))
+        if reach.any():
+            furthest = max(furthest, int(np.flatnonzero(reach).max()))
+    return furthest
 
 
-def naive(rng: np.random.Generator, spec: ScenarioSpec) -> dict[str, SampledActor]:
-    """Peer (a): random initial states and random piecewise-constant inputs within the limits."""
-    duration = spec.time.max_slices * spec.time.slice_duration
-    seconds = int(duration) + 1
+def sample_concrete(sc: ConcreteScenario) -> Actors:
+    """Sample a solver scenario every DT seconds, as the peers' runs are."""
+    d = sc.slice_duration
+    per = round(d / DT)
+    s = np.arange(per) / per
     out = {}
-    for name, x0 in (("ego", 20.0), ("other", 20.0 + rng.uniform(5.0, 60.0))):
-        p = next(a.params for a in spec.actors if a.name == name)
-        steering = rng.uniform(-p.max_steering, p.max_steering, seconds)
-        acceleration = rng.uniform(p.a_min, p.a_max, seconds)
-        y0 = -1.5 + rng.uniform(-0.5, 0.5)
-        out[name] = simulate(p, x0, y0, rng.uniform(5.0, 25.0), steering, acceleration, duration)
+    for name, traj in sc.actors.items():
+        last = len(traj.slices) - 1
+        parts = [
+            sample_slice(
+                c,
+                traj.params,
+                start=i * d,
+                duration=d,
+                s=np.append(s, 1.0) if i == last else s,
+                static=traj.static,
+            )
+            for i, c in enumerate(traj.slices)
+        ]
+        fields = ("t", "x", "y", "heading", "speed", "signed_speed")
+        arrays = {f: np.concatenate([getattr(p, f) for p in parts]) for f in fields}
+        out[name] = SampledActor(params=traj.params, **arrays)
     return out
 
 
-def _smoothstep(u: np.ndarray) -> np.ndarray:
-    u = np.clip(u, 0.0, 1.0)
-    return np.asarray(u * u * u * (10 - 15 * u + 6 * u * u), dtype=np.float64)
+@dataclass
+class Grid:
+    """The coverage grid and its feasible cells, as the sweep decided them."""
+
+    axes: Sequence[Axis]
+    feasible: set[tuple[int, ...]]
+    witnesses: dict[tuple[int, ...], ConcreteScenario]
+    """ The sweep's verified witness of every feasible cell """
+    infeasible: int
+
+    def values(self, actors: Actors) -> list[float]:
+        """Return the value of every axis's expression on a run."""
+        out = []
+        for axis in self.axes:
+            value = axis.expr.constant
+            for term in axis.expr.terms:
+                j = round((term.time or 0.0) / DT)
+                value += term.coefficient * float(attribute(actors[term.actor], term.attribute)[j])
+            out.append(value)
+        return out
+
+    def cell(self, actors: Actors) -> tuple[int, ...] | None:
+        """Return the grid cell of a run's initial state, or None outside the grid."""
+        index = []
+        for axis, value in zip(self.axes, self.values(actors), strict=True):
+            k = math.floor((value - axis.lo) / axis.step)
+            if not 0 <= k < len(axis.bins()):
+                return None
+            index.append(k)
+        return tuple(index)
+
+    def in_cell(self, actors: Actors, index: tuple[int, ...]) -> bool:
+        """Whether a run lies in cell ``index``, up to ``CELL_TOL`` (witnesses lie on edges)."""
+        return all(
+            axis.bins()[k][0] - CELL_TOL <= value <= axis.bins()[k][1] + CELL_TOL
+            for axis, k, value in zip(self.axes, index, self.values(actors), strict=True)
+        )
 
 
-def strong(rng: np.random.Generator, spec: ScenarioSpec) -> dict[str, SampledActor]:
-    """Peer (b): a parameterised overtaking with random speeds, gap, times and durations."""
-    duration = spec.time.max_slices * spec.time.slice_duration
-    t = np.arange(round(duration / DT) + 1) * DT
-    ego_p = next(a.params for a in spec.actors if a.name == "ego")
-    other_p = next(a.params for a in spec.actors if a.name == "other")
-    v_other = rng.uniform(8.0, 20.0)
-    gap = rng.uniform(8.0, 40.0)
-    v_ego = rng.uniform(max(5.0, v_other - 3.0), v_other + 1.0)
-    t_acc, acc = rng.uniform(0.0, 10.0), rng.uniform(0.3, ego_p.a_max)
-    v_target = min(ego_p.v_max, v_other + rng.uniform(3.0, 12.0))
-    speed = np.minimum(v_ego + acc * np.clip(t - t_acc, 0.0, None), max(v_ego, v_target))
-    x_ego = 20.0 + np.concatenate([[0.0], np.cumsum((speed[1:] + speed[:-1]) / 2 * DT)])
-    t1, d1 = rng.uniform(2.0, 20.0), rng.uniform(2.0, 7.0)
-    t2, d2 = t1 + d1 + rng.uniform(1.0, 15.0), rng.uniform(2.0, 7.0)
-    y_ego = -1.5 + 3.0 * (_smoothstep((t - t1) / d1) - _smoothstep((t - t2) / d2))
-    dx, dy = np.gradient(x_ego, DT), np.gradient(y_ego, DT)
-    ego = SampledActor.of(
-        ego_p, t=t, x=x_ego, y=y_ego, heading=np.arctan2(dy, dx), speed=np.hypot(dx, dy)
+def sweep_grid(spec: ScenarioSpec, seed: int) -> Grid:
+    """Decide every cell of ``GRID`` with ``tscenv``'s sweep (on 2 worker processes)."""
+    axes = [parse_axis(text, spec) for text in GRID]
+    results = run_sweep(spec, axes, config=SolverConfig(seed=seed), workers=2)
+    witnesses = {r.index: loads_scenario(r.witness) for r in results if r.witness}
+    return Grid(
+        axes=axes,
+        feasible={r.index for r in results if r.verdict == "SAT"},
+        witnesses=witnesses,
+        infeasible=sum(r.verdict == "UNSAT" for r in results),
     )
-    x_other = 20.0 + ego_p.wheelbase + ego_p.front_overhang + other_p.rear_overhang + gap
-    other = SampledActor.of(
-        other_p, t=t, x=x_other + v_other * t, y=np.full_like(t, -1.5), heading=0.0, speed=v_other
-    )
-    return {"ego": ego, "other": other}
 
 
-def run_peer(name: str, attempts: int, seed: int, spec: ScenarioSpec) -> dict[str, Any]:
-    """Run ``attempts`` of peer ``name``; count valid runs and distinct classes."""
-    judge = Judge(spec)
+@dataclass
+class Trace:
+    """One generator's output: every attempt's time and key; details of the first ``attempts``."""
+
+    name: str
+    attempts: int
+    times: list[float] = field(default_factory=list)
+    """ Generator time (judge included) at the end of each attempt [s] """
+    keys: list[str | None] = field(default_factory=list)
+    rejections: Counter[str] = field(default_factory=Counter)
+    """ First failing check, over the first ``attempts`` """
+    failing: Counter[str] = field(default_factory=Counter)
+    """ Every failing check, over the first ``attempts`` """
+    cells: set[tuple[int, ...]] = field(default_factory=set)
+    """ Grid cells hit by the valid runs among the first ``attempts`` """
+
+    def row(self, budget: float, grid: Grid) -> dict[str, Any]:
+        """Return the figures of the first ``attempts`` and of the wall-time budget."""
+        n = min(self.attempts, len(self.keys))
+        keys = [k for k in self.keys[:n] if k is not None]
+        seconds = self.times[n - 1] if n else 0.0
+        in_budget = {k for t, k in zip(self.times, self.keys, strict=True) if k and t <= budget}
+        hit = self.cells & grid.feasible
+        return {
+            "generator": self.name,
+            "attempts": n,
+            "valid": len(keys),
+            "distinct_classes": len(set(keys)),
+            "seconds": seconds,
+            "valid_distinct_per_second": len(set(keys)) / seconds if seconds > 0 else 0.0,
+            "classes_in_budget": len(in_budget),
+            "cells_hit": len(hit),
+            "cells_share": len(hit) / len(grid.feasible) if grid.feasible else None,
+            "rejections": dict(self.rejections.most_common()),
+            "failing_checks": dict(self.failing.most_common()),
+        }
+
+
+def run_generator(
+    trace: Trace, runs: Iterator[Actors], budget: float, judge: Judge, grid: Grid
+) -> Trace:
+    """Draw runs until ``trace.attempts`` are judged and ``budget`` seconds are spent."""
+    elapsed = 0.0
+    while len(trace.keys) < trace.attempts or elapsed < budget:
+        start = time.perf_counter()
+        actors = next(runs, None)
+        if actors is None:
+            break
+        key, reason = judge.check(actors)
+        elapsed += time.perf_counter() - start
+        trace.times.append(elapsed)
+        trace.keys.append(key)
+        if len(trace.keys) > trace.attempts:
+            continue
+        if key is None:
+            trace.rejections[reason] += 1
+            trace.failing.update(judge.failures(actors))
+        else:
+            cell = grid.cell(actors)
+            if cell is not None:
+                trace.cells.add(cell)
+    return trace
+
+
+def peer_runs(make: Make, spec: ScenarioSpec, seed: int) -> Iterator[Actors]:
+    """Yield runs of a peer forever, from one seeded generator."""
     rng = np.random.default_rng(seed)
-    make = naive if name == "naive" else strong
-    keys: set[str] = set()
-    valid = 0
-    start = time.perf_counter()
-    for _ in range(attempts):
-        key = judge.key(make(rng, spec))
-        if key is not None:
-            valid += 1
-            keys.add(key)
-    seconds = time.perf_counter() - start
-    return {
-        "generator": name,
-        "attempts": attempts,
-        "valid": valid,
-        "distinct_classes": len(keys),
-        "seconds": seconds,
-        "valid_distinct_per_second": len(keys) / seconds,
-    }
+    while True:
+        yield make(rng, spec)
 
 
-def run_smt(n: int, seed: int, spec: ScenarioSpec) -> dict[str, Any]:
-    """Enumerate ``n`` scenarios with the all-SMT enumerator."""
-    e = Enumerator(spec, config=SolverConfig(seed=seed))
-    start = time.perf_counter()
-    found = list(e.run(n))
-    seconds = time.perf_counter() - start
-    return {
-        "generator": "all-SMT",
-        "attempts": n,
-        "valid": len(found),
-        "distinct_classes": len({sc.class_key for sc in found}),
-        "seconds": seconds,
-        "valid_distinct_per_second": len(found) / seconds,
-    }
+def smt_runs(spec: ScenarioSpec, seed: int, class_keys: list[str]) -> Iterator[Actors]:
+    """Yield the all-SMT enumerator's models, sampled every DT seconds; note their own keys."""
+    for sc in Enumerator(spec, config=SolverConfig(seed=seed)).run(1_000_000):
+        class_keys.append(sc.class_key)
+        yield sample_concrete(sc)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the three generators, print the table and the ratios, write the JSON."""
+    """Run the generators, print the table and the ratios, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--attempts", type=int, default=1000, help="attempts per peer")
+    parser.add_argument("--attempts", type=int, default=1000, help="attempts per generator")
+    parser.add_argument("--budget", type=float, default=20.0, help="wall-time budget [s]")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true", help="200 attempts, 50 models")
+    parser.add_argument(
+        "--quick", action="store_true", help="200 attempts (100 IDM), 50 models, 3 s budget"
+    )
     args = parser.parse_args(argv)
     attempts = 200 if args.quick else args.attempts
+    budget = 3.0 if args.quick else args.budget
     spec = load_scenario(bundled_scenario("overtake"))
-    rows = [
-        run_peer("naive", attempts, args.seed, spec),
-        run_peer("strong", attempts, args.seed, spec),
-        run_smt(50 if args.quick else attempts, args.seed, spec),
-    ]
-    smt = rows[-1]["valid_distinct_per_second"]
-    print(
-        f"{'generator':<9} {'attempts':>8} {'valid':>6} {'classes':>7} {'s':>7} {'distinct/s':>10}"
-    )
-    for r in rows:
-        print(
-            f"{r['generator']:<9} {r['attempts']:>8} {r['valid']:>6} {r['distinct_classes']:>7} "
-            f"{r['seconds']:>7.1f} {r['valid_distinct_per_second']:>10.2f}"
-        )
+    judge = Judge(spec)
+    start = time.perf_counter()
+    grid = sweep_grid(spec, args.seed)
+    sweep_seconds = time.perf_counter() - start
+    traces = []
+    for name, make in generators(spec).items():
+        n = 100 if args.quick and name.startswith("idm") else attempts
+        runs = peer_runs(make, spec, args.seed)
+        traces.append(run_generator(Trace(name, n), runs, budget, judge, grid))
+    smt = Trace("all-SMT", 50 if args.quick else attempts)
+    own: list[str] = []
+    traces.append(run_generator(smt, smt_runs(spec, args.seed, own), budget, judge, grid))
+    sampled = {index: sample_concrete(sc) for index, sc in grid.witnesses.items()}
+    witness_cells = {index for index, a in sampled.items() if grid.in_cell(a, index)}
+    witnesses_ok = all(judge.key(a) is not None for a in sampled.values())
+    rows = [t.row(budget, grid) for t in traces]
+    # all-SMT covers a grid with the sweep: its witnesses count, besides the enumerated models.
+    rows[-1]["own_distinct_classes"] = len(set(own[: smt.attempts]))
+    rows[-1]["cells_hit_by_enumeration"] = rows[-1]["cells_hit"]
+    rows[-1]["cells_hit"] = len((smt.cells | witness_cells) & grid.feasible)
+    rows[-1]["cells_share"] = rows[-1]["cells_hit"] / max(1, len(grid.feasible))
+    report(rows, budget, grid, witness_cells, witnesses_ok)
     ratios = {}
-    for r in rows[:2]:
-        rate = r["valid_distinct_per_second"]
-        ratios[r["generator"]] = smt / rate if rate > 0 else math.inf
-        shown = f"{ratios[r['generator']]:.1f}x" if rate > 0 else "inf (no valid run)"
-        print(f"all-SMT / {r['generator']}: {shown}")
+    for r in rows[:-1]:
+        ratios[r["generator"]] = {
+            k: _ratio(rows[-1][k], r[k]) for k in ("valid_distinct_per_second", "classes_in_budget")
+        }
     path = write_json(
         "peers",
-        {"rows": rows, "ratios": {k: (None if math.isinf(v) else v) for k, v in ratios.items()}},
+        {
+            "budget_s": budget,
+            "grid": {
+                "axes": list(GRID),
+                "feasible": len(grid.feasible),
+                "infeasible": grid.infeasible,
+                "sweep_s": sweep_seconds,
+                "witnesses_in_their_cells": witness_cells == grid.feasible,
+                "witnesses_judged_valid": witnesses_ok,
+            },
+            "rows": rows,
+            "ratios": ratios,
+        },
     )
     print(f"wrote {path}")
     return 0
+
+
+def _ratio(smt: float, peer: float) -> float | None:
+    return smt / peer if peer > 0 else None
+
+
+def report(
+    rows: list[dict[str, Any]],
+    budget: float,
+    grid: Grid,
+    witness_cells: set[tuple[int, ...]],
+    witnesses_ok: bool,
+) -> None:
+    """Print the table, the ratios all-SMT / peer, and every peer's rejection reasons."""
+    print(
+        f"{'generator':<12} {'attempts':>8} {'valid':>6} {'classes':>7} {'s':>7} "
+        f"{'distinct/s':>10} {f'in {budget:g} s':>8} {'cells':>7}"
+    )
+    for r in rows:
+        print(
+            f"{r['generator']:<12} {r['attempts']:>8} {r['valid']:>6} {r['distinct_classes']:>7} "
+            f"{r['seconds']:>7.1f} {r['valid_distinct_per_second']:>10.2f} "
+            f"{r['classes_in_budget']:>8} {r['cells_hit']:>3}/{len(grid.feasible):<3}"
+        )
+    smt = rows[-1]
+    for r in rows[:-1]:
+        parts = []
+        for k, what in (
+            ("valid_distinct_per_second", "distinct/s"),
+            ("classes_in_budget", "in budget"),
+        ):
+            ratio = _ratio(smt[k], r[k])
+            parts.append(f"{what} {'inf (none)' if ratio is None else f'{ratio:.2f}x'}")
+        print(f"all-SMT / {r['generator']}: {', '.join(parts)}")
+    print(
+        f"grid {' x '.join(GRID)}: {len(grid.feasible)} feasible cells (sweep SAT), "
+        f"{grid.infeasible} UNSAT; the sweep's witnesses hit "
+        f"{len(witness_cells & grid.feasible)} of them"
+        f"{', all judged valid' if witnesses_ok else ', NOT all judged valid'}"
+    )
+    print(
+        f"all-SMT: {smt['own_distinct_classes']} distinct by its own class key; its enumerated "
+        f"models hit {smt['cells_hit_by_enumeration']} cells, with the sweep's witnesses "
+        f"{smt['cells_hit']}"
+    )
+    for r in rows:
+        if r["rejections"]:
+            first = ", ".join(f"{k} {v}" for k, v in r["rejections"].items())
+            every = ", ".join(f"{k} {v}" for k, v in r["failing_checks"].items())
+            print(f"{r['generator']} rejected by (first failing check): {first}")
+            print(f"{r['generator']} failing checks (every one): {every}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,211 @@
+"""The rejection-sampling peers of ``benchmarks.peers``: random runs of the overtaking.
+
+Each peer maps a seeded random generator and the scenario to one run, the actors' states every
+``DT`` seconds in the judge's reference (rear axle, scenario frame); ``benchmarks.peers``
+describes them and judges their runs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.kinematics import Vehicle
+
+from tscenv.replay.frame import pose_from_hw, pose_to_hw
+from tscenv.replay.road import build_road
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import Speed
+from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.semantics import SampledActor
+
+DT = 0.1
+""" Sample and integration step of the peers, and highway-env's simulation step [s] """
+
+Actors = dict[str, SampledActor]
+Make = Callable[[np.random.Generator, ScenarioSpec], Actors]
+
+
+def simulate(
+    params: VehicleParams,
+    x: float,
+    y: float,
+    v: float,
+    steering: np.ndarray,
+    acceleration: np.ndarray,
+    duration: float,
+) -> SampledActor:
+    """Integrate the rear-axle single-track model with inputs held for 1 s each (Euler, DT)."""
+    n = round(duration / DT) + 1
+    xs, ys, hs, vs = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    h = 0.0
+    for j in range(n):
+        xs[j], ys[j], hs[j], vs[j] = x, y, h, v
+        k = min(int(j * DT), len(steering) - 1)
+        x += v * math.cos(h) * DT
+        y += v * math.sin(h) * DT
+        h += v * math.tan(steering[k]) / params.wheelbase * DT
+        v = min(max(v + acceleration[k] * DT, 0.0), params.v_max)
+    return SampledActor.of(params, t=np.arange(n) * DT, x=xs, y=ys, heading=hs, speed=vs)
+
+
+def naive(rng: np.random.Generator, spec: ScenarioSpec) -> dict[str, SampledActor]:
+    """Peer (a): random initial states and random piecewise-constant inputs within the limits."""
+    duration = spec.time.max_slices * spec.time.slice_duration
+    seconds = int(duration) + 1
+    out = {}
+    for name, x0 in (("ego", 20.0), ("other", 20.0 + rng.uniform(5.0, 60.0))):
+        p = next(a.params for a in spec.actors if a.name == name)
+        steering = rng.uniform(-p.max_steering, p.max_steering, seconds)
+        acceleration = rng.uniform(p.a_min, p.a_max, seconds)
+        y0 = -1.5 + rng.uniform(-0.5, 0.5)
+        out[name] = simulate(p, x0, y0, rng.uniform(5.0, 25.0), steering, acceleration, duration)
+    return out
+
+
+def _smoothstep(u: np.ndarray) -> np.ndarray:
+    u = np.clip(u, 0.0, 1.0)
+    return np.asarray(u * u * u * (10 - 15 * u + 6 * u * u), dtype=np.float64)
+
+
+def strong(rng: np.random.Generator, spec: ScenarioSpec) -> dict[str, SampledActor]:
+    """Peer (b): a parameterised overtaking with random speeds, gap, times and durations."""
+    duration = spec.time.max_slices * spec.time.slice_duration
+    t = np.arange(round(duration / DT) + 1) * DT
+    ego_p = next(a.params for a in spec.actors if a.name == "ego")
+    other_p = next(a.params for a in spec.actors if a.name == "other")
+    v_other = rng.uniform(8.0, 20.0)
+    gap = rng.uniform(8.0, 40.0)
+    v_ego = rng.uniform(max(5.0, v_other - 3.0), v_other + 1.0)
+    t_acc, acc = rng.uniform(0.0, 10.0), rng.uniform(0.3, ego_p.a_max)
+    v_target = min(ego_p.v_max, v_other + rng.uniform(3.0, 12.0))
+    speed = np.minimum(v_ego + acc * np.clip(t - t_acc, 0.0, None), max(v_ego, v_target))
+    x_ego = 20.0 + np.concatenate([[0.0], np.cumsum((speed[1:] + speed[:-1]) / 2 * DT)])
+    t1, d1 = rng.uniform(2.0, 20.0), rng.uniform(2.0, 7.0)
+    t2, d2 = t1 + d1 + rng.uniform(1.0, 15.0), rng.uniform(2.0, 7.0)
+    y_ego = -1.5 + 3.0 * (_smoothstep((t - t1) / d1) - _smoothstep((t - t2) / d2))
+    dx, dy = np.gradient(x_ego, DT), np.gradient(y_ego, DT)
+    ego = SampledActor.of(
+        ego_p, t=t, x=x_ego, y=y_ego, heading=np.arctan2(dy, dx), speed=np.hypot(dx, dy)
+    )
+    x_other = 20.0 + ego_p.wheelbase + ego_p.front_overhang + other_p.rear_overhang + gap
+    other = SampledActor.of(
+        other_p, t=t, x=x_other + v_other * t, y=np.full_like(t, -1.5), heading=0.0, speed=v_other
+    )
+    return {"ego": ego, "other": other}
+
+
+def _params(spec: ScenarioSpec, name: str) -> VehicleParams:
+    return next(a.params for a in spec.actors if a.name == name)
+
+
+def speed_range(spec: ScenarioSpec, actor: str) -> tuple[float, float]:
+    """Return the ``speed(ACTOR, lo, hi)`` bounds of the spec's ``always`` list [m/s]."""
+    lo, hi = 0.0, _params(spec, actor).v_max
+    for f in spec.always:
+        if isinstance(f, Speed) and f.actor == actor:
+            lo, hi = max(lo, f.lo), min(hi, f.hi)
+    return lo, hi
+
+
+SHIPPED: dict[str, float] = {}
+""" The shipped IDM/MOBIL variant overrides none of highway-env's constants """
+
+
+def tuned_constants(p: VehicleParams, lane_width: float) -> dict[str, float]:
+    """Return the IDM/MOBIL and controller constants of the ``tuned`` variant for limits ``p``.
+
+    IDM speeds up at most at ``COMFORT_ACC_MAX``, so that is 0.9 ``a_max``; its command is
+    clipped to +-``ACC_MAX``, so that is ``-a_min``; MOBIL's gain threshold shrinks with the
+    acceleration scale. The lateral loop y'' = -KP_HEADING y' - KP_HEADING KP_LATERAL y is
+    critically damped (KP_HEADING = 4 KP_LATERAL) with natural frequency w, so a lane change
+    of one lane width starts with the largest lateral acceleration, w^2 lane_width, set to half
+    the limit.
+    """
+    w = math.sqrt(0.5 * p.a_lat_max / lane_width)
+    comfort = 0.9 * p.a_max
+    return {
+        "COMFORT_ACC_MAX": comfort,
+        "COMFORT_ACC_MIN": p.a_min,
+        "ACC_MAX": -p.a_min,
+        "LANE_CHANGE_MIN_ACC_GAIN": IDMVehicle.LANE_CHANGE_MIN_ACC_GAIN
+        * comfort
+        / IDMVehicle.COMFORT_ACC_MAX,
+        "KP_HEADING": 2.0 * w,
+        "KP_LATERAL": w / 2.0,
+        "MAX_STEERING_ANGLE": p.max_steering,
+    }
+
+
+class ConstantSpeedVehicle(Vehicle):  # type: ignore[misc]
+    """A highway-env vehicle that keeps its lane and speed; MOBIL reads its ``target_speed``."""
+
+    def __init__(self, road: Any, position: Any, heading: float, speed: float) -> None:
+        super().__init__(road, position, heading, speed)
+        self.target_speed = speed
+
+
+def _dimensions(p: VehicleParams) -> dict[str, float]:
+    return {"LENGTH": p.length, "WIDTH": p.width}
+
+
+def idm(rng: np.random.Generator, spec: ScenarioSpec, constants: dict[str, float]) -> Actors:
+    """Peer (b), IDM/MOBIL: highway-env's IDM ego with ``constants``, overtaking at random."""
+    duration = spec.time.max_slices * spec.time.slice_duration
+    ego_p, other_p = _params(spec, "ego"), _params(spec, "other")
+    w = spec.road.lane_width
+    v_lo, v_hi = speed_range(spec, "other")
+    v_other = rng.uniform(v_lo, v_hi)
+    gap = rng.uniform(8.0, 40.0)
+    v_ego = rng.uniform(max(speed_range(spec, "ego")[0], v_other - 3.0), v_other + 1.0)
+    target = rng.uniform(v_other, speed_range(spec, "ego")[1])
+    ego_class = type(
+        "IDMEgo",
+        (IDMVehicle,),
+        {**constants, **_dimensions(ego_p), "POLITENESS": rng.uniform(0.0, 1.0)},
+    )
+    other_class = type("Other", (ConstantSpeedVehicle,), _dimensions(other_p))
+    t_back = rng.uniform(0.0, duration)
+    road = build_road(spec.road, rng)
+    x0, y0 = 20.0, -w / 2.0
+    pos, h = pose_to_hw(x0, y0, 0.0, ego_p)
+    ego = ego_class(road, pos, heading=h, speed=v_ego, target_speed=target)
+    x_other = x0 + ego_p.wheelbase + ego_p.front_overhang + other_p.rear_overhang + gap
+    pos, h = pose_to_hw(x_other, y0, 0.0, other_p)
+    other = other_class(road, pos, h, v_other)
+    road.vehicles = [ego, other]
+    right = ego.lane_index
+    n = round(duration / DT) + 1
+    states = {"ego": np.empty((n, 4)), "other": np.empty((n, 4))}
+    for j in range(n):
+        for name, v, p in (("ego", ego, ego_p), ("other", other, other_p)):
+            states[name][j] = (*pose_from_hw(v.position, v.heading, p), v.speed)
+        if j == n - 1:
+            break
+        passed = states["ego"][j, 0] - ego_p.rear_overhang > states["other"][j, 0] + (
+            other_p.wheelbase + other_p.front_overhang
+        )
+        if ego.enable_lane_change and j * DT >= t_back and passed and ego.lane_index != right:
+            ego.target_lane_index = right
+            ego.enable_lane_change = False
+        road.act()
+        road.step(DT)
+    t = np.arange(n) * DT
+    return {
+        name: SampledActor.of(p, t=t, x=s[:, 0], y=s[:, 1], heading=s[:, 2], speed=s[:, 3])
+        for (name, s), p in zip(states.items(), (ego_p, other_p), strict=True)
+    }
+
+
+def generators(spec: ScenarioSpec) -> dict[str, Make]:
+    """Return the peers by name: (a) naive, (b) strong, (b) IDM/MOBIL shipped and tuned."""
+    tuned = tuned_constants(_params(spec, "ego"), spec.road.lane_width)
+    return {
+        "naive": naive,
+        "strong": strong,
+        "idm-shipped": lambda rng, s: idm(rng, s, SHIPPED),
+        "idm-tuned": lambda rng, s: idm(rng, s, tuned),
+    }
