@@ -55,10 +55,25 @@ class FeatureEncoding:
         self.enc = enc
         self.ctx = enc.ctx
         self.definitions: list[z3.BoolRef] = []
-        self._values: dict[
-            int, tuple[z3.ModelRef, list[tuple[EncodedFeature, list[list[int]]]]]
-        ] = {}
         self.features = tuple(self._encode(f) for f in features)
+        self.literals: tuple[z3.BoolRef, ...] = tuple(
+            lit for ef in self.features for p in ef.positions for lit in p.literals
+        )
+        """ Every literal, feature by feature and position by position: the order of a truth """
+        starts: list[tuple[int, ...]] = []
+        start = 0
+        for ef in self.features:
+            starts.append(
+                tuple(
+                    start + sum(len(p.literals) for p in ef.positions[:i])
+                    for i in range(len(ef.positions))
+                )
+            )
+            start += sum(len(p.literals) for p in ef.positions)
+        self._starts = tuple(starts)
+        """ Per feature and position, the index in ``literals`` of its first literal """
+        self._negations: list[z3.BoolRef | None] = [None] * len(self.literals)
+        """ ``Not(literal)``, made once, when a blocking clause first needs it """
 
     # -- construction -------------------------------------------------------------------
 
@@ -140,30 +155,36 @@ class FeatureEncoding:
 
     # -- models -------------------------------------------------------------------------
 
-    def values(self, model: z3.ModelRef) -> list[tuple[EncodedFeature, list[list[int]]]]:
-        """Return, per feature and position, the indices of the true literals in ``model``."""
-        cached = self._values.get(id(model))
-        if cached is not None and cached[0] is model:
-            return cached[1]
-        out = []
-        for ef in self.features:
-            per = [
-                [
-                    k
-                    for k, lit in enumerate(p.literals)
-                    if z3.is_true(model.eval(lit, model_completion=True))
-                ]
-                for p in ef.positions
-            ]
-            out.append((ef, per))
-        self._values = {id(model): (model, out)}
-        return out
+    def truth(self, model: z3.ModelRef) -> list[bool]:
+        """Return the truth value of every literal in ``model`` (unconstrained ones are false).
 
-    def key(self, model: z3.ModelRef) -> tuple[str, dict[str, object]]:
-        """Return the class key of ``model`` (text) and the feature values for the record."""
+        A caller that reads models in bulk may compute the same list itself, in the order of
+        :attr:`literals`.
+        """
+        return [bool(z3.is_true(model.eval(lit, model_completion=True))) for lit in self.literals]
+
+    def values(self, truth: Sequence[bool]) -> list[tuple[EncodedFeature, list[list[int]]]]:
+        """Return, per feature and position, the indices of the true literals of ``truth``."""
+        return [
+            (
+                ef,
+                [
+                    [k for k in range(len(p.literals)) if truth[start + k]]
+                    for p, start in zip(ef.positions, starts, strict=True)
+                ],
+            )
+            for ef, starts in zip(self.features, self._starts, strict=True)
+        ]
+
+    def key(self, truth: Sequence[bool]) -> tuple[str, dict[str, object]]:
+        """Return the class key of a model (text) and the feature values for the record.
+
+        Args:
+            truth: The model's :meth:`truth`.
+        """
         parts: list[str] = []
         record: dict[str, object] = {}
-        for ef, per in self.values(model):
+        for ef, per in self.values(truth):
             f = ef.feature
             labels = [
                 "+".join(p.labels[k] for k in ks) or "?"
@@ -188,12 +209,16 @@ class FeatureEncoding:
                 record[f.text] = list(ef.bounds[ks[0]]) if ks else None
         return ";".join(parts), record
 
-    def blocking(self, model: z3.ModelRef) -> z3.BoolRef:
-        """Return the clause "some literal of the projection differs from ``model``"."""
+    def blocking(self, truth: Sequence[bool]) -> z3.BoolRef:
+        """Return the clause "some literal of the projection differs from a model".
+
+        Args:
+            truth: The model's :meth:`truth`.
+        """
         differ: list[z3.BoolRef] = []
-        for ef, per in self.values(model):
-            differ += _differ(ef, [set(ks) for ks in per])
-        return z3.Or(differ)
+        for i, (_, per) in enumerate(self.values(truth)):
+            differ += self._differ(i, [set(ks) for ks in per])
+        return _or(differ, self.ctx)
 
     def blocking_from_record(self, record: Mapping[str, Any]) -> z3.BoolRef:
         """Return the blocking clause of a recorded class (a scenario's ``features``).
@@ -203,7 +228,7 @@ class FeatureEncoding:
                 ``coverage:`` or N was used to make it).
         """
         differ: list[z3.BoolRef] = []
-        for ef in self.features:
+        for i, ef in enumerate(self.features):
             f = ef.feature
             if f.text not in record:
                 raise FormatError(
@@ -224,24 +249,46 @@ class FeatureEncoding:
             else:
                 bounds = None if value is None else tuple(value)
                 true = [{ef.bounds.index(bounds)}] if bounds in ef.bounds else [set()]
-            differ += _differ(ef, true)
-        return z3.Or(differ)
+            differ += self._differ(i, true)
+        return _or(differ, self.ctx)
+
+    def _differ(self, i: int, true: Sequence[set[int]]) -> list[z3.BoolRef]:
+        """Literals one of which must differ from a class whose true literals are ``true``.
+
+        Feature ``i``'s positions: where exactly one literal of a position is true in every
+        model (scenes, headings, directions, bins), negating the true one says it all; lane
+        positions may have several true literals (a point on a lane boundary), so all of theirs
+        are stated.
+        """
+        ef = self.features[i]
+        out: list[z3.BoolRef] = []
+        for p, start, ks in zip(ef.positions, self._starts[i], true, strict=True):
+            if ef.feature.kind == "lane":
+                out += [
+                    self._negation(start + k) if k in ks else lit
+                    for k, lit in enumerate(p.literals)
+                ]
+            else:
+                out += [self._negation(start + k) for k in sorted(ks)]
+        return out
+
+    def _negation(self, index: int) -> z3.BoolRef:
+        """``Not(literals[index])``, made on first use and kept."""
+        neg = self._negations[index]
+        if neg is None:
+            neg = self._negations[index] = z3.Not(self.literals[index])
+        return neg
 
 
-def _differ(ef: EncodedFeature, true: Sequence[set[int]]) -> list[z3.BoolRef]:
-    """Literals one of which must differ from a class whose true literals are ``true``.
+def _or(args: Sequence[z3.BoolRef], ctx: z3.Context) -> z3.BoolRef:
+    """``z3.Or(args)``, the same term, in one C call (``z3.Or`` coerces every argument).
 
-    Where exactly one literal of a position is true in every model (scenes, headings,
-    directions, bins), negating the true one says it all; lane positions may have several true
-    literals (a point on a lane boundary), so all of theirs are stated.
+    No arguments give false (a projection without literals has one class).
     """
-    out: list[z3.BoolRef] = []
-    for p, ks in zip(ef.positions, true, strict=True):
-        if ef.feature.kind == "lane":
-            out += [z3.Not(lit) if k in ks else lit for k, lit in enumerate(p.literals)]
-        else:
-            out += [z3.Not(p.literals[k]) for k in ks]
-    return out
+    if not args:
+        return z3.BoolVal(False, ctx)
+    array = (z3.Ast * len(args))(*[a.as_ast() for a in args])
+    return z3.BoolRef(z3.Z3_mk_or(ctx.ref(), len(args), array), ctx)
 
 
 def _count(value: object) -> int:

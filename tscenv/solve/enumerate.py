@@ -30,6 +30,7 @@ from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import make_solver
 from tscenv.spec.config import SolverConfig
@@ -99,6 +100,8 @@ class Enumerator:
         self._has_model = False
         """ The solver's last answer was SAT and nothing was added since """
         self._assertions: list[z3.BoolRef] | None = None
+        self._index = TermIndex()
+        """ The constants of the projection and the trajectories, resolved once per run """
 
     def _open(self) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver]:
         if self._solver is not None:
@@ -233,12 +236,15 @@ class Enumerator:
             self.stats.stopped_by = "timeout"
             return None
         model = solver.model()
-        key, features = proj.key(model)
-        solver.add(proj.blocking(model))
+        values = ModelValues(model, self._index)
+        truth = values.bools_of(proj.literals)
+        key, features = proj.key(truth)
+        solver.add(proj.blocking(truth))
         if self.recenter:
             model = self._recentred(enc, proj, model)
+            values = ModelValues(model, self._index)
         return concrete_from_model(
-            enc, model, seed=self.config.seed, class_key=key, features=features
+            enc, model, seed=self.config.seed, class_key=key, features=features, values=values
         )
 
     def _recentred(

@@ -6,17 +6,20 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SpecError, UnsatisfiableError
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
-from tscenv.solve.extract import actor_trajectory, smoothness_record
+from tscenv.solve.extract import ModelValues, actor_trajectory, smoothness_record
 from tscenv.solve.solver import check
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.scenario import ScenarioSpec
+
+if TYPE_CHECKING:
+    import z3
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,19 +94,24 @@ def solve_scenario(
 
 def concrete_from_model(
     enc: ScenarioEncoding,
-    model: object,
+    model: z3.ModelRef,
     *,
     seed: int = 0,
     index: int = 0,
     class_key: str = "",
     features: Mapping[str, Any] | None = None,
+    values: ModelValues | None = None,
 ) -> ConcreteScenario:
-    """Read the concrete scenario of ``model`` (moving actors, parked obstacles, scenes)."""
+    """Read the concrete scenario of ``model`` (moving actors, parked obstacles, scenes).
+
+    ``values`` (of ``model``) reuses resolved terms and values read already.
+    """
     spec = enc.spec
+    read = values if values is not None else ModelValues(model)
     actors: dict[str, ActorTrajectory] = {}
     for a in spec.actors:
         if a.static is None:
-            actors[a.name] = actor_trajectory(enc.actors[a.name], model)
+            actors[a.name] = actor_trajectory(enc.actors[a.name], read.model, read)
             continue
         pose = a.static
         points = np.tile([pose.x, pose.y], (spec.encoding.degree + 1, 1))
@@ -120,7 +128,9 @@ def concrete_from_model(
         degree=spec.encoding.degree,
         slice_duration=spec.time.slice_duration,
         n_slices=enc.n_slices,
-        scene_of_slice=tuple(enc.scene_of_slice(model)),
+        scene_of_slice=tuple(
+            spec.scenes[row.index(True)].name for row in map(read.bools_of, enc.active)
+        ),
         class_key=class_key,
         features=dict(features or {}),
         actors=actors,
