@@ -27,19 +27,24 @@ counted under the first check that fails, in the order above.
   scenario's dimensions. highway-env is stepped at 10 Hz; its body-centre states are converted
   to the judge's rear-axle reference (``tscenv.replay.frame``). MOBIL has no keep-right rule:
   it pulls out but never cuts back in, since the lane behind the other car gains it nothing.
-  So the scenario program does what a Scenic user would: at a random time, once the ego is
-  ahead of the other car, it sets the ego's target lane back to the right lane and ends
-  MOBIL's lane changes. Two variants, in the same run:
+  So the scenario program does what a Scenic user would, in both variants: at a random time,
+  once the ego is ahead of the other car, it sets the ego's target lane back to the right lane
+  and ends MOBIL's lane changes. The variants differ only in the constants:
 
-  - ``shipped``: every IDM/MOBIL and controller constant as highway-env ships it. Almost no
-    run is valid: IDM speeds up at up to ``COMFORT_ACC_MAX`` = 3 m/s^2 (the limit is 1), and
-    the lateral controller (``KP_LATERAL`` = 1/0.6 s, ``KP_HEADING`` = 1/0.2 s) changes lane
-    in about 2 s, with lateral accelerations several times the limit (0.4 g). Which check
-    rejects them, counted on a full run, is in the JSON (``rejections``) and the table.
+  - ``shipped``: every IDM/MOBIL and controller constant as highway-env ships it. No run is
+    valid: the lateral controller (``KP_LATERAL`` = 1/0.6 s, ``KP_HEADING`` = 1/0.2 s) crosses
+    the lane in about 1 s, at a peak lateral acceleration of about 25 m/s^2 (the limit is
+    0.4 g), and at low speed beyond the steering's curvature; IDM speeds up at up to
+    ``COMFORT_ACC_MAX`` = 3 m/s^2 (the limit is 1) and brakes at up to ``ACC_MAX`` = 6. On the
+    full run (1000 attempts, seed 0) the first failing check was the ego's lateral acceleration
+    in 873 runs and its curvature in 127; every run also broke the acceleration limit, 277 the
+    braking limit.
   - ``tuned``: the constants chosen for the limits (``peer_generators.tuned_constants``):
     IDM's comfortable acceleration below ``a_max``, its braking clipped at ``a_min``, MOBIL's
-    acceleration gain threshold scaled down with it, and a critically damped lateral loop slow
-    enough that a lane change keeps well inside the lateral acceleration limit.
+    acceleration gain threshold scaled down with it, and a critically damped lateral loop
+    (a lane change in about 4 s, peak lateral acceleration half the limit). Its rejections are
+    all scenes: a start inside the follow scene's 1 s headway (the gap is drawn from 8-40 m as
+    for peer (b)), or a pass or cut-back that comes too late.
 - all-SMT: ``tscenv``'s enumerator (every model verified and monitored as well); its models are
   sampled every 0.1 s and judged like the peers', and counted distinct by the judge's key.
 
@@ -124,10 +129,6 @@ class Judge:
             yield "acceleration"
         if np.any(acc < p.a_min - 1e-6):
             yield "braking"
-
-    def limits_hold(self, a: SampledActor) -> bool:
-        """Speed, curvature, lateral and longitudinal acceleration within the actor's limits."""
-        return next(self.limit_failures(a), None) is None
 
     def _failures(self, actors: Actors) -> Iterator[str]:
         """Yield the failing checks before the scenes, in the judge's order (lazily)."""
@@ -391,11 +392,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget", type=float, default=20.0, help="wall-time budget [s]")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--quick", action="store_true", help="200 attempts (100 IDM), 50 models, 3 s budget"
+        "--quick", action="store_true", help="200 attempts (50 IDM), 50 models, 2 s budget"
     )
     args = parser.parse_args(argv)
     attempts = 200 if args.quick else args.attempts
-    budget = 3.0 if args.quick else args.budget
+    budget = 2.0 if args.quick else args.budget
     spec = load_scenario(bundled_scenario("overtake"))
     judge = Judge(spec)
     start = time.perf_counter()
@@ -403,7 +404,7 @@ def main(argv: list[str] | None = None) -> int:
     sweep_seconds = time.perf_counter() - start
     traces = []
     for name, make in generators(spec).items():
-        n = 100 if args.quick and name.startswith("idm") else attempts
+        n = 50 if args.quick and name.startswith("idm") else attempts
         runs = peer_runs(make, spec, args.seed)
         traces.append(run_generator(Trace(name, n), runs, budget, judge, grid))
     smt = Trace("all-SMT", 50 if args.quick else attempts)

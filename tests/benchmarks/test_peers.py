@@ -13,9 +13,10 @@ from benchmarks.peer_generators import (
     speed_range,
     tuned_constants,
 )
-from benchmarks.peers import Judge, _canonical_split, _furthest_scene, sample_concrete
+from benchmarks.peers import GRID, Grid, Judge, _canonical_split, _furthest_scene, sample_concrete
 from tscenv.data import bundled_scenario
 from tscenv.solve.enumerate import Enumerator
+from tscenv.solve.sweep import parse_axis
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
@@ -71,6 +72,17 @@ def test_invalid_overtakings_fail(
     key, first = Judge(spec).check(overtaking(spec, **kwargs))
     assert key is None
     assert first == reason
+
+
+def test_grid_cell_of_a_run(spec: ScenarioSpec) -> None:
+    grid = Grid(
+        axes=[parse_axis(text, spec) for text in GRID], feasible=set(), witnesses={}, infeasible=0
+    )
+    run = overtaking(spec, gap=20.0)
+    assert grid.values(run) == pytest.approx([12.0, 20.0])
+    assert grid.cell(run) == (1, 1)
+    assert grid.in_cell(run, (1, 1)) and not grid.in_cell(run, (2, 1))
+    assert grid.cell(overtaking(spec, gap=80.0)) is None
 
 
 def test_scene_split_and_reach() -> None:
