@@ -141,7 +141,10 @@ def tuned_constants(p: VehicleParams, lane_width: float) -> dict[str, float]:
 
 
 class ConstantSpeedVehicle(Vehicle):  # type: ignore[misc]
-    """A highway-env vehicle that keeps its lane and speed; MOBIL reads its ``target_speed``."""
+    """A highway-env vehicle that never acts, so it keeps its lane and speed.
+
+    Its ``target_speed`` is that speed, so that MOBIL predicts its IDM reaction right.
+    """
 
     def __init__(self, road: Any, position: Any, heading: float, speed: float) -> None:
         super().__init__(road, position, heading, speed)
@@ -153,7 +156,13 @@ def _dimensions(p: VehicleParams) -> dict[str, float]:
 
 
 def idm(rng: np.random.Generator, spec: ScenarioSpec, constants: dict[str, float]) -> Actors:
-    """Peer (b), IDM/MOBIL: highway-env's IDM ego with ``constants``, overtaking at random."""
+    """Peer (b), IDM/MOBIL: highway-env's IDM ego with ``constants``, overtaking at random.
+
+    The ego's class is ``IDMVehicle`` with ``constants``, the spec's body dimensions and a random
+    politeness; it starts at ego.x@0 = 20 in the right lane at a random gap behind the other car
+    (a ``ConstantSpeedVehicle``). The road is stepped every DT seconds and sampled at every step:
+    rear-axle poses from the body centres (``pose_from_hw``), speeds as highway-env's.
+    """
     duration = spec.time.max_slices * spec.time.slice_duration
     ego_p, other_p = _params(spec, "ego"), _params(spec, "other")
     w = spec.road.lane_width
