@@ -8,11 +8,14 @@ env: TSCOvertake-v0
 env_kwargs:
   config:
     library_size: 500   # the bundled overtaking's first 500 enumerated classes (~400 train)
-    # Train on the unnormalised reward. Normalised (the env's default, as highway-env), every
-    # step that gives nothing is worth 0.5, so a crash costs the rest of the episode, about 50
-    # times a scene's progress at gamma 0.95: PPO trained on it (100k steps) never crashed but
-    # never completed the overtaking either (0 of 50 held-out scenarios, 3.7 of 5 scenes).
+    # Train on the scene rewards alone, unnormalised (both measured with PPO, 100k steps):
+    # - normalised (the env's default, as highway-env), every step that gives nothing is worth
+    #   0.5, so a crash costs the rest of the episode, about 50 times a scene's progress at
+    #   gamma 0.95: PPO never crashed but never finished an overtaking (0 of 50 held-out);
+    # - the speed term pays every step at once, the crash it leads to comes 100 steps later,
+    #   beyond gamma 0.95's horizon: PPO learnt to press FASTER into the car (50 of 50 crashed).
     normalize_reward: false
+    high_speed_reward: 0.0
 total_timesteps: 100000
 n_envs: 2
 policy: MlpPolicy

@@ -99,9 +99,10 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
     [0, 1], as highway-env maps [collision, high_speed + right_lane]: a step that gives nothing is
     worth 0.5, so ending an episode early by a crash or off the road costs the rest of it.
     ``info["rewards"]`` holds the terms before weighting. Unnormalised, an episode's return lies
-    in [-2.5, 2.5]; the shipped training configs (``configs/agents/``) use it, because the
-    normalised reward's survival value makes a crash far costlier than a scene's progress and
-    PPO then learns not to finish the overtaking (docs/evaluation.md).
+    in [-2.5, 2.5]. The shipped training configs (``configs/agents/``) train on the scene terms
+    alone, unnormalised and without the speed term: PPO on the normalised reward learnt never to
+    finish the overtaking (a crash costs the rest of the episode's survival value), and with the
+    speed term it learnt to speed into the car ahead (docs/replay.md).
 
     ## Episode End
 
