@@ -48,13 +48,15 @@ counted under the first check that fails, in the order above.
 - all-SMT: ``tscenv``'s enumerator (every model verified and monitored as well); its models are
   sampled every 0.1 s and judged like the peers', and counted distinct by the judge's key.
 
-Reported for every generator, in one run: valid runs and distinct classes after ``--attempts``
-attempts (models for all-SMT) and the valid distinct classes per second (the generator's time,
-judge included); the classes each reaches within the same wall-time budget ``--budget``; and the
-share of the feasible cells of a small coverage grid (``GRID``: the other car's initial speed
-by the initial gap) that its valid runs hit. The feasible cells are those ``tscenv``'s sweep
-(``tscenv.solve.sweep``) decides SAT, each with a verified witness, so all-SMT hits them all;
-the infeasible ones are UNSAT, with an unsat core.
+The judge is ``benchmarks.peer_judge``, the peers are ``benchmarks.peer_generators``. All run in
+one process on one core (all-SMT verifies its models in-process), taking turns of ``TURN`` seconds,
+so that a shared machine's load falls on all alike. Reported for every generator: valid runs and
+distinct classes after ``--attempts`` attempts (models for all-SMT) and the valid distinct classes
+per second (the generator's time, judge included); the classes each reaches within the same
+wall-time budget ``--budget``; and the share of the feasible cells of a small coverage grid
+(``GRID``: the other car's initial speed by the initial gap) that its valid runs hit. The feasible
+cells are those ``tscenv``'s sweep (``tscenv.solve.sweep``) decides SAT, each with a verified
+witness, so all-SMT hits them all; the infeasible ones are UNSAT, with an unsat core.
 
 Writes ``benchmarks/results/peers.json``.
 """
@@ -73,6 +75,7 @@ import numpy as np
 
 from benchmarks.common import write_json
 from benchmarks.peer_generators import DT, Actors, Make, generators
+from benchmarks.peer_judge import Judge, sample_concrete
 from tscenv.data import bundled_scenario
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import loads_scenario
@@ -81,178 +84,13 @@ from tscenv.solve.sweep import Axis, parse_axis, run_sweep
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify.monitor import sample_slice
-from tscenv.verify.semantics import (
-    SampledActor,
-    attribute,
-    evaluate_formula,
-    formula_text,
-    road_margin,
-    separation,
-)
+from tscenv.verify.semantics import attribute
 
 GRID = ("other.v@0=8:32:4", "other.rear@0 - ego.front@0=0:75:15")
 """ The coverage grid: the other car's initial speed [m/s] by the initial gap [m] """
 
 CELL_TOL = 1e-6
 """ Slack at a bin's edges when a sweep's witness is checked to lie in its cell [m, m/s] """
-
-
-@dataclass
-class Judge:
-    """Accepts a run when it is a valid overtaking; returns its class key."""
-
-    spec: ScenarioSpec
-    tol: float = 0.05
-
-    def __post_init__(self) -> None:
-        self.slices = self.spec.time.max_slices
-        self.delta = self.spec.time.slice_duration
-
-    def limit_failures(self, a: SampledActor) -> Iterator[str]:
-        """Yield the limits the actor breaks (speed, curvature, lateral acceleration, ...)."""
-        p = a.params
-        if np.any(a.speed > p.v_max + 1e-9) or np.any(a.speed < -1e-9):
-            yield "speed"
-        dh = np.diff(np.unwrap(a.heading))
-        ds = np.hypot(np.diff(a.x), np.diff(a.y))
-        moving = ds > 1e-6
-        kappa = np.zeros_like(ds)
-        kappa[moving] = dh[moving] / ds[moving]
-        if np.any(np.abs(kappa) > math.tan(p.max_steering) / p.wheelbase + 1e-6):
-            yield "curvature"
-        v_mid = (a.speed[1:] + a.speed[:-1]) / 2
-        if np.any(np.abs(kappa) * v_mid**2 > p.a_lat_max + 1e-6):
-            yield "lateral acceleration"
-        acc = np.diff(a.speed) / np.diff(a.t)
-        if np.any(acc > p.a_max + 1e-6):
-            yield "acceleration"
-        if np.any(acc < p.a_min - 1e-6):
-            yield "braking"
-
-    def _failures(self, actors: Actors) -> Iterator[str]:
-        """Yield the failing checks before the scenes, in the judge's order (lazily)."""
-        for name, a in actors.items():
-            yield from (f"{limit}({name})" for limit in self.limit_failures(a))
-        for name, a in actors.items():
-            if np.any(road_margin(a, self.spec.road) < -self.tol):
-                yield f"road({name})"
-        if np.any(separation(actors["ego"].corners(), actors["other"].corners()) < -self.tol):
-            yield "overlap"
-        for f in self.spec.always:
-            if not np.all(evaluate_formula(f, actors, self.spec, tol=self.tol, speed_tol=self.tol)):
-                yield f"always({formula_text(f)})"
-
-    def _scenes(self, actors: Actors) -> tuple[list[int] | None, str]:
-        """Return the canonical split into scenes, or None and how far the scenes got."""
-        holds = np.array(
-            [
-                evaluate_formula(s.formula, actors, self.spec, tol=self.tol, speed_tol=self.tol)
-                for s in self.spec.scenes
-            ]
-        )
-        split = _canonical_split(holds)
-        if split is not None:
-            return split, ""
-        reached = _furthest_scene(holds)
-        names = [s.name for s in self.spec.scenes]
-        if reached < 0:
-            return None, f"scenes(never {names[0]})"
-        if reached == len(names) - 1:
-            return None, f"scenes({names[-1]} not kept)"
-        return None, f"scenes(no {names[reached + 1]} after {names[reached]})"
-
-    def check(self, actors: Actors) -> tuple[str | None, str]:
-        """Return (class key, "") of a valid overtaking, or (None, the first failing check)."""
-        reason = next(self._failures(actors), None)
-        if reason is not None:
-            return None, reason
-        split, reason = self._scenes(actors)
-        if split is None:
-            return None, reason
-        return self._key(actors["ego"], split), ""
-
-    def failures(self, actors: Actors) -> list[str]:
-        """Return every failing check of a run (empty for a valid overtaking)."""
-        out = list(self._failures(actors))
-        split, reason = self._scenes(actors)
-        return out if split is not None else [*out, reason]
-
-    def key(self, actors: Actors) -> str | None:
-        """Return the class key of a valid overtaking, or None if the judge rejects it."""
-        return self.check(actors)[0]
-
-    def _key(self, ego: SampledActor, split: list[int]) -> str:
-        m = len(ego)
-        per_slice = max(1, round(self.delta / DT))
-        scenes, turns = [], []
-        for i in range(self.slices):
-            mid = min(m - 1, i * per_slice + per_slice // 2)
-            scenes.append(self.spec.scenes[split[mid]].name)
-            window = slice(i * per_slice, min(m, (i + 1) * per_slice + 1))
-            turns.append("1" if np.ptp(ego.heading[window]) > 1e-9 else "0")
-        return f"scenes={','.join(scenes)};turns(ego)={''.join(turns)}"
-
-
-def _canonical_split(holds: np.ndarray) -> list[int] | None:
-    """Scene index per sample: in order, none skipped, advancing as early as the rest allows."""
-    k, m = holds.shape
-    # done[s, j]: samples j.. can be split into scenes s..k-1 (sample j in scene s).
-    done = np.zeros((k, m + 1), dtype=bool)
-    for j in range(m - 1, -1, -1):
-        for s in range(k):
-            if not holds[s, j]:
-                continue
-            if j == m - 1:
-                done[s, j] = s == k - 1
-            else:
-                done[s, j] = done[s, j + 1] or (s + 1 < k and done[s + 1, j + 1])
-    if not done[0, 0]:
-        return None
-    out, s = [], 0
-    for j in range(m):
-        if j > 0 and s + 1 < k and done[s + 1, j]:
-            s += 1
-        out.append(s)
-    return out
-
-
-def _furthest_scene(holds: np.ndarray) -> int:
-    """Return the last scene some in-order split of a prefix of the samples reaches (-1: none)."""
-    k, m = holds.shape
-    reach = np.zeros(k, dtype=bool)
-    reach[0] = holds[0, 0]
-    furthest = 0 if reach[0] else -1
-    for j in range(1, m):
-        reach = holds[:, j] & (reach | np.concatenate([[False], reach[:-1]]))
-        if reach.any():
-            furthest = max(furthest, int(np.flatnonzero(reach).max()))
-    return furthest
-
-
-def sample_concrete(sc: ConcreteScenario) -> Actors:
-    """Sample a solver scenario every DT seconds, as the peers' runs are."""
-    d = sc.slice_duration
-    per = round(d / DT)
-    s = np.arange(per) / per
-    out = {}
-    for name, traj in sc.actors.items():
-        last = len(traj.slices) - 1
-        parts = [
-            sample_slice(
-                c,
-                traj.params,
-                start=i * d,
-                duration=d,
-                s=np.append(s, 1.0) if i == last else s,
-                static=traj.static,
-            )
-            for i, c in enumerate(traj.slices)
-        ]
-        fields = ("t", "x", "y", "heading", "speed", "signed_speed")
-        arrays = {f: np.concatenate([getattr(p, f) for p in parts]) for f in fields}
-        out[name] = SampledActor(params=traj.params, **arrays)
-    return out
 
 
 @dataclass
@@ -323,6 +161,11 @@ class Trace:
     cells: set[tuple[int, ...]] = field(default_factory=set)
     """ Grid cells hit by the valid runs among the first ``attempts`` """
 
+    @property
+    def elapsed(self) -> float:
+        """Generator time so far [s]."""
+        return self.times[-1] if self.times else 0.0
+
     def row(self, budget: float, grid: Grid) -> dict[str, Any]:
         """Return the figures of the first ``attempts`` and of the wall-time budget."""
         n = min(self.attempts, len(self.keys))
@@ -345,30 +188,42 @@ class Trace:
         }
 
 
-def run_generator(
-    trace: Trace, runs: Iterator[Actors], budget: float, judge: Judge, grid: Grid
-) -> Trace:
-    """Draw runs until ``trace.attempts`` are judged and ``budget`` seconds are spent."""
-    elapsed = 0.0
-    while len(trace.keys) < trace.attempts or elapsed < budget:
+TURN = 0.5
+""" Generator time each generator gets in turn, so that all see the same machine load [s] """
+
+
+def run_generators(
+    jobs: list[tuple[Trace, Iterator[Actors]]], budget: float, judge: Judge, grid: Grid
+) -> None:
+    """Draw runs, generators taking turns, until each judged ``attempts`` and spent ``budget`` s."""
+    active = list(jobs)
+    while active:
+        for job in list(active):
+            if not _advance(*job, budget, judge, grid):
+                active.remove(job)
+
+
+def _advance(trace: Trace, runs: Iterator[Actors], budget: float, judge: Judge, grid: Grid) -> bool:
+    """Give a generator one turn; return whether it has more to do."""
+    stop = trace.elapsed + TURN
+    while len(trace.keys) < trace.attempts or trace.elapsed < budget:
+        if trace.elapsed >= stop:
+            return True
         start = time.perf_counter()
         actors = next(runs, None)
         if actors is None:
-            break
+            return False
         key, reason = judge.check(actors)
-        elapsed += time.perf_counter() - start
-        trace.times.append(elapsed)
+        trace.times.append(trace.elapsed + time.perf_counter() - start)
         trace.keys.append(key)
         if len(trace.keys) > trace.attempts:
             continue
         if key is None:
             trace.rejections[reason] += 1
             trace.failing.update(judge.failures(actors))
-        else:
-            cell = grid.cell(actors)
-            if cell is not None:
-                trace.cells.add(cell)
-    return trace
+        elif (cell := grid.cell(actors)) is not None:
+            trace.cells.add(cell)
+    return False
 
 
 def peer_runs(make: Make, spec: ScenarioSpec, seed: int) -> Iterator[Actors]:
@@ -380,7 +235,8 @@ def peer_runs(make: Make, spec: ScenarioSpec, seed: int) -> Iterator[Actors]:
 
 def smt_runs(spec: ScenarioSpec, seed: int, class_keys: list[str]) -> Iterator[Actors]:
     """Yield the all-SMT enumerator's models, sampled every DT seconds; note their own keys."""
-    for sc in Enumerator(spec, config=SolverConfig(seed=seed)).run(1_000_000):
+    # Verified in this process (no verifier worker): every generator runs on one core.
+    for sc in Enumerator(spec, config=SolverConfig(seed=seed)).run(1_000_000, verify_workers=0):
         class_keys.append(sc.class_key)
         yield sample_concrete(sc)
 
@@ -402,14 +258,18 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     grid = sweep_grid(spec, args.seed)
     sweep_seconds = time.perf_counter() - start
-    traces = []
-    for name, make in generators(spec).items():
-        n = 50 if args.quick and name.startswith("idm") else attempts
-        runs = peer_runs(make, spec, args.seed)
-        traces.append(run_generator(Trace(name, n), runs, budget, judge, grid))
+    jobs = [
+        (
+            Trace(name, 50 if args.quick and name.startswith("idm") else attempts),
+            peer_runs(make, spec, args.seed),
+        )
+        for name, make in generators(spec).items()
+    ]
     smt = Trace("all-SMT", 50 if args.quick else attempts)
     own: list[str] = []
-    traces.append(run_generator(smt, smt_runs(spec, args.seed, own), budget, judge, grid))
+    jobs.append((smt, smt_runs(spec, args.seed, own)))
+    run_generators(jobs, budget, judge, grid)
+    traces = [trace for trace, _ in jobs]
     sampled = {index: sample_concrete(sc) for index, sc in grid.witnesses.items()}
     witness_cells = {index for index, a in sampled.items() if grid.in_cell(a, index)}
     witnesses_ok = all(judge.key(a) is not None for a in sampled.values())

@@ -13,7 +13,8 @@ from benchmarks.peer_generators import (
     speed_range,
     tuned_constants,
 )
-from benchmarks.peers import GRID, Grid, Judge, _canonical_split, _furthest_scene, sample_concrete
+from benchmarks.peer_judge import Judge, _canonical_split, _furthest_scene, sample_concrete
+from benchmarks.peers import GRID, Grid
 from tscenv.data import bundled_scenario
 from tscenv.solve.enumerate import Enumerator
 from tscenv.solve.sweep import parse_axis

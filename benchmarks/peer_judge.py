@@ -1,0 +1,182 @@
+"""The judge of ``benchmarks.peers``: is a sampled run a valid overtaking, and of which class.
+
+The same judge decides for every generator (``benchmarks.peers`` describes its checks), on the
+actors' states every ``DT`` seconds; :func:`sample_concrete` samples a solver scenario so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from benchmarks.peer_generators import DT, Actors
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.verify.monitor import sample_slice
+from tscenv.verify.semantics import (
+    SampledActor,
+    evaluate_formula,
+    formula_text,
+    road_margin,
+    separation,
+)
+
+
+@dataclass
+class Judge:
+    """Accepts a run when it is a valid overtaking; returns its class key."""
+
+    spec: ScenarioSpec
+    tol: float = 0.05
+
+    def __post_init__(self) -> None:
+        self.slices = self.spec.time.max_slices
+        self.delta = self.spec.time.slice_duration
+
+    def limit_failures(self, a: SampledActor) -> Iterator[str]:
+        """Yield the limits the actor breaks (speed, curvature, lateral acceleration, ...)."""
+        p = a.params
+        if np.any(a.speed > p.v_max + 1e-9) or np.any(a.speed < -1e-9):
+            yield "speed"
+        dh = np.diff(np.unwrap(a.heading))
+        ds = np.hypot(np.diff(a.x), np.diff(a.y))
+        moving = ds > 1e-6
+        kappa = np.zeros_like(ds)
+        kappa[moving] = dh[moving] / ds[moving]
+        if np.any(np.abs(kappa) > math.tan(p.max_steering) / p.wheelbase + 1e-6):
+            yield "curvature"
+        v_mid = (a.speed[1:] + a.speed[:-1]) / 2
+        if np.any(np.abs(kappa) * v_mid**2 > p.a_lat_max + 1e-6):
+            yield "lateral acceleration"
+        acc = np.diff(a.speed) / np.diff(a.t)
+        if np.any(acc > p.a_max + 1e-6):
+            yield "acceleration"
+        if np.any(acc < p.a_min - 1e-6):
+            yield "braking"
+
+    def _failures(self, actors: Actors) -> Iterator[str]:
+        """Yield the failing checks before the scenes, in the judge's order (lazily)."""
+        for name, a in actors.items():
+            yield from (f"{limit}({name})" for limit in self.limit_failures(a))
+        for name, a in actors.items():
+            if np.any(road_margin(a, self.spec.road) < -self.tol):
+                yield f"road({name})"
+        if np.any(separation(actors["ego"].corners(), actors["other"].corners()) < -self.tol):
+            yield "overlap"
+        for f in self.spec.always:
+            if not np.all(evaluate_formula(f, actors, self.spec, tol=self.tol, speed_tol=self.tol)):
+                yield f"always({formula_text(f)})"
+
+    def _scenes(self, actors: Actors) -> tuple[list[int] | None, str]:
+        """Return the canonical split into scenes, or None and how far the scenes got."""
+        holds = np.array(
+            [
+                evaluate_formula(s.formula, actors, self.spec, tol=self.tol, speed_tol=self.tol)
+                for s in self.spec.scenes
+            ]
+        )
+        split = _canonical_split(holds)
+        if split is not None:
+            return split, ""
+        reached = _furthest_scene(holds)
+        names = [s.name for s in self.spec.scenes]
+        if reached < 0:
+            return None, f"scenes(never {names[0]})"
+        if reached == len(names) - 1:
+            return None, f"scenes({names[-1]} not kept)"
+        return None, f"scenes(no {names[reached + 1]} after {names[reached]})"
+
+    def check(self, actors: Actors) -> tuple[str | None, str]:
+        """Return (class key, "") of a valid overtaking, or (None, the first failing check)."""
+        reason = next(self._failures(actors), None)
+        if reason is not None:
+            return None, reason
+        split, reason = self._scenes(actors)
+        if split is None:
+            return None, reason
+        return self._key(actors["ego"], split), ""
+
+    def failures(self, actors: Actors) -> list[str]:
+        """Return every failing check of a run (empty for a valid overtaking)."""
+        out = list(self._failures(actors))
+        split, reason = self._scenes(actors)
+        return out if split is not None else [*out, reason]
+
+    def key(self, actors: Actors) -> str | None:
+        """Return the class key of a valid overtaking, or None if the judge rejects it."""
+        return self.check(actors)[0]
+
+    def _key(self, ego: SampledActor, split: list[int]) -> str:
+        m = len(ego)
+        per_slice = max(1, round(self.delta / DT))
+        scenes, turns = [], []
+        for i in range(self.slices):
+            mid = min(m - 1, i * per_slice + per_slice // 2)
+            scenes.append(self.spec.scenes[split[mid]].name)
+            window = slice(i * per_slice, min(m, (i + 1) * per_slice + 1))
+            turns.append("1" if np.ptp(ego.heading[window]) > 1e-9 else "0")
+        return f"scenes={','.join(scenes)};turns(ego)={''.join(turns)}"
+
+
+def _canonical_split(holds: np.ndarray) -> list[int] | None:
+    """Scene index per sample: in order, none skipped, advancing as early as the rest allows."""
+    k, m = holds.shape
+    # done[s, j]: samples j.. can be split into scenes s..k-1 (sample j in scene s).
+    done = np.zeros((k, m + 1), dtype=bool)
+    for j in range(m - 1, -1, -1):
+        for s in range(k):
+            if not holds[s, j]:
+                continue
+            if j == m - 1:
+                done[s, j] = s == k - 1
+            else:
+                done[s, j] = done[s, j + 1] or (s + 1 < k and done[s + 1, j + 1])
+    if not done[0, 0]:
+        return None
+    out, s = [], 0
+    for j in range(m):
+        if j > 0 and s + 1 < k and done[s + 1, j]:
+            s += 1
+        out.append(s)
+    return out
+
+
+def _furthest_scene(holds: np.ndarray) -> int:
+    """Return the last scene some in-order split of a prefix of the samples reaches (-1: none)."""
+    k, m = holds.shape
+    reach = np.zeros(k, dtype=bool)
+    reach[0] = holds[0, 0]
+    furthest = 0 if reach[0] else -1
+    for j in range(1, m):
+        reach = holds[:, j] & (reach | np.concatenate([[False], reach[:-1]]))
+        if reach.any():
+            furthest = max(furthest, int(np.flatnonzero(reach).max()))
+    return furthest
+
+
+def sample_concrete(sc: ConcreteScenario) -> Actors:
+    """Sample a solver scenario every DT seconds, as the peers' runs are."""
+    d = sc.slice_duration
+    per = round(d / DT)
+    s = np.arange(per) / per
+    out = {}
+    for name, traj in sc.actors.items():
+        last = len(traj.slices) - 1
+        parts = [
+            sample_slice(
+                c,
+                traj.params,
+                start=i * d,
+                duration=d,
+                s=np.append(s, 1.0) if i == last else s,
+                static=traj.static,
+            )
+            for i, c in enumerate(traj.slices)
+        ]
+        fields = ("t", "x", "y", "heading", "speed", "signed_speed")
+        arrays = {f: np.concatenate([getattr(p, f) for p in parts]) for f in fields}
+        out[name] = SampledActor(params=traj.params, **arrays)
+    return out
