@@ -1,23 +1,29 @@
 """The judge of ``benchmarks.peers``: is a sampled run a valid overtaking, and of which class.
 
 The same judge decides for every generator (``benchmarks.peers`` describes its checks), on the
-actors' states every ``DT`` seconds; :func:`sample_concrete` samples a solver scenario so.
+actors' states every ``DT`` seconds; :func:`sample_concrete` samples a solver scenario so. It has
+two class keys: the fine key (:meth:`Judge.key`) and the grid key, a run's cell of the coverage
+grid (:meth:`Grid.cell`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
-from dataclasses import dataclass
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from benchmarks.peer_generators import DT, Actors
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.solve.sweep import Axis
+from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify.monitor import sample_slice
 from tscenv.verify.semantics import (
     SampledActor,
+    attribute,
     evaluate_formula,
     formula_text,
     road_margin,
@@ -155,6 +161,98 @@ def _furthest_scene(holds: np.ndarray) -> int:
         if reach.any():
             furthest = max(furthest, int(np.flatnonzero(reach).max()))
     return furthest
+
+
+GRID = ("other.v@0=8:32:4", "other.rear@0 - ego.front@0=0:75:15")
+""" The coverage grid: the other car's initial speed [m/s] by the initial gap [m] """
+
+EDGE_TOL = 1e-9
+""" Rounding error of a sampled value [m, m/s]: a value this close below a bin's edge counts as
+on it (solver models lie on edges: a gap of exactly 15 samples as 14.999999999999993) """
+
+CELL_TOL = 1e-6
+""" Slack at a bin's edges when a sweep's witness is checked to lie in its cell [m, m/s] """
+
+
+@dataclass
+class Grid:
+    """The coverage grid and its feasible cells, as the sweep decided them.
+
+    A run's cell, from its sampled states, is its grid key: the class key under which every
+    generator is counted alike.
+    """
+
+    axes: Sequence[Axis]
+    feasible: set[tuple[int, ...]] = field(default_factory=set)
+    witnesses: dict[tuple[int, ...], ConcreteScenario] = field(default_factory=dict)
+    """ The sweep's verified witness of every feasible cell """
+    infeasible: int = 0
+
+    def values(self, actors: Actors) -> list[float]:
+        """Return the value of every axis's expression on a run."""
+        out = []
+        for axis in self.axes:
+            value = axis.expr.constant
+            for term in axis.expr.terms:
+                j = round((term.time or 0.0) / DT)
+                value += term.coefficient * float(attribute(actors[term.actor], term.attribute)[j])
+            out.append(value)
+        return out
+
+    def cell(self, actors: Actors) -> tuple[int, ...] | None:
+        """Return the grid cell of a run's initial state (its grid key), or None outside the grid.
+
+        Bins are closed below, open above, as the sweep's and the binned features' are.
+        """
+        index = []
+        for axis, value in zip(self.axes, self.values(actors), strict=True):
+            k = math.floor((value + EDGE_TOL - axis.lo) / axis.step)
+            if not 0 <= k < len(axis.bins()):
+                return None
+            index.append(k)
+        return tuple(index)
+
+    def features(self, spec: ScenarioSpec) -> tuple[Feature, ...]:
+        """Return the grid's axes as binned class-key features, ``EXPR in LO:HI:STEP`` each.
+
+        Enumerated on these alone, every model is a new cell or one of the open bins (below the
+        first edge or from the last on, ``tscenv.spec.coverage``), and UNSAT proves that no
+        other cell is feasible.
+        """
+        t = spec.time
+        return tuple(
+            parse_feature(
+                f"{axis.text} in {axis.lo:g}:{axis.hi:g}:{axis.step:g}",
+                tuple(a.name for a in spec.actors),
+                end_time=t.max_slices * t.slice_duration,
+                slice_duration=t.slice_duration,
+                quantities=spec.quantities,
+            )
+            for axis in self.axes
+        )
+
+    def encoded_cell(
+        self, features: tuple[Feature, ...], record: Mapping[str, Any]
+    ) -> tuple[int, ...] | None:
+        """Return the cell a model's binned ``features`` chose (its ``features`` record).
+
+        None when some feature chose an open bin. Speeds there are the midpoints of the
+        encoding's bounds, so near an edge this may differ from :meth:`cell` of the samples.
+        """
+        index = []
+        for axis, f in zip(self.axes, features, strict=True):
+            lo, hi = record[f.text]
+            if lo is None or hi is None:
+                return None
+            index.append(round((lo - axis.lo) / axis.step))
+        return tuple(index)
+
+    def in_cell(self, actors: Actors, index: tuple[int, ...]) -> bool:
+        """Whether a run lies in cell ``index``, up to ``CELL_TOL`` (witnesses lie on edges)."""
+        return all(
+            axis.bins()[k][0] - CELL_TOL <= value <= axis.bins()[k][1] + CELL_TOL
+            for axis, k, value in zip(self.axes, index, self.values(actors), strict=True)
+        )
 
 
 def sample_concrete(sc: ConcreteScenario) -> Actors:

@@ -13,8 +13,15 @@ from benchmarks.peer_generators import (
     speed_range,
     tuned_constants,
 )
-from benchmarks.peer_judge import Judge, _canonical_split, _furthest_scene, sample_concrete
-from benchmarks.peers import GRID, Grid
+from benchmarks.peer_judge import (
+    GRID,
+    Grid,
+    Judge,
+    _canonical_split,
+    _furthest_scene,
+    sample_concrete,
+)
+from benchmarks.peers import GridEnumeration, Trace, run_generators, sweep_grid
 from tscenv.data import bundled_scenario
 from tscenv.solve.enumerate import Enumerator
 from tscenv.solve.sweep import parse_axis
@@ -76,9 +83,7 @@ def test_invalid_overtakings_fail(
 
 
 def test_grid_cell_of_a_run(spec: ScenarioSpec) -> None:
-    grid = Grid(
-        axes=[parse_axis(text, spec) for text in GRID], feasible=set(), witnesses={}, infeasible=0
-    )
+    grid = Grid(axes=[parse_axis(text, spec) for text in GRID])
     run = overtaking(spec, gap=20.0)
     assert grid.values(run) == pytest.approx([12.0, 20.0])
     assert grid.cell(run) == (1, 1)
@@ -140,3 +145,68 @@ def test_solver_models_pass_the_judge(spec: ScenarioSpec) -> None:
     assert np.all(np.diff(actors["ego"].t) > 0)
     key, reason = Judge(spec).check(actors)
     assert key is not None, reason
+
+
+def test_grid_cell_counts_a_rounded_edge_value_on_the_edge(spec: ScenarioSpec) -> None:
+    grid = Grid(axes=[parse_axis(text, spec) for text in GRID])
+    # A solver model's gap of exactly 15 m samples a few ulps short of it.
+    run = overtaking(spec, gap=15.0 - 1e-14)
+    assert grid.values(run)[1] < 15.0
+    assert grid.cell(run) == (1, 1)
+    assert grid.cell(overtaking(spec, gap=15.0 - 1e-6)) == (1, 0)
+
+
+def test_grid_features_are_the_axes_binned(spec: ScenarioSpec) -> None:
+    grid = Grid(axes=[parse_axis(text, spec) for text in GRID])
+    features = grid.features(spec)
+    assert [f.text for f in features] == [
+        "other.v@0 in 8:32:4",
+        "other.rear@0 - ego.front@0 in 0:75:15",
+    ]
+    record = {features[0].text: [12.0, 16.0], features[1].text: [60.0, 75.0]}
+    assert grid.encoded_cell(features, record) == (1, 4)
+    record[features[1].text] = [75.0, None]
+    assert grid.encoded_cell(features, record) is None
+
+
+def test_grid_row_times_and_budget() -> None:
+    grid = Grid(axes=[], feasible={(0,), (1,), (2,), (3,)})
+    trace = Trace("t", attempts=4)
+    trace.times = [0.5, 1.0, 2.0, 3.0, 4.0, 5.0]
+    trace.keys = ["a", None, "b", "c", "d", "e"]
+    trace.cells = [(0,), None, (0,), None, (1,), (2,)]
+    row = trace.grid_row(4.5, grid)
+    assert row["attempts"] == 4
+    assert row["cells"] == 1  # among the first 4 attempts
+    assert row["grid_distinct_per_second"] == pytest.approx(1 / 3.0)
+    assert row["cells_in_budget"] == 2
+    assert row["time_to"] == {"25%": 0.5, "50%": 4.0, "100%": None}
+    assert row["valid_outside_grid"] == 1
+    assert row["complete"] is None
+
+
+TINY_GRID = ("other.v@0=20:32:4", "other.rear@0 - ego.front@0=0:30:15")
+""" Six cells, the two at 28-32 m/s infeasible (the other car drives at most 25 m/s) """
+
+
+@pytest.mark.slow
+def test_grid_enumeration_finds_the_sweeps_cells_and_ends_complete(spec: ScenarioSpec) -> None:
+    grid = sweep_grid(spec, 0, TINY_GRID)
+    assert grid.feasible == {(0, 0), (0, 1), (1, 0), (1, 1)}
+    assert grid.infeasible == 2 and grid.witnesses.keys() == grid.feasible
+    on_grid = GridEnumeration(spec, grid, 1000, SolverConfig(seed=0, timeout=60.0))
+    run_generators([(on_grid.trace, on_grid.runs())], 0.0, Judge(spec), grid)
+    summary = on_grid.summary()
+    assert summary["complete"] and summary["stopped_by"] == "complete"
+    assert on_grid.trace.complete is True
+    assert {tuple(c) for c in summary["judged_cells"]} == grid.feasible
+    assert {tuple(c) for c in summary["encoded_cells"]} == grid.feasible
+    assert summary["encoded_cell_mismatches"] == 0
+    assert summary["judge_rejected"] == 0
+    # One model per feasible cell, the rest in the open outer bins, all keys distinct.
+    assert summary["models"] == len(grid.feasible) + summary["open_bin_models"]
+    keys = [key for key, _ in on_grid.notes]
+    assert len(set(keys)) == len(keys) == summary["models"]
+    row = on_grid.trace.grid_row(1e9, grid)
+    assert row["cells"] == row["cells_in_budget"] == len(grid.feasible)
+    assert row["time_to"]["100%"] is not None
