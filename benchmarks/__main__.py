@@ -203,6 +203,7 @@ def _peers_section(d: dict[str, Any]) -> list[str]:
             f"all-SMT's models are distinct by its own class key "
             f"({smt.get('own_distinct_classes', '-')}); the table counts the judge's key.",
         ]
+    out += _peers_grid_key(d.get("grid_key"), budget, feasible)
     reasons = [
         f"{r['generator']}: " + ", ".join(f"{k} {v}" for k, v in list(r["rejections"].items())[:4])
         for r in d["rows"]
@@ -211,6 +212,60 @@ def _peers_section(d: dict[str, Any]) -> list[str]:
     if reasons:
         out += ["", "Rejected by (first failing check): " + "; ".join(reasons) + "."]
     return [*out, ""]
+
+
+def _peers_grid_key(g: dict[str, Any] | None, budget: Any, feasible: Any) -> list[str]:
+    """The peers' second table: every generator counted by its runs' grid cells."""
+    if not g:
+        return []
+
+    def seconds(v: Any) -> str:
+        return "never" if v is None else f"{v:.1f}"
+
+    complete = {None: "cannot tell", True: "yes (UNSAT)", False: "no"}
+    feasible = "-" if feasible is None else feasible
+    out = [
+        "",
+        "Grid key: the same runs counted by their cell of the grid (the judge's, from the "
+        "sampled states); `all-SMT grid` enumerates on the grid's binned features alone:",
+        "",
+        f"| generator | grid cells | s | cells / s | cells in {_f(budget, 0)} s | "
+        "s to 25% / 50% / 100% | complete |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in g["rows"]:
+        to = " / ".join(seconds(r["time_to"].get(k)) for k in ("25%", "50%", "100%"))
+        out.append(
+            f"| {r['generator']} | {r['cells']} / {feasible} | {_f(r['seconds'], 1)} | "
+            f"{_f(r['grid_distinct_per_second'])} | {r['cells_in_budget']} | {to} | "
+            f"{complete.get(r['complete'], '-')} |"
+        )
+    ratios = [
+        f"{k}: "
+        + ", ".join(
+            f"{what} {'-' if v.get(key) is None else f'{v[key]:.2f}x'}"
+            for key, what in (
+                ("cells_in_budget", "in the budget"),
+                ("grid_distinct_per_second", "per second"),
+            )
+        )
+        for k, v in g["ratios"].items()
+    ]
+    s = g.get("all_smt") or {}
+    out += [
+        "",
+        "all-SMT grid / peer (- where the peer found none): " + "; ".join(ratios) + ".",
+    ]
+    if s:
+        out += [
+            "",
+            f"all-SMT grid: {s['models']} models ({s['open_bin_models']} in the open outer "
+            f"bins), stopped by `{s['stopped_by']}`; its cells are the sweep's feasible ones: "
+            f"{'yes' if s['cells_are_the_sweeps']['judged'] else 'no'}; models whose encoded "
+            f"cell differs from the judge's: {s['encoded_cell_mismatches']}; rejected by the "
+            f"judge: {s['judge_rejected']}.",
+        ]
+    return out
 
 
 def update_readme(path: Path = README) -> bool:
