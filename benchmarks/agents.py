@@ -91,7 +91,9 @@ def readme_section(result: dict[str, Any]) -> str:
             f" `tscenv evaluate --env {result['env']} --split test --episodes "
             f"{result['episodes']} --seed {result['seed']}` for each agent"
             + (f"; trained with `python -m agents.train`: {trained}" if trained else "")
-            + "; see [docs/evaluation.md](docs/evaluation.md)):",
+            + "; mean return in the env's default reward, normalised to [0, 1] per step as "
+            "highway-env does, so it mostly counts the steps survived; see "
+            "[docs/evaluation.md](docs/evaluation.md)):",
             "",
             table_markdown(result["rows"]).rstrip("\n"),
             END,
