@@ -16,6 +16,9 @@ actors:
     initial: {heading_deg: 0}
   other:
     heading_intervals_deg: [[0, 0], [-10, 10]]
+quantities:
+  # Free road between ego's front and other's rear [m], e.g. --grid gap@0=0:60:10
+  gap: other.rear - ego.front
 constraints:
   # Translation anchoring: the scenario starts near the beginning of the road.
   - ego.x@0 == 20
