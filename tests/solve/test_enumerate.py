@@ -14,6 +14,7 @@ import pytest
 from tscenv.cli import main
 from tscenv.data import bundled_scenario
 from tscenv.scenario.io import iter_library, read_library
+from tscenv.solve import solver as solver_module
 from tscenv.solve.enumerate import Enumerator, sample_library
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario, parse_scenario
@@ -79,6 +80,16 @@ def test_complete_enumeration_finds_every_class(small: object) -> None:
         p = sc.actors["ego"].slices[0].points
         v0 = 2 * float(((p[1] - p[0]) ** 2).sum() ** 0.5) / sc.slice_duration
         assert lo - 1e-6 <= v0 < hi + 1e-6
+
+
+def test_enumeration_with_every_check_falling_back_is_complete(
+    small: object, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(solver_module, "QUICK_CHECK_RLIMIT", 1)
+    e = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
+    scenarios = list(e.run(1000))
+    assert len({sc.class_key for sc in scenarios}) == len(scenarios) == SMALL_CLASSES
+    assert e.stats.complete and e._checker is not None and e._checker.fallbacks > 0
 
 
 def test_same_seed_same_library_other_seed_differs(small: object, tmp_path: Path) -> None:

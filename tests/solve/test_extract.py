@@ -22,6 +22,8 @@ def test_values_match_model_eval_on_enumerated_models() -> None:
     spec = load_scenario(bundled_scenario("overtake"))
     e = Enumerator(spec, config=SolverConfig(seed=0, timeout=60.0))
     enc, proj, solver = e._open()
+    checker = e._checker
+    assert checker is not None
     index = TermIndex()
     reals = [t for a in enc.actors.values() for sv in a.slices for t in (*sv.x, *sv.y, *sv.box)]
     bools = [
@@ -31,7 +33,7 @@ def test_values_match_model_eval_on_enumerated_models() -> None:
     ]
     for i in range(3):
         if i:
-            assert solver.check() == z3.sat
+            assert checker.check() == z3.sat
         model = solver.model()
         values = ModelValues(model, index)
         for t in reals:

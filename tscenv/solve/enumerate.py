@@ -32,7 +32,7 @@ from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
-from tscenv.solve.solver import make_solver
+from tscenv.solve.solver import QuickChecker, make_solver
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
@@ -97,6 +97,7 @@ class Enumerator:
         self._enc: ScenarioEncoding | None = None
         self._proj: FeatureEncoding | None = None
         self._solver: z3.Solver | None = None
+        self._checker: QuickChecker | None = None
         self._has_model = False
         """ The solver's last answer was SAT and nothing was added since """
         self._assertions: list[z3.BoolRef] | None = None
@@ -107,6 +108,8 @@ class Enumerator:
         if self._solver is not None:
             assert self._enc is not None and self._proj is not None
             return self._enc, self._proj, self._solver
+        # The first check at each N runs with z3's defaults; the enumeration's checks after it
+        # are quick ones (``QuickChecker``).
         last: UnsatisfiableError | None = None
         for n in slice_range(self.spec, self.slices):
             enc = ScenarioEncoding(self.spec, n)
@@ -120,6 +123,7 @@ class Enumerator:
             answer = solver.check()
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
+                self._checker = QuickChecker(solver)
                 self._has_model = True
                 self.stats.n_slices = n
                 return enc, proj, solver
@@ -225,7 +229,8 @@ class Enumerator:
         start: float,
     ) -> ConcreteScenario | None:
         """Return the next model's scenario (its class blocked), or None when none is left."""
-        answer = z3.sat if self._has_model else solver.check()
+        assert self._checker is not None and self._checker.solver is solver
+        answer = z3.sat if self._has_model else self._checker.check()
         self._has_model = False
         self.stats.seconds = time.perf_counter() - start
         if answer == z3.unsat:

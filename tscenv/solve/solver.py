@@ -30,6 +30,66 @@ def make_solver(encoding: Encoding, config: SolverConfig) -> z3.Solver:
     return solver
 
 
+QUICK_CHECK_RLIMIT = 100_000
+""" Work budget of a quick check [z3 resource units, ``rlimit``]: about 5 times what a check of
+an overtaking enumeration (N = 20) takes after its first few (median 21 000), a few tenths of
+a second at most """
+
+_PROPAGATION = "smt.arith.propagation_mode"
+""" z3's bound propagation in the arithmetic theory: 0 none, 1 (z3's default) on every row """
+
+
+class QuickChecker:
+    """The checks of an all-SMT run: quick ones, falling back to full ones when they run long.
+
+    After each small change (one blocking clause) the simplex finds a feasible point fast, and
+    deriving implied bounds on every pivoted row costs several times what it saves (overtaking,
+    N = 20: a check takes about a third of the time, building the model less). A hard check
+    (the crossing scenarios have checks of seconds) needs bound propagation, though. So every
+    check runs first without it and with the work budget :data:`QUICK_CHECK_RLIMIT`; one that
+    exhausts the budget is run again with z3's default propagation and no budget. Both are
+    complete, so the answers are those of plain checks. The budget counts z3's deterministic
+    resource units, not time: the same seed gives the same sequence of models.
+
+    Args:
+        solver: The solver (its first check, before this, runs with z3's defaults).
+        budget: Work budget of a quick check [z3 resource units]; :data:`QUICK_CHECK_RLIMIT`
+            if None.
+    """
+
+    def __init__(self, solver: z3.Solver, budget: int | None = None) -> None:
+        self.solver = solver
+        self.budget = QUICK_CHECK_RLIMIT if budget is None else budget
+        self.fallbacks = 0
+        """ Checks that exhausted the budget and were run again in full """
+        self._quick(True)
+
+    def _quick(self, on: bool) -> None:
+        self.solver.set(_PROPAGATION, 0 if on else 1)
+        self.solver.set("rlimit", self.budget if on else 0)  # 0: no limit
+
+    def check(self) -> z3.CheckSatResult:
+        """Check the solver's assertions (unknown only on a timeout or an incomplete theory)."""
+        before = _rlimit_count(self.solver)
+        answer = self.solver.check()
+        if answer != z3.unknown or _rlimit_count(self.solver) - before < self.budget:
+            return answer
+        self.fallbacks += 1
+        self._quick(False)
+        try:
+            return self.solver.check()
+        finally:
+            self._quick(True)
+
+
+def _rlimit_count(solver: z3.Solver) -> int:
+    """z3's resource units spent so far in ``solver``'s context."""
+    try:
+        return int(solver.statistics().get_key_value("rlimit count"))
+    except z3.Z3Exception:  # no such statistic: every unknown is a timeout
+        return 0
+
+
 def check(encoding: Encoding, config: SolverConfig, *, core: bool = True) -> CheckResult:
     """Check ``encoding`` and return a model.
 
