@@ -2,7 +2,8 @@
 
 Run: ``python -m benchmarks.enumerate [-n 1000] [--seed 0]``. Prints the time to the 10th, 50th,
 200th and n-th verified distinct scenario, the rate per block of 100, the time per model at the
-end against that at 50 (target <= 1.5), and the peak resident memory; writes
+end against that at 50 (target <= 1.5), the peak resident memory and the CPU time per model of
+the enumerating process (less sensitive than wall time to other load on the machine); writes
 ``benchmarks/results/enumerate.json``. Every scenario is verified and monitored, as in
 ``tscenv sample``.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import resource
+import time
 
 from benchmarks.common import write_json
 from tscenv.data import bundled_scenario
@@ -23,7 +25,9 @@ def run(n: int, seed: int, name: str = "overtake") -> dict[str, object]:
     """Enumerate ``n`` scenarios of bundled ``name``; return the figures."""
     spec = load_scenario(bundled_scenario(name))
     e = Enumerator(spec, config=SolverConfig(seed=seed))
+    cpu = time.process_time()
     keys = {sc.class_key for sc in e.run(n)}
+    cpu = time.process_time() - cpu
     times = e.stats.times
     found = len(times)
     marks = {str(k): times[k - 1] for k in (10, 50, 200, 1000, n) if k <= found}
@@ -47,6 +51,8 @@ def run(n: int, seed: int, name: str = "overtake") -> dict[str, object]:
         "sustained_rate": sustained,
         "time_per_model_end_over_50": ratio,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "enumerator_cpu_ms_per_model": 1000 * cpu / found if found else None,
+        "quick_check_fallbacks": getattr(e._checker, "fallbacks", None),
     }
 
 
@@ -70,6 +76,12 @@ def main(argv: list[str] | None = None) -> int:
     if ratio is not None:
         print(f"  time per model at the end / at 50: {ratio:.2f} (target <= 1.5)")
     print(f"  peak RSS: {r['peak_rss_mb']:.0f} MB")
+    cpu = r["enumerator_cpu_ms_per_model"]
+    if cpu is not None:
+        print(
+            f"  CPU of the enumerating process: {cpu:.1f} ms per model (verifier apart; "
+            f"quick checks run again in full: {r['quick_check_fallbacks']})"
+        )
     print(f"wrote {write_json('enumerate', r)}")
     return 0
 
