@@ -52,7 +52,7 @@ def run(n: int, seed: int, name: str = "overtake") -> dict[str, object]:
         "time_per_model_end_over_50": ratio,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "enumerator_cpu_ms_per_model": 1000 * cpu / found if found else None,
-        "quick_check_fallbacks": getattr(e._checker, "fallbacks", None),
+        "quick_check_fallbacks": getattr(getattr(e, "_checker", None), "fallbacks", None),
     }
 
 
