@@ -90,6 +90,15 @@ def render() -> str:
             f"{d['peak_rss_mb']:.0f} MB.",
             "",
         ]
+        q = d.get("quick_checks")
+        if q:
+            out += [
+                f"With `tscenv sample --quick-checks` (another search, so another library), "
+                f"same run: sustained {_f(q['sustained_rate'], 1)} scenarios/s "
+                f"({_f(d['quick_over_default'])} times the default), time per model at the "
+                f"end / at 50: {_f(q['time_per_model_end_over_50'])}.",
+                "",
+            ]
     d = _load("peers")
     if d:
         out += _peers_section(d)

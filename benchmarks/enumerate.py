@@ -5,7 +5,9 @@ Run: ``python -m benchmarks.enumerate [-n 1000] [--seed 0]``. Prints the time to
 end against that at 50 (target <= 1.5), the peak resident memory and the CPU time per model of
 the enumerating process (less sensitive than wall time to other load on the machine); writes
 ``benchmarks/results/enumerate.json``. Every scenario is verified and monitored, as in
-``tscenv sample``.
+``tscenv sample``. It runs the default search and then ``--quick-checks`` (``SolverConfig``'s
+``quick_checks``: another search, so another library) in the same run, and reports their ratio;
+peak memory is the process's, so it covers both.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import resource
 import time
+from typing import Any
 
 from benchmarks.common import write_json
 from tscenv.data import bundled_scenario
@@ -21,10 +24,10 @@ from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 
 
-def run(n: int, seed: int, name: str = "overtake") -> dict[str, object]:
+def run(n: int, seed: int, name: str = "overtake", quick: bool = False) -> dict[str, Any]:
     """Enumerate ``n`` scenarios of bundled ``name``; return the figures."""
     spec = load_scenario(bundled_scenario(name))
-    e = Enumerator(spec, config=SolverConfig(seed=seed))
+    e = Enumerator(spec, config=SolverConfig(seed=seed, quick_checks=quick))
     cpu = time.process_time()
     keys = {sc.class_key for sc in e.run(n)}
     cpu = time.process_time() - cpu
@@ -63,27 +66,37 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     r = run(args.n, args.seed)
+    _print("default search", r)
+    q = run(args.n, args.seed, quick=True)
+    _print("--quick-checks", q)
+    r["quick_checks"] = q
+    r["quick_over_default"] = (
+        q["sustained_rate"] / r["sustained_rate"] if r["sustained_rate"] else None
+    )
+    print(f"quick checks / default, sustained rate, same run: {r['quick_over_default']:.2f}")
+    print(f"wrote {write_json('enumerate', r)}")
+    return 0
+
+
+def _print(label: str, r: dict[str, Any]) -> None:
     print(
-        f"{r['n']} verified scenarios, {r['distinct_classes']} distinct classes "
+        f"{label}: {r['n']} verified scenarios, {r['distinct_classes']} distinct classes "
         f"(N = {r['n_slices']})"
     )
-    for k, t in r["time_to"].items():  # type: ignore[attr-defined]
+    for k, t in r["time_to"].items():
         print(f"  time to model {k:>5}: {t:7.2f} s")
-    blocks = ", ".join(f"{b:.1f}" for b in r["rate_per_block_of_100"])  # type: ignore[attr-defined]
+    blocks = ", ".join(f"{b:.1f}" for b in r["rate_per_block_of_100"])
     print(f"  models/s per block of 100: {blocks}")
     print(f"  sustained rate: {r['sustained_rate']:.1f} scenarios/s (target >= 25)")
     ratio = r["time_per_model_end_over_50"]
     if ratio is not None:
         print(f"  time per model at the end / at 50: {ratio:.2f} (target <= 1.5)")
-    print(f"  peak RSS: {r['peak_rss_mb']:.0f} MB")
+    print(f"  peak RSS so far: {r['peak_rss_mb']:.0f} MB")
     cpu = r["enumerator_cpu_ms_per_model"]
     if cpu is not None:
-        print(
-            f"  CPU of the enumerating process: {cpu:.1f} ms per model (verifier apart; "
-            f"quick checks run again in full: {r['quick_check_fallbacks']})"
-        )
-    print(f"wrote {write_json('enumerate', r)}")
-    return 0
+        fallbacks = r["quick_check_fallbacks"]
+        more = f"; quick checks run again in full: {fallbacks}" if fallbacks is not None else ""
+        print(f"  CPU of the enumerating process: {cpu:.1f} ms per model (verifier apart{more})")
 
 
 if __name__ == "__main__":

@@ -128,7 +128,7 @@ def _sample(args: argparse.Namespace) -> int:
         out,
         args.n,
         features=features,
-        config=SolverConfig(seed=args.seed, timeout=args.timeout),
+        config=SolverConfig(seed=args.seed, timeout=args.timeout, quick_checks=args.quick_checks),
         slices=args.slices,
         resume=args.resume,
         progress=not args.quiet,
@@ -351,6 +351,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--recenter",
         action="store_true",
         help="move each model into the interior of its class (slower; no boundary-only samples)",
+    )
+    sample.add_argument(
+        "--quick-checks",
+        action="store_true",
+        help="faster checks (no bound propagation, under a work budget): about 1.4x the rate, "
+        "as complete, but other models: a seed's library differs from the default search's",
     )
     sample.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sample.set_defaults(handler=_sample)

@@ -86,7 +86,7 @@ def test_enumeration_with_every_check_falling_back_is_complete(
     small: object, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(solver_module, "QUICK_CHECK_RLIMIT", 1)
-    e = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
+    e = Enumerator(small, config=SolverConfig(seed=3, quick_checks=True))  # type: ignore[arg-type]
     scenarios = list(e.run(1000))
     assert len({sc.class_key for sc in scenarios}) == len(scenarios) == SMALL_CLASSES
     assert e.stats.complete and e._checker is not None and e._checker.fallbacks > 0

@@ -20,7 +20,7 @@ def _eval_fraction(model: z3.ModelRef, term: z3.ExprRef) -> Fraction:
 
 def test_values_match_model_eval_on_enumerated_models() -> None:
     spec = load_scenario(bundled_scenario("overtake"))
-    e = Enumerator(spec, config=SolverConfig(seed=0, timeout=60.0))
+    e = Enumerator(spec, config=SolverConfig(seed=0, timeout=60.0, quick_checks=True))
     enc, proj, solver = e._open()
     checker = e._checker
     assert checker is not None

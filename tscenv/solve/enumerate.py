@@ -108,8 +108,8 @@ class Enumerator:
         if self._solver is not None:
             assert self._enc is not None and self._proj is not None
             return self._enc, self._proj, self._solver
-        # The first check at each N runs with z3's defaults; the enumeration's checks after it
-        # are quick ones (``QuickChecker``).
+        # The first check at each N runs with z3's defaults; with ``config.quick_checks`` the
+        # enumeration's checks after it are quick ones (``QuickChecker``).
         last: UnsatisfiableError | None = None
         for n in slice_range(self.spec, self.slices):
             enc = ScenarioEncoding(self.spec, n)
@@ -123,7 +123,8 @@ class Enumerator:
             answer = solver.check()
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
-                self._checker = QuickChecker(solver)
+                if self.config.quick_checks:
+                    self._checker = QuickChecker(solver)
                 self._has_model = True
                 self.stats.n_slices = n
                 return enc, proj, solver
@@ -229,8 +230,12 @@ class Enumerator:
         start: float,
     ) -> ConcreteScenario | None:
         """Return the next model's scenario (its class blocked), or None when none is left."""
-        assert self._checker is not None and self._checker.solver is solver
-        answer = z3.sat if self._has_model else self._checker.check()
+        if self._has_model:
+            answer = z3.sat
+        elif self._checker is not None:
+            answer = self._checker.check()
+        else:
+            answer = solver.check()
         self._has_model = False
         self.stats.seconds = time.perf_counter() - start
         if answer == z3.unsat:
@@ -264,7 +269,12 @@ class Enumerator:
             d() for d in model.decls() if d.arity() == 0 and d.range() == z3.BoolSort(enc.ctx)
         ]
         seed = self.config.seed * 1_000_003 + len(self.stats.times) + self.stats.rejected
-        moved = recenter(self._assertions, booleans, model, seed=seed)
+        directions = [
+            enc.point_value(f.feature.expr)
+            for f in proj.features
+            if f.feature.kind == "bins" and f.feature.expr is not None
+        ]
+        moved = recenter(self._assertions, booleans, model, seed=seed, directions=directions)
         if moved is None:
             self.stats.not_recentred += 1
             return model

@@ -69,6 +69,11 @@ class SolverConfig:
     """ z3 random seed: the same seed gives the same models """
     timeout: float = 60.0
     """ Wall-clock limit per check [s]; reaching it raises SolverTimeout, never 'unsat' """
+    quick_checks: bool = False
+    """ Enumeration: checks after the first without arithmetic bound propagation, under a work
+    budget (``tscenv.solve.solver.QuickChecker``). About 1.4 times the models per second on
+    the overtaking, as complete and deterministic, but another search: the library of a seed
+    differs from the default one (which the default environment libraries are made with) """
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
