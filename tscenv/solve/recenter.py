@@ -5,9 +5,10 @@ cases (bodies touching, accelerations at their limits). Given a model, :func:`co
 fixes every Boolean to its value and, in every disjunction, the disjunct the model satisfies:
 the result is a conjunction of linear atoms, a convex polytope that contains the model and lies
 inside both the feasible region and the model's class. :func:`recenter` averages the model with
-a few vertices of that polytope (maximising random linear objectives), which is a point of the
-polytope by convexity, and returns the model at that point. Exact rational arithmetic keeps it
-exactly inside; the caller re-verifies the result anyway.
+a few vertices of that polytope's closure (maximising linear objectives: random ones, and each
+binned feature's expression up and down), which is a point of the polytope by convexity (the
+model's own weight keeps strict inequalities strict), and returns the model at that point.
+Exact rational arithmetic keeps it exactly inside; the caller re-verifies the result anyway.
 """
 
 from __future__ import annotations
@@ -73,6 +74,31 @@ def convex_cell(assertions: Iterable[z3.BoolRef], model: z3.ModelRef) -> list[z3
     return out
 
 
+def closure(atom: z3.BoolRef) -> z3.BoolRef:
+    """Return ``atom`` with a strict inequality made non-strict (any other atom unchanged).
+
+    A strict bound (a bin's ``e < hi``, or ``Not(e >= hi)``) has no optimum, only a supremum,
+    so the LPs run on the cell's closure. A convex combination that gives the model itself a
+    positive weight still satisfies every strict inequality the model satisfies.
+    """
+    negated = z3.is_not(atom)
+    inner = atom.arg(0) if negated else atom
+    if inner.num_args() != 2 or not z3.is_arith(inner.arg(0)):
+        return atom
+    a, b = inner.arg(0), inner.arg(1)
+    if negated:
+        if z3.is_ge(inner):
+            return a <= b
+        if z3.is_le(inner):
+            return a >= b
+        return atom
+    if z3.is_lt(inner):
+        return a <= b
+    if z3.is_gt(inner):
+        return a >= b
+    return atom
+
+
 def _variables(atoms: Sequence[z3.BoolRef]) -> list[z3.ArithRef]:
     seen: dict[int, z3.ArithRef] = {}
     stack: list[z3.ExprRef] = list(atoms)
@@ -98,6 +124,7 @@ def recenter(
     vertices: int = 4,
     seed: int = 0,
     timeout_ms: int = 10_000,
+    directions: Sequence[z3.ArithRef] = (),
 ) -> z3.ModelRef | None:
     """Return a model of ``assertions`` in the interior of ``model``'s cell, or None.
 
@@ -105,9 +132,13 @@ def recenter(
         assertions: The constraints the model satisfies.
         booleans: Every Boolean variable to keep at its value (the class literals among them).
         model: The model to move.
-        vertices: Vertices to average with the model.
+        vertices: Vertices to average with the model, of random objectives.
         seed: Seed of the random objectives.
         timeout_ms: Budget per LP.
+        directions: Expressions to centre along: the vertices that maximise and minimise each
+            are averaged too. A binned coverage feature's expression belongs here: random
+            objectives alone often leave a model on its bin's edge (a gap of exactly 15 in the
+            bin [15, 30)), since they rarely weigh that one direction.
     """
     ctx = model.ctx
     cell = convex_cell(assertions, model)
@@ -116,12 +147,17 @@ def recenter(
     if not xs:
         return None
     rng = random.Random(seed)
+    closed = [closure(a) for a in cell]
     points = [[_value(model, x) for x in xs]]
+    objectives: list[z3.ArithRef] = []
+    for d in directions:
+        objectives += [d, -d]
     for _ in range(vertices):
+        objectives.append(z3.Sum([rng.choice((-1, 1)) * rng.randint(1, 9) * x for x in xs]))
+    for objective in objectives:
         opt = z3.Optimize(ctx=ctx)
         opt.set("timeout", timeout_ms)
-        opt.add(*cell, *fixed)
-        objective = z3.Sum([rng.choice((-1, 1)) * rng.randint(1, 9) * x for x in xs])
+        opt.add(*closed, *fixed)
         handle = opt.maximize(objective)
         if opt.check() != z3.sat:
             continue
