@@ -42,7 +42,9 @@ def variant(slices: int = 20, vehicles: int = 2, intervals: int = 2) -> str:
         )
     extra = "".join(EXTRA.format(k=k) for k in range(3, vehicles + 1))
     always = "".join(EXTRA_ALWAYS.format(k=k, gap=60 * (k - 2)) for k in range(3, vehicles + 1))
-    text = text.replace("constraints:\n", extra + "constraints:\n", 1)
+    # The extra actors go at the end of the actors: block, before the next top-level key.
+    after_actors = next(k for k in ("quantities:\n", "constraints:\n") if k in text)
+    text = text.replace(after_actors, extra + after_actors, 1)
     return text.replace("always:\n", "always:\n" + always, 1)
 
 
