@@ -10,8 +10,8 @@ unless ``--model`` names a trained one, then runs ``tscenv evaluate`` for ``orac
 95 % Wilson intervals, mean scenes realised, mean return; training time and env steps per
 second) and each agent's evaluation folder (``episodes.csv``, ``summary.json``, ``report.md``)
 under ``-o`` (default ``benchmarks/results/agents/``). A full run also rewrites the README's
-agent table (between ``<!-- agents:start -->`` and ``<!-- agents:end -->``); ``--quick`` (a few
-thousand training steps, 20 episodes) only checks that the pipeline runs and leaves it alone.
+agent table (between ``<!-- agents:start -->`` and ``<!-- agents:end -->``); ``--quick`` (1024
+training steps, 10 episodes per agent) only checks that the pipeline runs and leaves it alone.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ LABELS = {
 }
 """ README names of the agents """
 
-QUICK_STEPS = 2048
+QUICK_STEPS = 1024
 """ Training steps of ``--quick`` """
 
 START, END = "<!-- agents:start -->", "<!-- agents:end -->"
@@ -175,9 +175,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--model", type=_model, action="append", default=[], help="LABEL=PATH: skip its training"
     )
     parser.add_argument("--steps", type=int, default=None, help="training steps (config's)")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_STEPS} steps, 20 episodes")
+    parser.add_argument("--quick", action="store_true", help=f"{QUICK_STEPS} steps, 10 episodes")
     args = parser.parse_args(argv)
-    episodes = args.episodes or (20 if args.quick else 200)
+    episodes = args.episodes or (10 if args.quick else 200)
     steps = args.steps or (QUICK_STEPS if args.quick else None)
     try:
         result = run(args.output, episodes, args.seed, args.algos, dict(args.model), steps)
