@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import RESULTS
+from benchmarks.common import RESULTS, replace_section, training_summary
 
 BENCHMARKS = (
     "solve_paper",
@@ -146,11 +146,7 @@ def render() -> str:
         ]
     d = _load("agents")
     if d and d.get("training"):
-        trained = "; ".join(
-            f"{algo.upper()} {t['total_timesteps']} steps in {t['seconds']:.0f} s "
-            f"({t['steps_per_second']:.0f} env steps/s)"
-            for algo, t in d["training"].items()
-        )
+        trained = training_summary(d["training"], "; ")
         out += [
             f"Agent training (`python -m benchmarks.agents`{' --quick' if d.get('quick') else ''}"
             f"): {trained}; the agent table is in [Environments](#environments).",
@@ -279,20 +275,7 @@ def _peers_grid_key(g: dict[str, Any] | None, budget: Any, feasible: Any) -> lis
 
 def update_readme(path: Path = README) -> bool:
     """Replace the README's performance section (or append one); return whether it changed."""
-    text = path.read_text(encoding="utf-8")
-    section = render()
-    if START in text and END in text:
-        head, rest = text.split(START, 1)
-        _, tail = rest.split(END, 1)
-        new = head + section + tail
-    else:
-        new = text.rstrip("\n") + "\n\n" + section + "\n"
-    if new == text:
-        return False
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(new, encoding="utf-8")
-    tmp.replace(path)
-    return True
+    return replace_section(path, START, END, render(), append=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,7 +25,7 @@ from typing import Any
 
 from agents.config import load_train_config
 from agents.train import MODEL_FILE, train
-from benchmarks.common import RESULTS, write_json
+from benchmarks.common import RESULTS, replace_section, training_summary, write_json
 from tscenv.cli import main as tscenv_main
 from tscenv.errors import TscenvError
 
@@ -79,11 +79,7 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
 
 def readme_section(result: dict[str, Any]) -> str:
     """Return the README's agent section (table and how it was made) of a benchmark result."""
-    trained = ", ".join(
-        f"{algo.upper()} {t['total_timesteps']} steps in {t['seconds']:.0f} s "
-        f"({t['steps_per_second']:.0f} env steps/s)"
-        for algo, t in result["training"].items()
-    )
+    trained = training_summary(result["training"])
     return "\n".join(
         [
             START,
@@ -103,18 +99,7 @@ def readme_section(result: dict[str, Any]) -> str:
 
 def update_readme(result: dict[str, Any], path: Path = README) -> bool:
     """Replace the README's agent section; return whether it changed (False: no markers)."""
-    text = path.read_text(encoding="utf-8")
-    if START not in text or END not in text:
-        return False
-    head, rest = text.split(START, 1)
-    _, tail = rest.split(END, 1)
-    new = head + readme_section(result) + tail
-    if new == text:
-        return False
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(new, encoding="utf-8")
-    tmp.replace(path)
-    return True
+    return replace_section(path, START, END, readme_section(result), append=False)
 
 
 def run(

@@ -35,6 +35,38 @@ def median(values: Sequence[float]) -> float:
     return float(statistics.median(values))
 
 
+def replace_section(path: Path, start: str, end: str, section: str, *, append: bool) -> bool:
+    """Put ``section`` (its markers included) in place of the text from ``start`` to ``end``.
+
+    Without the markers in the file, the section is appended if ``append``, else nothing is
+    written. The file is replaced atomically. Returns whether it changed.
+    """
+    text = path.read_text(encoding="utf-8")
+    if start in text and end in text:
+        head, rest = text.split(start, 1)
+        _, tail = rest.split(end, 1)
+        new = head + section + tail
+    elif append:
+        new = text.rstrip("\n") + "\n\n" + section + "\n"
+    else:
+        return False
+    if new == text:
+        return False
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(new, encoding="utf-8")
+    tmp.replace(path)
+    return True
+
+
+def training_summary(training: dict[str, Any], sep: str = ", ") -> str:
+    """Return ``PPO 100352 steps in 413 s (243 env steps/s), ...`` of a benchmark's training."""
+    return sep.join(
+        f"{algo.upper()} {t['total_timesteps']} steps in {t['seconds']:.0f} s "
+        f"({t['steps_per_second']:.0f} env steps/s)"
+        for algo, t in training.items()
+    )
+
+
 def write_json(name: str, data: dict[str, Any], directory: Path | None = None) -> Path:
     """Write ``data`` (with the machine description) to ``results/NAME.json`` atomically."""
     directory = directory or RESULTS
