@@ -160,6 +160,8 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         self._violated = False
         self._offroad = False
         self._last_rewards: dict[str, float] = {}
+        self._top_speed = 1.0
+        """ The current scenario's ego top planned speed [m/s] (meta-action speeds, reward) """
         self._speed_range_ = (0.0, 1.0)
         self._min_gap = math.inf
         self._min_ttc = math.inf
@@ -283,6 +285,7 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         self._violated = self._offroad = False
         self._min_gap = self._min_ttc = math.inf
         self._last_rewards = {}
+        self._top_speed = self._top_planned_speed()
         self._speed_range_ = self._speed_range()
         self._create_road()
         self._create_vehicles()
@@ -339,9 +342,7 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
             return EgoVehicle(self.road, traj.params, reverse=reverse, **pose)
         speeds = self.config["target_speeds"]
         if speeds is None:
-            t = np.linspace(0.0, sc.duration, 20 * sc.n_slices + 1)
-            top = float(np.max(actor_state(traj, sc.slice_duration, t).speed))
-            speeds = np.linspace(0.0, max(top, 1.0), 5)
+            speeds = np.linspace(0.0, self._top_speed, 5)
         ego = EgoMDPVehicle(self.road, traj.params, target_speeds=speeds, **pose)
         road = self.road_spec
         if road.kind == "crossing":
@@ -429,15 +430,19 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         """Whether the run so far realises the scenario, without a collision."""
         return self.tracker.completed and not self.vehicle.crashed
 
+    def _top_planned_speed(self) -> float:
+        """The ego trajectory's top speed, sampled 20 times per slice (at least 1 m/s)."""
+        sc = self.scenario
+        t = np.linspace(0.0, sc.duration, 20 * sc.n_slices + 1)
+        top = float(np.max(actor_state(sc.actors["ego"], sc.slice_duration, t).speed))
+        return max(top, 1.0)
+
     def _speed_range(self) -> tuple[float, float]:
         configured = self.config["reward_speed_range"]
         if configured is not None:
             low, high = (float(v) for v in configured)
             return low, high
-        sc = self.scenario
-        t = np.linspace(0.0, sc.duration, 20 * sc.n_slices + 1)
-        top = float(np.max(actor_state(sc.actors["ego"], sc.slice_duration, t).speed))
-        return 0.0, max(top, 1.0)
+        return 0.0, self._top_speed
 
     def _rewards(self, action: Any) -> dict[str, float]:
         n = len(self.spec_.scenes)
