@@ -101,6 +101,8 @@ class Enumerator:
         self._has_model = False
         """ The solver's last answer was SAT and nothing was added since """
         self._assertions: list[z3.BoolRef] | None = None
+        self._directions: list[z3.ArithRef] = []
+        """ Recentring: the binned features' expressions, made with ``_assertions`` """
         self._index = TermIndex()
         """ The constants of the projection and the trajectories, resolved once per run """
 
@@ -265,16 +267,16 @@ class Enumerator:
 
         if self._assertions is None:
             self._assertions = [*enc.assertions(), *proj.definitions]
+            self._directions = [
+                enc.point_value(f.feature.expr)
+                for f in proj.features
+                if f.feature.kind == "bins" and f.feature.expr is not None
+            ]
         booleans = [
             d() for d in model.decls() if d.arity() == 0 and d.range() == z3.BoolSort(enc.ctx)
         ]
         seed = self.config.seed * 1_000_003 + len(self.stats.times) + self.stats.rejected
-        directions = [
-            enc.point_value(f.feature.expr)
-            for f in proj.features
-            if f.feature.kind == "bins" and f.feature.expr is not None
-        ]
-        moved = recenter(self._assertions, booleans, model, seed=seed, directions=directions)
+        moved = recenter(self._assertions, booleans, model, seed=seed, directions=self._directions)
         if moved is None:
             self.stats.not_recentred += 1
             return model
