@@ -21,8 +21,9 @@ from tscenv.spec.loader import load_scenario, parse_scenario
 from tscenv.verify import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
 
-# One vehicle on a straight road, heading fixed: 3 scenes over 5 slices give C(4, 2) = 6 scene
-# sequences, and the initial speed falls in one of 3 bins of 10 m/s (5..25 m/s): 18 classes.
+# One vehicle on a straight road, heading fixed. Its 3 scenes say the same, so the canonical
+# split (every slice in the earliest scene it can be in) is a a a b c whatever the motion: one
+# scene timing. The initial speed (5..25 m/s) falls in one of 11 bins of 2 m/s: 11 classes.
 SMALL = """
 road: {type: straight, lanes: 2, lane_width: 3.0, length: 1000.0}
 time: {slice_duration: 2.0, slices: 5}
@@ -34,13 +35,13 @@ always:
   - speed(ego, 5, 25)
 coverage:
   - scenes
-  - ego.v@0 in 0:30:10
+  - ego.v@0 in 0:30:2
 scenes:
   - {name: a, all: ["in_lane(ego, right)"]}
   - {name: b, all: ["in_lane(ego, right)"]}
   - {name: c, all: ["in_lane(ego, right)"]}
 """
-SMALL_CLASSES = 18
+SMALL_CLASSES = 11
 
 
 @pytest.fixture(scope="module")
@@ -72,11 +73,12 @@ def test_complete_enumeration_finds_every_class(small: object) -> None:
     assert e.stats.complete and e.stats.stopped_by == "complete"
     keys = {sc.class_key for sc in scenarios}
     assert len(keys) == SMALL_CLASSES
-    bins = {tuple(sc.features["ego.v@0 in 0:30:10"]) for sc in scenarios}
-    assert bins == {(0.0, 10.0), (10.0, 20.0), (20.0, 30.0)}
+    bins = {tuple(sc.features["ego.v@0 in 0:30:2"]) for sc in scenarios}
+    assert bins == {(float(k), float(k + 2)) for k in range(4, 26, 2)}
     for sc in scenarios:
+        assert sc.scene_of_slice == ("a", "a", "a", "b", "c")
         # The recorded bin holds the real initial speed (the verifier's own evaluation).
-        lo, hi = sc.features["ego.v@0 in 0:30:10"]
+        lo, hi = sc.features["ego.v@0 in 0:30:2"]
         p = sc.actors["ego"].slices[0].points
         v0 = 2 * float(((p[1] - p[0]) ** 2).sum() ** 0.5) / sc.slice_duration
         assert lo - 1e-6 <= v0 < hi + 1e-6

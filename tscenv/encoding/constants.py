@@ -13,6 +13,8 @@ constant                  used in                                     safe direc
 ``min_dx``                Phi_valid: X'_k >= 2(n-1) L tan(eta)/tan(d) up (faster minimum)
 ``tan_half_eta``          Phi_v: v^u >= (X' + tan(eta/2)|Y'|) / D     up (looser upper
                                                                       speed bound)
+``sec_eta``               scene atoms' speed bound X' / (D cos(eta))  up (looser upper
+                                                                      speed bound)
 ``acc_factor``            Phi_acc: |acc| <= f |Y''| / D^2             up (f = 1 for
                                                                       ``paper``, sin(eta)
                                                                       for ``tight``)
@@ -32,7 +34,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from tscenv.geometry.body import inner_box_rational, outer_box_rational
-from tscenv.geometry.rational import sin_up, tan_down, tan_up
+from tscenv.geometry.rational import sec_up, sin_up, tan_down, tan_up
 from tscenv.geometry.rotation import covering_interval
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
@@ -67,6 +69,9 @@ class IntervalConstants:
     """ tan(eta) rounded down (Phi_H's cone) """
     tan_half_eta: Fraction
     """ tan(eta / 2) rounded up (Phi_v's upper speed bound) """
+    sec_eta: Fraction
+    """ 1 / cos(eta) rounded up: |p'| <= X' / cos(eta) in the cone, the upper speed bound of the
+    scene atoms and features, a linear function of the trajectory (class keys) """
     min_dx: Fraction
     """ Least X'_k on a curved slice, 2(n-1) L tan_eta / tan(delta_max) rounded up [m] """
     acc_factor: Fraction
@@ -102,9 +107,11 @@ def interval_constants(
     lo, hi = cover.center - eta, cover.center + eta
     if straight:
         tan_eta = tan_half = min_dx = acc_factor = Fraction(0)
+        sec_eta = Fraction(1)
     else:
         tan_eta = tan_down(eta)
         tan_half = tan_up(eta / 2.0)
+        sec_eta = sec_up(eta)
         exact_min = (
             2 * (n - 1) * Fraction(params.wheelbase) * tan_eta / tan_down(params.max_steering)
         )
@@ -119,6 +126,7 @@ def interval_constants(
         straight=straight,
         tan_eta=tan_eta,
         tan_half_eta=tan_half,
+        sec_eta=sec_eta,
         min_dx=min_dx,
         acc_factor=acc_factor,
         box=outer_box_rational(params, lo, hi),

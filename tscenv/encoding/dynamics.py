@@ -25,8 +25,8 @@ from tscenv.geometry.rational import round_down
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
-BOX_NAMES = ("xmin", "xmax", "ymin", "ymax")
-""" Names of the four bounding-box extents, relative to the reference point """
+TOUCH_TOLERANCE = 1e-12
+""" Intervals whose gap is at most this share a heading [rad] (float noise of their bounds) """
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +45,10 @@ class SliceVars:
     """ Bernstein coefficients (degree n - 1) of a lower bound on the speed [m/s] """
     v_hi: tuple[z3.ArithRef, ...]
     """ Bernstein coefficients (degree n - 1) of an upper bound on the speed [m/s] """
+    v_cap: tuple[z3.ArithRef, ...]
+    """ A looser upper bound fixed by the control points, X'(I) / (D cos eta) (X'(I) / D when
+    straight): the scene atoms' and features' upper speed [m/s]. ``v_lo`` is fixed too, so the
+    truth of a scene on a slice is a function of the trajectory (class keys) """
     a_lo: tuple[z3.ArithRef, ...]
     """ Bernstein coefficients (degree n - 2) of a lower bound on d(speed)/dt [m/s^2] """
     a_hi: tuple[z3.ArithRef, ...]
@@ -128,6 +132,7 @@ class ActorEncoding:
                     reverse=z3.Bool(f"{self.name}.s{i}.rev", self.ctx),
                     v_lo=tuple(self._real(f"s{i}.vl{k}") for k in range(n)),
                     v_hi=tuple(self._real(f"s{i}.vu{k}") for k in range(n)),
+                    v_cap=tuple(self._real(f"s{i}.vc{k}") for k in range(n)),
                     a_lo=tuple(self._real(f"s{i}.al{k}") for k in range(n - 1)),
                     a_hi=tuple(self._real(f"s{i}.au{k}") for k in range(n - 1)),
                     box=(
@@ -187,12 +192,12 @@ class ActorEncoding:
         """Phi_BB(I) (outer and inner bounds) and the direction-free part of Phi_valid(I)."""
         # Phi_BB with the tightest bounds: the paper allows any looser box, but fixing each bound
         # to its (safely rounded) extreme leaves the solver nothing to choose and is still sound.
-        out = [v == const(b, self.ctx) for v, b in zip(sv.box, c.box, strict=True)]
-        out += [v == const(b, self.ctx) for v, b in zip(sv.inner, c.inner, strict=True)]
+        out = [_eq(v, const(b, self.ctx)) for v, b in zip(sv.box, c.box, strict=True)]
+        out += [_eq(v, const(b, self.ctx)) for v, b in zip(sv.inner, c.inner, strict=True)]
         if not c.straight:
             ddx, ddy = self._rotated(sv, c, 2)
             lat = const(Fraction(self.params.a_lat_max) * self.delta**2, self.ctx)
-            out += [e == 0 for e in ddx]  # X''(I) = 0: constant speed on curved slices
+            out += [_eq(e, 0) for e in ddx]  # X''(I) = 0: constant speed on curved slices
             out += [z3.And(e <= lat, -e <= lat) for e in ddy]  # |Y''| / D^2 <= a_lat_max
             if self.rate_max is not None:
                 out += self._steering_rate(sv, c)
@@ -244,11 +249,12 @@ class ActorEncoding:
         out: list[z3.BoolRef] = []
         if c.straight:
             for k, e in enumerate(fwd):
-                out += [e >= 0, dy[k] == 0]
-                out += [sv.v_lo[k] == inv_d * e, sv.v_hi[k] == inv_d * e]
+                out += [e >= 0, _eq(dy[k], 0)]
+                out += [_eq(sv.v_lo[k], inv_d * e), _eq(sv.v_hi[k], inv_d * e)]
+                out += [_eq(sv.v_cap[k], inv_d * e)]
             for k, e in enumerate(ddx):
                 acc = inv_d2 * (e if sign > 0 else -e)
-                out += [sv.a_lo[k] == acc, sv.a_hi[k] == acc]
+                out += [_eq(sv.a_lo[k], acc), _eq(sv.a_hi[k], acc)]
         else:
             tan_eta, tan_half = const(c.tan_eta, ctx), const(c.tan_half_eta, ctx)
             floor = Fraction(c.min_dx)
@@ -256,9 +262,10 @@ class ActorEncoding:
                 floor = max(floor, Fraction(self.turn_speed_min) * delta)
             for k, e in enumerate(fwd):
                 out += [e >= const(floor, ctx), dy[k] <= tan_eta * e, -dy[k] <= tan_eta * e]
-                out += [sv.v_lo[k] <= inv_d * e]
+                out += [_eq(sv.v_lo[k], inv_d * e)]
                 out += [sv.v_hi[k] >= inv_d * (e + tan_half * dy[k])]
                 out += [sv.v_hi[k] >= inv_d * (e - tan_half * dy[k])]
+                out += [_eq(sv.v_cap[k], const(c.sec_eta / delta, ctx) * e)]
             factor = const(c.acc_factor / delta**2, ctx)
             for k, e in enumerate(ddy):
                 out += [sv.a_lo[k] <= -factor * e, sv.a_lo[k] <= factor * e]
@@ -267,6 +274,65 @@ class ActorEncoding:
         out += [a >= const(self.params.a_min, ctx) for a in sv.a_lo]
         out += [a <= const(self.params.a_max, ctx) for a in sv.a_hi]
         return out
+
+    def label_order(self) -> list[int]:
+        """The heading intervals by width, narrowest first (ties: as listed)."""
+        return sorted(
+            range(len(self.constants)),
+            key=lambda j: (self.constants[j].hi - self.constants[j].lo, j),
+        )
+
+    def canonical(self, margin: Fraction) -> list[z3.BoolRef]:
+        """Labels that are functions of the control points (``docs/encoding.md``, class keys).
+
+        A slice carries the first of :meth:`label_order` whose cone holds all its derivative
+        control points: a later label needs one of them at least ``margin`` [m] outside every
+        earlier interval it overlaps (of two straight intervals of one rotation, the first is
+        used). A slice that stands still drives forwards: a reverse flag needs some control point
+        ``margin`` away from the first.
+        """
+        order = self.label_order()
+        out: list[z3.BoolRef] = []
+        for sv in self.slices:
+            for pos, j in enumerate(order):
+                cj = self.constants[j]
+                for k in order[:pos]:
+                    ck = self.constants[k]
+                    if not _overlap(ck, cj):
+                        continue
+                    if ck.straight and cj.straight:
+                        if (ck.cos, ck.sin) == (cj.cos, cj.sin):
+                            out.append(z3.Not(sv.heading[j]))
+                        continue  # different rotations meet only where the actor stands
+                    for sign in (1, -1) if self.may_reverse else (1,):
+                        guard = sv.reverse if sign < 0 else z3.Not(sv.reverse)
+                        outside = self._outside(sv, ck, sign, margin)
+                        out.append(z3.Implies(z3.And(sv.heading[j], guard), outside))
+            if self.may_reverse:
+                mu = const(margin, self.ctx)
+                moved = [
+                    d >= mu
+                    for x, y in zip(sv.x[1:], sv.y[1:], strict=True)
+                    for e in (x - sv.x[0], y - sv.y[0])
+                    for d in (e, -e)
+                ]
+                out.append(z3.Implies(sv.reverse, z3.Or(moved)))
+        return out
+
+    def _outside(
+        self, sv: SliceVars, c: IntervalConstants, sign: int, margin: Fraction
+    ) -> z3.BoolRef:
+        """Some derivative control point lies ``margin`` outside interval ``c``'s cone."""
+        dx, dy = self._rotated(sv, c, 1)
+        mu, tan_eta = const(margin, self.ctx), const(c.tan_eta, self.ctx)
+        parts: list[z3.BoolRef] = []
+        for ex, ey in zip(dx, dy, strict=True):
+            along = ex if sign > 0 else -ex
+            if c.straight:
+                parts += [ey >= mu, -ey >= mu, -along >= mu]
+            else:
+                parts += [ey - tan_eta * along >= mu, -ey - tan_eta * along >= mu]
+        return z3.Or(parts)
 
     def continuity(self, i: int) -> list[z3.BoolRef]:
         """Phi_cont between slices ``i`` and ``i + 1`` (C1; heading and direction kept at stops)."""
@@ -281,17 +347,35 @@ class ActorEncoding:
                 a.x[n] - 2 * a.x[n - 1] + a.x[n - 2] == b.x[2] - 2 * b.x[1] + b.x[0],
                 a.y[n] - 2 * a.y[n - 1] + a.y[n - 2] == b.y[2] - 2 * b.y[1] + b.y[0],
             ]
-        stopped = z3.And(end_dx == 0, end_dy == 0)
-        out.append(z3.Implies(z3.Not(stopped), a.reverse == b.reverse))
-        same_heading = [
-            z3.And(a.heading[j], b.heading[k])
+        if self.may_reverse:
+            stopped = z3.And(end_dx == 0, end_dy == 0)
+            out.append(z3.Implies(z3.Not(stopped), a.reverse == b.reverse))
+        # No turning on the spot. A curved interval's cone keeps the velocity away from zero
+        # (X' >= min_dx > 0), so only two straight intervals can meet at a standstill, and two of
+        # different rotations meet at no other boundary: moving, the velocity would lie on two
+        # rays at once. Their pair is therefore forbidden outright, which says the same as
+        # "stopped -> same heading" without deciding whether the actor stops (a disequality).
+        out += [
+            z3.Not(z3.And(a.heading[j], b.heading[k]))
             for j, cj in enumerate(self.constants)
             for k, ck in enumerate(self.constants)
-            if cj.straight and ck.straight and (cj.cos, cj.sin) == (ck.cos, ck.sin)
+            if cj.straight and ck.straight and (cj.cos, cj.sin) != (ck.cos, ck.sin)
         ]
-        out.append(
-            z3.Implies(
-                stopped, z3.Or(same_heading) if same_heading else z3.BoolVal(False, self.ctx)
-            )
-        )
         return out
+
+
+def _overlap(a: IntervalConstants, b: IntervalConstants) -> bool:
+    """Whether two encoded heading intervals share a heading (touching counts)."""
+    centre_a, centre_b = (a.lo + a.hi) / 2, (b.lo + b.hi) / 2
+    gap = abs(math.remainder(centre_a - centre_b, 2 * math.pi))
+    return gap <= (a.hi - a.lo) / 2 + (b.hi - b.lo) / 2 + TOUCH_TOLERANCE
+
+
+def _eq(a: z3.ArithRef, b: z3.ArithRef | int) -> z3.BoolRef:
+    """``a == b`` as two inequalities.
+
+    An equality that only holds under a label (``h -> x == c``) is an atom the solver may set
+    false, a disequality, which the arithmetic solver can only handle by splitting it in two;
+    the negation of an inequality is a strict inequality, which it handles directly.
+    """
+    return z3.And(a <= b, a >= b)

@@ -11,16 +11,18 @@ projection takes another value.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
 import z3
 
+from tscenv.encoding.cond import Rows, rows
 from tscenv.encoding.expr import const
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError
+from tscenv.spec.classkey import class_key, number
 from tscenv.spec.coverage import Feature
 from tscenv.spec.scene import Linear, Term
 
@@ -98,37 +100,53 @@ class FeatureEncoding:
                 ),
             )
         if f.kind == "lane":
-            return self._lane(f)
+            assert f.actor is not None and f.time is not None
+            x = self.enc.point_value(_single(f.actor, "x", f.time))
+            y = self.enc.point_value(_single(f.actor, "y", f.time))
+            return EncodedFeature(f, (self._lane_at(f, x, y, f.text),))
+        if f.kind == "lanes":
+            assert f.actor is not None
+            points = self._boundary_points(f.actor)
+            return EncodedFeature(
+                f,
+                tuple(self._lane_at(f, x, y, f"{f.text}@{k}") for k, (x, y) in enumerate(points)),
+            )
         return self._bins(f)
+
+    def _boundary_points(self, name: str) -> list[tuple[z3.ArithRef, z3.ArithRef]]:
+        """The reference point of ``name`` at every slice boundary, t = 0 to the end."""
+        actor = self.enc.actors.get(name)
+        if actor is None:  # a static obstacle: its pose, as constants
+            static = self.enc.static[name]
+            point = (const(static.x, self.ctx), const(static.y, self.ctx))
+            return [point] * (self.enc.n_slices + 1)
+        points = [(sv.x[0], sv.y[0]) for sv in actor.slices]
+        return [*points, (actor.slices[-1].x[-1], actor.slices[-1].y[-1])]
 
     def _fresh(self, name: str, definition: z3.BoolRef) -> z3.BoolRef:
         b = z3.Bool(name, self.ctx)
         self.definitions.append(b == definition)
         return b
 
-    def _lane(self, f: Feature) -> EncodedFeature:
-        assert f.actor is not None and f.time is not None
+    def _lane_at(self, f: Feature, x: z3.ArithRef, y: z3.ArithRef, name: str) -> Position:
+        """The position "which regions hold the point (x, y)" (a point on a border: several)."""
         regions = self.enc.spec.road.regions()
-        if self.enc.spec.road.kind == "crossing":
-            names = [k for k in regions if k.endswith(("_in", "_out"))] + ["crossing"]
-        else:
-            names = [str(k) for k in range(self.enc.spec.road.lanes)]
-            if self.enc.spec.road.kind == "parking":
-                names += [k for k in regions if k.startswith("bay")]
-        x = self.enc.point_value(_single(f.actor, "x", f.time))
-        y = self.enc.point_value(_single(f.actor, "y", f.time))
+        names = self.enc.spec.road.lane_regions()
+        hull = self.enc.scenes.hull if f.actor in self.enc.actors else None
         literals = []
-        for name in names:
-            box = regions[name]
-            inside = z3.And(
-                x >= const(box.xlo, self.ctx),
-                x <= const(box.xhi, self.ctx),
-                y >= const(box.ylo, self.ctx),
-                y <= const(box.yhi, self.ctx),
-            )
-            literals.append(self._fresh(f"feature.{f.text}.{name}", inside))
-        outside = self._fresh(f"feature.{f.text}.none", z3.Not(z3.Or(literals)))
-        return EncodedFeature(f, (Position((*names, "none"), (*literals, outside)),))
+        for region in names:
+            box = regions[region]
+            sides = [
+                (x - const(box.xlo, self.ctx), hull is not None and box.xlo <= hull.xlo),
+                (const(box.xhi, self.ctx) - x, hull is not None and box.xhi >= hull.xhi),
+                (y - const(box.ylo, self.ctx), hull is not None and box.ylo <= hull.ylo),
+                (const(box.yhi, self.ctx) - y, hull is not None and box.yhi >= hull.yhi),
+            ]
+            # Sides that the road's hull implies (the actor stays on the road) cannot fail.
+            kept = rows([e for e, implied in sides if not implied])
+            literals.append(self._truth(f"feature.{name}.{region}", kept))
+        outside = self._fresh(f"feature.{name}.none", z3.Not(z3.Or(literals)))
+        return Position((*names, "none"), (*literals, outside))
 
     def _bins(self, f: Feature) -> EncodedFeature:
         assert f.expr is not None
@@ -137,21 +155,42 @@ class FeatureEncoding:
         labels: list[str] = []
         literals: list[z3.BoolRef] = []
         bounds: list[tuple[float | None, float | None]] = []
-        below = self._fresh(f"feature.{f.text}.below", e < const(edges[0], self.ctx))
-        labels.append(f"<{_num(edges[0])}")
-        literals.append(below)
-        bounds.append((None, float(edges[0])))
-        for lo, hi in itertools.pairwise(edges):
-            label = f"[{_num(lo)},{_num(hi)})"
-            inside = z3.And(e >= const(lo, self.ctx), e < const(hi, self.ctx))
+        cells: list[tuple[Fraction | None, Fraction | None]] = [(None, edges[0])]
+        cells += list(itertools.pairwise(edges))
+        cells.append((edges[-1], None))
+        for lo, hi in cells:
+            if lo is None:
+                label, name = f"<{number(float(edges[0]))}", "below"
+            elif hi is None:
+                label, name = f">={number(float(edges[-1]))}", "above"
+            else:
+                label = name = f"[{number(float(lo))},{number(float(hi))})"
             labels.append(label)
-            literals.append(self._fresh(f"feature.{f.text}.{label}", inside))
-            bounds.append((float(lo), float(hi)))
-        above = self._fresh(f"feature.{f.text}.above", e >= const(edges[-1], self.ctx))
-        labels.append(f">={_num(edges[-1])}")
-        literals.append(above)
-        bounds.append((float(edges[-1]), None))
+            literals.append(self._bin(f"feature.{f.text}.{name}", e, lo, hi))
+            bounds.append((None if lo is None else float(lo), None if hi is None else float(hi)))
+        self.definitions.append(_or(literals, self.ctx))
         return EncodedFeature(f, (Position(tuple(labels), tuple(literals)),), tuple(bounds))
+
+    def _bin(
+        self, name: str, e: z3.ArithRef, lo: Fraction | None, hi: Fraction | None
+    ) -> z3.BoolRef:
+        """A bin's literal: true only ``margin`` inside [lo, hi] (one bin holds; module doc)."""
+        b = z3.Bool(name, self.ctx)
+        mu = self.enc.margin
+        if lo is not None:
+            self.definitions.append(z3.Implies(b, e >= const(lo + mu, self.ctx)))
+        if hi is not None:
+            self.definitions.append(z3.Implies(b, e <= const(hi - mu, self.ctx)))
+        return b
+
+    def _truth(self, name: str, cond: Rows) -> z3.BoolRef:
+        """A literal that is true where ``cond`` holds, false where it is violated by the margin."""
+        b = z3.Bool(name, self.ctx)
+        self.definitions += [
+            z3.Implies(b, cond.holds(self.ctx)),
+            z3.Implies(z3.Not(b), cond.violated(self.ctx, self.enc.margin)),
+        ]
+        return b
 
     # -- models -------------------------------------------------------------------------
 
@@ -182,75 +221,138 @@ class FeatureEncoding:
         Args:
             truth: The model's :meth:`truth`.
         """
-        parts: list[str] = []
         record: dict[str, object] = {}
         for ef, per in self.values(truth):
             f = ef.feature
-            labels = [
-                "+".join(p.labels[k] for k in ks) or "?"
-                for p, ks in zip(ef.positions, per, strict=True)
-            ]
-            if f.kind == "scenes":
-                parts.append(f"scenes={_runs(labels)}")
-                record[f.text] = labels
-            elif f.kind in ("headings", "reverse"):
-                parts.append(
-                    f"{f.text}={''.join(labels) if f.kind == 'reverse' else ','.join(labels)}"
-                )
-                record[f.text] = (
-                    labels if f.kind == "reverse" else [int(v.split("+")[0]) for v in labels]
-                )
+            labels = [[p.labels[k] for k in ks] for p, ks in zip(ef.positions, per, strict=True)]
+            if f.kind in ("scenes", "reverse"):
+                record[f.text] = [ls[0] if ls else "?" for ls in labels]
+            elif f.kind == "headings":
+                record[f.text] = [int(ls[0]) if ls else -1 for ls in labels]
             elif f.kind == "lane":
-                parts.append(f"{f.text}={labels[0]}")
-                record[f.text] = labels[0].split("+")
+                record[f.text] = labels[0]
+            elif f.kind == "lanes":
+                record[f.text] = labels
             else:
                 (ks,) = per
-                parts.append(f"{f.text}={labels[0]}")
                 record[f.text] = list(ef.bounds[ks[0]]) if ks else None
-        return ";".join(parts), record
+        kinds = [(ef.feature.kind, ef.feature.text) for ef in self.features]
+        return class_key(kinds, record), record
 
-    def blocking(self, truth: Sequence[bool]) -> z3.BoolRef:
+    def blocking(self, truth: Sequence[bool], *, only: Collection[int] | None = None) -> z3.BoolRef:
         """Return the clause "some literal of the projection differs from a model".
 
         Args:
             truth: The model's :meth:`truth`.
+            only: The features to compare (indices); all if None.
         """
         differ: list[z3.BoolRef] = []
         for i, (_, per) in enumerate(self.values(truth)):
-            differ += self._differ(i, [set(ks) for ks in per])
+            if only is None or i in only:
+                differ += self._differ(i, [set(ks) for ks in per])
         return _or(differ, self.ctx)
 
-    def blocking_from_record(self, record: Mapping[str, Any]) -> z3.BoolRef:
+    def bins(self, truth: Sequence[bool], binned: Sequence[int]) -> list[int | None]:
+        """Return the bin index a model takes in each of the ``binned`` features."""
+        values = self.values(truth)
+        out: list[int | None] = []
+        for i in binned:
+            (ks,) = values[i][1]
+            out.append(ks[0] if ks else None)
+        return out
+
+    def bins_from_record(
+        self, record: Mapping[str, Any], binned: Sequence[int]
+    ) -> list[int | None]:
+        """Return the bin index a recorded class takes in each of the ``binned`` features."""
+        out: list[int | None] = []
+        for i in binned:
+            ef = self.features[i]
+            value = record.get(ef.feature.text)
+            bounds = None if value is None else tuple(value)
+            out.append(ef.bounds.index(bounds) if bounds in ef.bounds else None)
+        return out
+
+    def same_as(self, truth: Sequence[bool], only: Collection[int]) -> z3.BoolRef:
+        """Return "the features ``only`` take the values they have in a model" (a conjunction)."""
+        same: list[z3.BoolRef] = []
+        for i, (_, per) in enumerate(self.values(truth)):
+            if i not in only:
+                continue
+            for p, ks in zip(self.features[i].positions, per, strict=True):
+                same += [lit if k in ks else z3.Not(lit) for k, lit in enumerate(p.literals)]
+        return z3.And(same) if same else z3.BoolVal(True, self.ctx)
+
+    def truth_from_record(self, record: Mapping[str, Any]) -> list[bool]:
+        """Return the truth of the projection's literals for a recorded class (its ``features``).
+
+        Raises:
+            FormatError: The record does not hold this projection's features.
+        """
+        truth = [False] * len(self.literals)
+        for i in range(len(self.features)):
+            for start, ks in zip(self._starts[i], self._record_true(i, record), strict=True):
+                for k in ks:
+                    truth[start + k] = True
+        return truth
+
+    def bin_literal(self, feature: int, k: int) -> z3.BoolRef:
+        """Return the literal of bin ``k`` of the binned feature ``feature``."""
+        (position,) = self.features[feature].positions
+        return position.literals[k]
+
+    def blocking_from_record(
+        self, record: Mapping[str, Any], *, only: Collection[int] | None = None
+    ) -> z3.BoolRef:
         """Return the blocking clause of a recorded class (a scenario's ``features``).
+
+        Args:
+            record: The scenario's ``features``.
+            only: The features to compare (indices); all if None.
 
         Raises:
             FormatError: The record does not hold this projection's features (another
                 ``coverage:`` or N was used to make it).
         """
         differ: list[z3.BoolRef] = []
-        for i, ef in enumerate(self.features):
-            f = ef.feature
-            if f.text not in record:
-                raise FormatError(
-                    f"the library's scenarios have no feature {f.text!r}: they were made with "
-                    "other coverage features; resume with the same features"
-                )
-            value = record[f.text]
-            if f.kind in ("scenes", "headings", "reverse"):
+        for i in range(len(self.features)):
+            if only is None or i in only:
+                differ += self._differ(i, self._record_true(i, record))
+        return _or(differ, self.ctx)
+
+    def _record_true(self, i: int, record: Mapping[str, Any]) -> list[set[int]]:
+        """Per position of feature ``i``, the indices of the literals a record makes true."""
+        ef = self.features[i]
+        f = ef.feature
+        if f.text not in record:
+            raise FormatError(
+                f"the library's scenarios have no feature {f.text!r}: they were made with "
+                "other coverage features; resume with the same features"
+            )
+        value = record[f.text]
+        try:
+            if f.kind in ("scenes", "headings", "reverse", "lanes"):
                 if not isinstance(value, list) or len(value) != len(ef.positions):
                     raise FormatError(
-                        f"feature {f.text!r} of a library scenario has {_count(value)} slices, "
+                        f"feature {f.text!r} of a library scenario has {_count(value)} values, "
                         f"this run has {len(ef.positions)}; resume with the same N"
                     )
-                true = [{p.labels.index(str(v))} for p, v in zip(ef.positions, value, strict=True)]
-            elif f.kind == "lane":
+                if f.kind == "lanes":
+                    return [
+                        {p.labels.index(v) for v in vs}
+                        for p, vs in zip(ef.positions, value, strict=True)
+                    ]
+                return [{p.labels.index(str(v))} for p, v in zip(ef.positions, value, strict=True)]
+            if f.kind == "lane":
                 (p,) = ef.positions
-                true = [{p.labels.index(v) for v in value}]
-            else:
-                bounds = None if value is None else tuple(value)
-                true = [{ef.bounds.index(bounds)}] if bounds in ef.bounds else [set()]
-            differ += self._differ(i, true)
-        return _or(differ, self.ctx)
+                return [{p.labels.index(v) for v in value}]
+        except (ValueError, TypeError):
+            raise FormatError(
+                f"feature {f.text!r} of a library scenario has a value this run does not know: "
+                f"{value!r}"
+            ) from None
+        bounds = None if value is None else tuple(value)
+        return [{ef.bounds.index(bounds)}] if bounds in ef.bounds else [set()]
 
     def _differ(self, i: int, true: Sequence[set[int]]) -> list[z3.BoolRef]:
         """Literals one of which must differ from a class whose true literals are ``true``.
@@ -263,7 +365,7 @@ class FeatureEncoding:
         ef = self.features[i]
         out: list[z3.BoolRef] = []
         for p, start, ks in zip(ef.positions, self._starts[i], true, strict=True):
-            if ef.feature.kind == "lane":
+            if ef.feature.kind in ("lane", "lanes"):
                 out += [
                     self._negation(start + k) if k in ks else lit
                     for k, lit in enumerate(p.literals)
@@ -297,23 +399,6 @@ def _count(value: object) -> int:
 
 def _single(actor: str, attribute: str, time: float) -> Linear:
     return Linear((Term(1.0, actor, attribute, time),), 0.0, ">=", f"{actor}.{attribute}")
-
-
-def _num(v: Fraction) -> str:
-    f = float(v)
-    return str(int(f)) if f.is_integer() else repr(f)
-
-
-def _runs(labels: list[str]) -> str:
-    """``a a b b b`` -> ``a*2,b*3``."""
-    out: list[str] = []
-    count = 0
-    for i, label in enumerate(labels):
-        count += 1
-        if i + 1 == len(labels) or labels[i + 1] != label:
-            out.append(f"{label}*{count}")
-            count = 0
-    return ",".join(out)
 
 
 __all__ = ["EncodedFeature", "FeatureEncoding", "Position"]

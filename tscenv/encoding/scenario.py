@@ -19,6 +19,7 @@ from tscenv.encoding.problem import Encoding
 from tscenv.encoding.scenes import AnyActor, SceneEncoder, StaticActor
 from tscenv.geometry.road import drivable_polygons
 from tscenv.geometry.rotation import rational_rotation
+from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import All, Formula, Linear, Term
 from tscenv.spec.scene import Any as AnyOf
@@ -36,16 +37,26 @@ def formula_label(f: Formula) -> str:
 class ScenarioEncoding(Encoding):
     """The encoding of ``spec`` with ``n_slices`` slices.
 
+    With ``canonical`` (the default), every label a model carries is a function of its
+    trajectory: the heading interval and driving direction of each slice
+    (:meth:`ActorEncoding.canonical`) and the scene of each slice (:meth:`_canonical_split`),
+    each decided with the margin ``spec.encoding.key_margin``. Without it the solver may choose
+    among labels that fit, which is what an unsat core or a proof of infeasibility should be
+    computed on (it excludes no trajectory).
+
     Args:
         spec: The abstract scenario.
         n_slices: Number N of slices (at least the number of scenes).
+        canonical: Make the labels functions of the trajectory.
     """
 
-    def __init__(self, spec: ScenarioSpec, n_slices: int) -> None:
+    def __init__(self, spec: ScenarioSpec, n_slices: int, *, canonical: bool = True) -> None:
         super().__init__(
             n_slices=n_slices, slice_duration=spec.time.slice_duration, config=spec.encoding
         )
         self.spec = spec
+        self.canonical = canonical
+        self.margin = Fraction(repr(spec.encoding.key_margin))
         self.static: dict[str, StaticActor] = {}
         everyone: dict[str, AnyActor] = {}
         for a in spec.actors:
@@ -57,7 +68,12 @@ class ScenarioEncoding(Encoding):
                     a.name, a.params, pose.x, pose.y, pose.heading
                 )
         self.scenes = SceneEncoder(
-            everyone, spec.all_regions(), degree=spec.encoding.degree, ctx=self.ctx
+            everyone,
+            spec.all_regions(),
+            degree=spec.encoding.degree,
+            ctx=self.ctx,
+            margin=self.margin,
+            hull=_road_hull(spec.road) if spec.on_road else None,
         )
         self.active: list[list[z3.BoolRef]] = [
             [z3.Bool(f"scene.{s.name}.s{i}", self.ctx) for s in spec.scenes]
@@ -69,6 +85,10 @@ class ScenarioEncoding(Encoding):
         self._time_constraints()
         self._always()
         self._sequence()
+        if canonical:
+            for name, actor in self.actors.items():
+                self.add(f"labels:{name}", actor.canonical(self.margin))
+            self._canonical_split()
 
     # ------------------------------------------------------------------------------------
 
@@ -145,15 +165,18 @@ class ScenarioEncoding(Encoding):
         k = self.n_slices if math.isinf(t) else round(t / delta)
         return (k, 0) if k < self.n_slices else (self.n_slices - 1, n)
 
-    def term_bounds(self, term: Term) -> tuple[z3.ArithRef | Fraction, z3.ArithRef | Fraction]:
+    def term_bounds(
+        self, term: Term, *, fixed: bool = False
+    ) -> tuple[z3.ArithRef | Fraction, z3.ArithRef | Fraction]:
         """Return (lower, upper) bounds of a timed attribute ``actor.attribute@t``.
 
         Positions are exact (``x``, ``y``); the body's edges and the speed are bounded by the
-        conservative box and speed bounds of the encoding.
+        conservative box and speed bounds of the encoding. With ``fixed`` the speed's upper
+        bound is the one fixed by the control points (``SliceVars.v_cap``).
         """
         i, k = self.place(term.time)
         if term.attribute == "v":
-            lower, upper = self._speed_at(term.actor, i, k)
+            lower, upper = self._speed_at(term.actor, i, k, fixed=fixed)
         else:
             lower, upper = self.scenes.bounds(term.actor, term.attribute, i)
         return lower[k], upper[k]
@@ -189,14 +212,15 @@ class ScenarioEncoding(Encoding):
         """Return one value of ``sum(terms) + constant`` at its times.
 
         Each term is the midpoint of its bounds: exact for positions, and for speeds and body
-        edges on straight slices.
+        edges on straight slices; a function of the trajectory everywhere (the speed's bounds
+        are the fixed ones), as a class key needs.
         """
         half = Fraction(1, 2)
         parts: list[tuple[Fraction, z3.ArithRef]] = []
         offset = Fraction(c.constant)
         for term in c.terms:
             coefficient = Fraction(term.coefficient)
-            for bound in self.term_bounds(term):
+            for bound in self.term_bounds(term, fixed=True):
                 if isinstance(bound, Fraction):
                     offset += coefficient * half * bound
                 else:
@@ -204,7 +228,7 @@ class ScenarioEncoding(Encoding):
         return linear(parts, self.ctx, offset=offset)
 
     def _speed_at(
-        self, name: str, i: int, k: int
+        self, name: str, i: int, k: int, *, fixed: bool = False
     ) -> tuple[list[z3.ArithRef | Fraction], list[z3.ArithRef | Fraction]]:
         """Speed bounds at the start (k = 0) or end (k = n) of slice ``i``, indexed as positions."""
         actor = self.actors.get(name)
@@ -214,7 +238,8 @@ class ScenarioEncoding(Encoding):
             return list(zero), list(zero)
         sv = actor.slices[i]
         lo = sv.v_lo[0] if k == 0 else sv.v_lo[-1]
-        hi = sv.v_hi[0] if k == 0 else sv.v_hi[-1]
+        upper = sv.v_cap if fixed else sv.v_hi
+        hi = upper[0] if k == 0 else upper[-1]
         return [lo] * (n + 1), [hi] * (n + 1)
 
     def _always(self) -> None:
@@ -263,6 +288,51 @@ class ScenarioEncoding(Encoding):
                     ],
                 )
 
+    def _canonical_split(self) -> None:
+        """Each slice in the earliest scene the run allows: one split per trajectory.
+
+        The split must be the lexicographically least valid one, the one ``tscenv verify``
+        recomputes: wherever the run advances from scene S to the next at slice I, no valid
+        split of slices I.. starts in S. ``none.S.sI`` states that: scene S is violated on
+        slice I by the margin, or no split starts in S or in the next scene at slice I + 1.
+        Only the violated side of a scene is stated, where such a Boolean is set, so the solver
+        meets the strong negations only at the split's advances. The scenes hold where they
+        are active with the speed bounds fixed by the control points.
+        """
+        n, scenes, ctx = self.n_slices, self.spec.scenes, self.ctx
+        last = len(scenes) - 1
+        true = z3.BoolVal(True, ctx)
+        out: list[z3.BoolRef] = []
+        none: dict[tuple[int, int], z3.BoolRef] = {}
+
+        def no_split(i: int, j: int) -> z3.BoolRef:
+            """``none.S.sI``, or true where no split can start in scene j at slice i."""
+            if j > last or last - j > n - 1 - i:
+                return true
+            return none[(i, j)]
+
+        for i in range(n - 1, 0, -1):
+            for j, scene in enumerate(scenes):
+                if last - j > n - 1 - i:
+                    continue
+                b = none[(i, j)] = z3.Bool(f"none.{scene.name}.s{i}", ctx)
+                violated = self.scenes.cond(scene.formula, i, fixed=True).violated(ctx, self.margin)
+                if i == n - 1:
+                    out.append(z3.Implies(b, violated) if j == last else true)
+                    continue
+                rest = z3.And(no_split(i + 1, j), no_split(i + 1, j + 1))
+                out.append(z3.Implies(b, z3.Or(violated, rest)))
+        s = self.active
+        for i in range(1, n):
+            for j in range(1, last + 1):
+                if (i, j - 1) in none:
+                    out.append(z3.Implies(z3.And(s[i - 1][j - 1], s[i][j]), none[(i, j - 1)]))
+        for i in range(n):
+            for j, scene in enumerate(scenes):
+                holds = self.scenes.cond(scene.formula, i, fixed=True).holds(ctx)
+                out.append(z3.Implies(s[i][j], holds))
+        self.add("scene split", out)
+
     def scene_of_slice(self, model: z3.ModelRef) -> list[str]:
         """Return the active scene's name on every slice of ``model``."""
         out = []
@@ -274,3 +344,14 @@ class ScenarioEncoding(Encoding):
             ]
             out.append(names[0])
         return out
+
+
+def _road_hull(road: RoadSpec) -> Box:
+    """The smallest box around the drivable area (its boxes and the crossing's fillets)."""
+    boxes = road.drivable_boxes() + [f.box for f in road.fillets()]
+    return Box(
+        min(b.xlo for b in boxes),
+        max(b.xhi for b in boxes),
+        min(b.ylo for b in boxes),
+        max(b.yhi for b in boxes),
+    )

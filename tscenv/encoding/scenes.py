@@ -12,12 +12,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import TypeAlias
 
 import z3
 
+from tscenv.encoding.cond import AllOf, AnyOf, Cond, Expr, Lit, Rows, rows
 from tscenv.encoding.dynamics import ActorEncoding
-from tscenv.encoding.expr import apply_matrix, linear
+from tscenv.encoding.expr import apply_matrix, const, linear
 from tscenv.geometry.bezier import elevation_matrix
 from tscenv.geometry.body import inner_box_rational, outer_box_rational
 from tscenv.geometry.road import Polygon
@@ -39,8 +39,11 @@ from tscenv.spec.scene import (
 )
 from tscenv.spec.vehicle import VehicleParams
 
-Expr: TypeAlias = z3.ArithRef | Fraction
 Coefficient = Fraction | float | int
+
+FIXED_SPEED = "v_fixed"
+""" The speed with bounds fixed by the control points (``SliceVars.v_cap``): what a condition
+read as a function of the trajectory uses in place of ``v`` """
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +78,10 @@ class SceneEncoder:
         regions: Named regions (lanes, arms, bays, user regions).
         degree: Bezier degree n.
         ctx: z3 context.
+        margin: The class-key margin (``EncodingConfig.key_margin``) by which a condition that
+            the encoding reads as false must be violated [m or m/s].
+        hull: A box that holds every moving actor's body on every slice (the road's hull when
+            the actors stay on the road), or None.
     """
 
     def __init__(
@@ -84,11 +91,15 @@ class SceneEncoder:
         *,
         degree: int,
         ctx: z3.Context,
+        margin: Fraction = Fraction(0),
+        hull: Box | None = None,
     ) -> None:
         self.actors = actors
         self.regions = regions
         self.degree = degree
         self.ctx = ctx
+        self.margin = margin
+        self.hull = hull
         self._bounds: dict[tuple[str, str, int], tuple[list[Expr], list[Expr]]] = {}
         self._static_boxes = {
             name: a.box() for name, a in actors.items() if isinstance(a, StaticActor)
@@ -120,15 +131,16 @@ class SceneEncoder:
                 "right": (y + outer[2], y + inner[2]),
                 "left": (y + inner[3], y + outer[3]),
                 "v": (Fraction(0), Fraction(0)),
+                FIXED_SPEED: (Fraction(0), Fraction(0)),
             }
             lo, hi = table[attribute]
             return [lo] * (n + 1), [hi] * (n + 1)
         sv = actor.slices[i]
-        if attribute == "v":
+        if attribute in ("v", FIXED_SPEED):
             matrix = elevation_matrix(n - 1, 1)
             return (
                 list(apply_matrix(matrix, sv.v_lo, self.ctx)),
-                list(apply_matrix(matrix, sv.v_hi, self.ctx)),
+                list(apply_matrix(matrix, sv.v_hi if attribute == "v" else sv.v_cap, self.ctx)),
             )
         xs, ys = list(sv.x), list(sv.y)
         if attribute == "x":
@@ -145,14 +157,15 @@ class SceneEncoder:
 
     # -- linear relations ----------------------------------------------------------------
 
-    def nonnegative(
+    def row_exprs(
         self, terms: Sequence[tuple[Coefficient, str, str]], constant: Coefficient, i: int
-    ) -> list[z3.BoolRef]:
-        """Constraints making sum(c * actor.attribute) + constant >= 0 on the whole of slice ``i``.
+    ) -> list[Expr]:
+        """Return the rows of sum(c * actor.attribute) + constant >= 0 on slice ``i``.
 
-        Coefficients and the constant are taken exactly (floats at their binary value).
+        One row per control point of the combined curve; a Fraction where every term is a
+        constant. Coefficients and the constant are taken exactly (floats at their binary value).
         """
-        rows: list[list[tuple[Fraction, Expr]]] = [[] for _ in range(self.degree + 1)]
+        table: list[list[tuple[Fraction, Expr]]] = [[] for _ in range(self.degree + 1)]
         for coefficient, actor, attribute in terms:
             c = Fraction(coefficient)
             if c == 0:
@@ -160,38 +173,46 @@ class SceneEncoder:
             lower, upper = self.bounds(actor, attribute, i)
             chosen = lower if c > 0 else upper
             for k in range(self.degree + 1):
-                rows[k].append((c, chosen[k]))
-        out: list[z3.BoolRef] = []
-        for row in rows:
+                table[k].append((c, chosen[k]))
+        out: list[Expr] = []
+        for row in table:
             symbolic = [(c, e) for c, e in row if not isinstance(e, Fraction)]
             offset = Fraction(constant) + sum(
                 (c * e for c, e in row if isinstance(e, Fraction)), Fraction(0)
             )
-            if not symbolic:
-                out.append(z3.BoolVal(offset >= 0, self.ctx))
-            else:
-                out.append(linear(symbolic, self.ctx, offset=offset) >= 0)
+            out.append(linear(symbolic, self.ctx, offset=offset) if symbolic else offset)
         return out
 
-    def relation(self, atom: Linear, i: int) -> z3.BoolRef:
-        """The linear atom on slice ``i`` (``>=``, ``<=``; ``==`` only in time constraints)."""
-        sign = 1 if atom.op == ">=" else -1
-        terms = [(sign * t.coefficient, t.actor, t.attribute) for t in atom.terms]
-        return z3.And(self.nonnegative(terms, sign * atom.constant, i))
+    def nonnegative(
+        self, terms: Sequence[tuple[Coefficient, str, str]], constant: Coefficient, i: int
+    ) -> list[z3.BoolRef]:
+        """Constraints making sum(c * actor.attribute) + constant >= 0 on all of slice ``i``."""
+        return [
+            z3.BoolVal(e >= 0, self.ctx) if isinstance(e, Fraction) else e >= 0
+            for e in self.row_exprs(terms, constant, i)
+        ]
 
-    def _ge(
-        self, i: int, constant: Coefficient, *terms: tuple[Coefficient, str, str]
-    ) -> z3.BoolRef:
-        return z3.And(self.nonnegative(terms, constant, i))
+    def _ge(self, i: int, constant: Coefficient, *terms: tuple[Coefficient, str, str]) -> Rows:
+        return rows(self.row_exprs(terms, constant, i))
 
     # -- atoms ---------------------------------------------------------------------------
 
-    def atom(self, atom: Atom, i: int) -> z3.BoolRef:
-        """Return the constraint that ``atom`` holds during all of slice ``i``."""
+    def atom_cond(self, atom: Atom, i: int, *, fixed: bool = False) -> Cond:
+        """Return ``atom`` on slice ``i`` as a condition (holds on all of the slice, P1).
+
+        With ``fixed`` the speed's bounds are those fixed by the control points
+        (:data:`FIXED_SPEED`), so that the condition's truth is a function of the trajectory.
+        """
+        v = FIXED_SPEED if fixed else "v"
         if isinstance(atom, Linear):
-            return self.relation(atom, i)
+            sign = 1 if atom.op == ">=" else -1
+            terms = [
+                (sign * t.coefficient, t.actor, v if t.attribute == "v" else t.attribute)
+                for t in atom.terms
+            ]
+            return rows(self.row_exprs(terms, sign * atom.constant, i))
         if isinstance(atom, InRegion):
-            return self.in_box(atom.actor, self.regions[atom.region], i)
+            return self.in_box_cond(atom.actor, self.regions[atom.region], i)
         if isinstance(atom, AheadOf):
             a, b, g = atom.a, atom.b, -atom.gap
             if atom.axis == "x":
@@ -204,53 +225,97 @@ class SceneEncoder:
         if isinstance(atom, (TimeGap, Headway)):
             a, b, t = atom.a, atom.b, atom.seconds
             behind = self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"))
-            closing = [(-t, a, "v")] + ([(t, b, "v")] if isinstance(atom, TimeGap) else [])
-            return z3.And(behind, self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"), *closing))
+            closing = [(-t, a, v)] + ([(t, b, v)] if isinstance(atom, TimeGap) else [])
+            return AllOf((behind, self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"), *closing)))
         if isinstance(atom, Speed):
-            return z3.And(
-                self._ge(i, -atom.lo, (1, atom.actor, "v")),
-                self._ge(i, atom.hi, (-1, atom.actor, "v")),
+            return AllOf(
+                (
+                    self._ge(i, -atom.lo, (1, atom.actor, v)),
+                    self._ge(i, atom.hi, (-1, atom.actor, v)),
+                )
             )
         if isinstance(atom, Stopped):
-            return self.stopped(atom.actor, i)
+            return self.stopped_cond(atom.actor, i)
         if isinstance(atom, Reversing):
             actor = self.actors[atom.actor]
             if isinstance(actor, StaticActor):
-                return z3.BoolVal(False, self.ctx)
-            return z3.And(actor.slices[i].reverse, z3.Not(self.stopped(atom.actor, i)))
+                return rows([Fraction(-1)])
+            return AllOf((Lit(actor.slices[i].reverse), self.moving_cond(atom.actor, i)))
         assert isinstance(atom, NoOverlap)
-        return self.no_overlap(atom.a, atom.b, i)
+        return self.no_overlap_cond(atom.a, atom.b, i)
+
+    def cond(self, formula: Formula, i: int, *, fixed: bool = False) -> Cond:
+        """Return ``formula`` on slice ``i`` as a condition (``fixed``: see :meth:`atom_cond`)."""
+        if isinstance(formula, All):
+            return AllOf(tuple(self.cond(f, i, fixed=fixed) for f in formula.items))
+        if isinstance(formula, Any):
+            return AnyOf(tuple(self.cond(f, i, fixed=fixed) for f in formula.items))
+        return self.atom_cond(formula, i, fixed=fixed)
+
+    def atom(self, atom: Atom, i: int) -> z3.BoolRef:
+        """Return the constraint that ``atom`` holds during all of slice ``i``."""
+        return self.atom_cond(atom, i).holds(self.ctx)
 
     def formula(self, formula: Formula, i: int) -> z3.BoolRef:
         """Return the constraint that ``formula`` holds during all of slice ``i``."""
-        if isinstance(formula, All):
-            return z3.And([self.formula(f, i) for f in formula.items])
-        if isinstance(formula, Any):
-            return z3.Or([self.formula(f, i) for f in formula.items])
-        return self.atom(formula, i)
+        return self.cond(formula, i).holds(self.ctx)
 
-    def stopped(self, name: str, i: int) -> z3.BoolRef:
+    def stopped_cond(self, name: str, i: int) -> Cond:
         """All control points coincide: the actor stands still on the whole slice."""
         actor = self.actors[name]
         if isinstance(actor, StaticActor):
-            return z3.BoolVal(True, self.ctx)
+            return rows([])
         sv = actor.slices[i]
-        return z3.And(
-            [z3.And(x == sv.x[0], y == sv.y[0]) for x, y in zip(sv.x[1:], sv.y[1:], strict=True)]
+        diffs = [
+            d for x, y in zip(sv.x[1:], sv.y[1:], strict=True) for d in (x - sv.x[0], y - sv.y[0])
+        ]
+        return rows([*diffs, *(-d for d in diffs)])
+
+    def moving_cond(self, name: str, i: int) -> Cond:
+        """Some control point lies at least the class-key margin away from the first one.
+
+        The negation of :meth:`stopped_cond` with a margin on the side of motion, so that both
+        hold their meaning when read back from floats (``tscenv.encoding.cond``).
+        """
+        actor = self.actors[name]
+        if isinstance(actor, StaticActor):
+            return rows([Fraction(-1)])
+        sv, margin = actor.slices[i], const(self.margin, self.ctx)
+        return AnyOf(
+            tuple(
+                rows([d - margin])
+                for x, y in zip(sv.x[1:], sv.y[1:], strict=True)
+                for e in (x - sv.x[0], y - sv.y[0])
+                for d in (e, -e)
+            )
         )
+
+    def stopped(self, name: str, i: int) -> z3.BoolRef:
+        """All control points coincide: the actor stands still on the whole slice."""
+        return self.stopped_cond(name, i).holds(self.ctx)
+
+    def in_box_cond(self, name: str, box: Box, i: int) -> Cond:
+        """The actor's body lies inside ``box`` during all of slice ``i``.
+
+        A side of the box that the road's hull already keeps every body within (``hull``:
+        the actors stay on the road) is left out: it cannot fail, and a condition's negation
+        then names only the sides that can.
+        """
+        hull = None if isinstance(self.actors[name], StaticActor) else self.hull
+        parts: list[Cond] = []
+        for attr, bound, sign, implied in (
+            ("rear", box.xlo, 1, hull is not None and box.xlo <= hull.xlo),
+            ("front", box.xhi, -1, hull is not None and box.xhi >= hull.xhi),
+            ("right", box.ylo, 1, hull is not None and box.ylo <= hull.ylo),
+            ("left", box.yhi, -1, hull is not None and box.yhi >= hull.yhi),
+        ):
+            if abs(bound) != float("inf") and not implied:
+                parts.append(self._ge(i, -sign * bound, (sign, name, attr)))
+        return AllOf(tuple(parts))
 
     def in_box(self, name: str, box: Box, i: int) -> z3.BoolRef:
         """The actor's body lies inside ``box`` during all of slice ``i``."""
-        parts = []
-        for attr, bound, sign in (
-            ("rear", box.xlo, 1),
-            ("front", box.xhi, -1),
-            ("right", box.ylo, 1),
-            ("left", box.yhi, -1),
-        ):
-            if abs(bound) != float("inf"):
-                parts.append(self._ge(i, -sign * bound, (sign, name, attr)))
-        return z3.And(parts)
+        return self.in_box_cond(name, box, i).holds(self.ctx)
 
     def in_polygon(self, name: str, polygon: Polygon, i: int) -> z3.BoolRef:
         """The actor's body lies inside the convex polygon during all of slice ``i``."""
@@ -263,13 +328,19 @@ class SceneEncoder:
             if b:
                 terms.append((-b, name, "left" if b > 0 else "right"))
             parts.append(self._ge(i, c, *terms))
-        return z3.And(parts)
+        return AllOf(tuple(parts)).holds(self.ctx)
+
+    def no_overlap_cond(self, a: str, b: str, i: int) -> Cond:
+        """The bounding boxes of ``a`` and ``b`` are separated along x or y on all of slice i."""
+        return AnyOf(
+            (
+                self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front")),
+                self._ge(i, 0.0, (1, a, "rear"), (-1, b, "front")),
+                self._ge(i, 0.0, (1, b, "right"), (-1, a, "left")),
+                self._ge(i, 0.0, (1, a, "right"), (-1, b, "left")),
+            )
+        )
 
     def no_overlap(self, a: str, b: str, i: int) -> z3.BoolRef:
         """The bounding boxes of ``a`` and ``b`` are separated along x or y on all of slice i."""
-        return z3.Or(
-            self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front")),
-            self._ge(i, 0.0, (1, a, "rear"), (-1, b, "front")),
-            self._ge(i, 0.0, (1, b, "right"), (-1, a, "left")),
-            self._ge(i, 0.0, (1, a, "right"), (-1, b, "left")),
-        )
+        return self.no_overlap_cond(a, b, i).holds(self.ctx)

@@ -131,3 +131,15 @@ def cos_down(a: float) -> Fraction:
     if a == 0:
         return _ONE
     return max(round_down(math.cos(a)), -_ONE)
+
+
+def sec_up(a: float) -> Fraction:
+    """Return a rational >= 1 / cos(a) for a float angle with |a| < pi / 2 [rad]; 1 at 0.
+
+    Raises:
+        ValueError: cos(a) is not safely positive.
+    """
+    low = cos_down(a)
+    if low <= 0:
+        raise ValueError(f"1 / cos({a!r}) has no positive bound: |a| must be below pi / 2")
+    return _ONE / low

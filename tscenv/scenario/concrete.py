@@ -100,6 +100,9 @@ class ActorTrajectory:
     """ One curve per slice, in time order """
     static: bool = False
     """ A parked obstacle that never moves (its slices are constant curves) """
+    intervals_deg: tuple[tuple[float, float], ...] = ()
+    """ The heading intervals the encoding used for this actor, in the actor's order: the set
+    each slice's ``heading_interval_deg`` is one of (empty where unknown) [deg] """
     extra: Mapping[str, Any] = field(default_factory=dict)
     """ Any further fields of the actor's JSON object, kept on a round trip """
 
@@ -110,6 +113,9 @@ class ActorTrajectory:
         if len(degrees) != 1:
             raise FormatError(f"all slices of an actor must have one degree, got {sorted(degrees)}")
         object.__setattr__(self, "slices", tuple(self.slices))
+        object.__setattr__(
+            self, "intervals_deg", tuple((float(lo), float(hi)) for lo, hi in self.intervals_deg)
+        )
         object.__setattr__(self, "extra", dict(self.extra))
 
     @property
@@ -133,6 +139,8 @@ class ActorTrajectory:
         }
         if self.static:
             data["static"] = True
+        if self.intervals_deg:
+            data["heading_intervals_deg"] = [[lo, hi] for lo, hi in self.intervals_deg]
         return data
 
 

@@ -205,7 +205,7 @@ _TYPES: dict[str, tuple[type, ...]] = {
     "an integer": (int,),
     "a number": (int, float),
 }
-_ACTOR_FIELDS = ("params", "slices", "static")
+_ACTOR_FIELDS = ("params", "slices", "static", "heading_intervals_deg")
 _SLICE_FIELDS = ("points", "reverse", "heading_interval_deg")
 
 
@@ -301,10 +301,20 @@ def _parse_actor(value: Any, path: str, degree: int, n_slices: int) -> ActorTraj
     slices = _get(actor, "slices", f"{path}.slices", "an array")
     if len(slices) != n_slices:
         raise _BadField(f"{path}.slices", f"has {len(slices)} slices, n_slices is {n_slices}")
+    intervals = []
+    where = f"{path}.heading_intervals_deg"
+    for k, item in enumerate(_get(actor, "heading_intervals_deg", where, "an array", [])):
+        if len(_check(item, f"{where}[{k}]", "an array")) != 2:
+            raise _BadField(f"{where}[{k}]", "must be [low, high] in degrees")
+        lo, hi = (_check(v, f"{where}[{k}]", "a number") for v in item)
+        if hi < lo:
+            raise _BadField(f"{where}[{k}]", f"has high {hi!r} below low {lo!r}")
+        intervals.append((lo, hi))
     return ActorTrajectory(
         params=params,
         slices=tuple(_parse_slice(s, f"{path}.slices[{i}]", degree) for i, s in enumerate(slices)),
         static=_get(actor, "static", f"{path}.static", "true or false", False),
+        intervals_deg=tuple(intervals),
         extra={k: v for k, v in actor.items() if k not in _ACTOR_FIELDS},
     )
 

@@ -32,7 +32,8 @@ from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
-from tscenv.solve.solver import QuickChecker, make_solver
+from tscenv.solve.solver import QuickChecker, make_solver, rlimit_count
+from tscenv.solve.steering import CHECK_BUDGET, Group, Steering
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
@@ -56,6 +57,8 @@ class EnumerationStats:
     """ Models ``recenter`` could not move (emitted as found) """
     complete: bool = False
     """ The solver proved that no further class exists """
+    over_budget: int = 0
+    """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
     stopped_by: str = ""
     """ ``count``, ``complete``, ``timeout`` or ``interrupted`` """
     seconds: float = 0.0
@@ -105,6 +108,12 @@ class Enumerator:
         """ Recentring: the binned features' expressions, made with ``_assertions`` """
         self._index = TermIndex()
         """ The constants of the projection and the trajectories, resolved once per run """
+        self._steering: Steering | None = None
+        """ Which class to look for next (made with the projection) """
+        self._last: list[bool] | None = None
+        """ The truth of the last model's projection literals """
+        self._over_budget = False
+        """ Whether the last check's unknown answer came from its work budget """
 
     def _open(self) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver]:
         if self._solver is not None:
@@ -125,6 +134,7 @@ class Enumerator:
             answer = solver.check()
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
+                self._steering = Steering(proj)
                 if self.config.quick_checks:
                     self._checker = QuickChecker(solver)
                 self._has_model = True
@@ -146,9 +156,11 @@ class Enumerator:
     def block(self, records: Iterable[Mapping[str, Any]]) -> int:
         """Block the classes of existing scenarios (their ``features`` records); return count."""
         _, proj, solver = self._open()
+        assert self._steering is not None
         count = 0
         for features in records:
-            solver.add(proj.blocking_from_record(features))
+            truth = proj.truth_from_record(features)
+            solver.add(proj.blocking(truth), *self._steering.found(truth, steered=None))
             self._has_model = False
             count += 1
         self.stats.resumed += count
@@ -233,11 +245,9 @@ class Enumerator:
     ) -> ConcreteScenario | None:
         """Return the next model's scenario (its class blocked), or None when none is left."""
         if self._has_model:
-            answer = z3.sat
-        elif self._checker is not None:
-            answer = self._checker.check()
+            answer, steered = z3.sat, None
         else:
-            answer = solver.check()
+            answer, steered = self._steered_check(proj, solver)
         self._has_model = False
         self.stats.seconds = time.perf_counter() - start
         if answer == z3.unsat:
@@ -251,13 +261,70 @@ class Enumerator:
         values = ModelValues(model, self._index)
         truth = values.bools_of(proj.literals)
         key, features = proj.key(truth)
-        solver.add(proj.blocking(truth))
+        assert self._steering is not None
+        solver.add(proj.blocking(truth), *self._steering.found(truth, steered=steered))
+        self._last = truth
         if self.recenter:
             model = self._recentred(enc, proj, model)
             values = ModelValues(model, self._index)
         return concrete_from_model(
             enc, model, seed=self.config.seed, class_key=key, features=features, values=values
         )
+
+    def _steered_check(
+        self, proj: FeatureEncoding, solver: z3.Solver
+    ) -> tuple[z3.CheckSatResult, Group | None]:
+        """Look for the next class as ``tscenv.solve.steering`` says.
+
+        Returns the answer and the group the model is new in (None: not steered). UNSAT is
+        returned only for a check without assumptions: no class is left at all.
+        """
+        steering = self._steering
+        assert steering is not None
+        for group in steering.next_groups():
+            answer = self._check(solver, group.literal, budget=CHECK_BUDGET)
+            if answer == z3.sat:
+                return answer, group
+            if answer == z3.unsat:
+                group.alive = False  # proved: no remaining class is new in this group
+                continue
+            if not self._over_budget:
+                return answer, None  # the timeout, or an interrupt
+            break
+        answer = self._check(solver, budget=CHECK_BUDGET)
+        if answer != z3.unknown or not self._over_budget:
+            return answer, None
+        if self._last is not None:
+            for group in steering.groups:
+                literal, clauses = steering.keep_all_but(self._last, group)
+                solver.add(*clauses)
+                answer = self._check(solver, literal, budget=CHECK_BUDGET)
+                if answer == z3.sat or (answer == z3.unknown and not self._over_budget):
+                    return answer, None
+        return self._check(solver), None
+
+    def _check(
+        self, solver: z3.Solver, *assumptions: z3.BoolRef, budget: int = 0
+    ) -> z3.CheckSatResult:
+        """One check under ``assumptions`` with a work budget (0: none; unknown past it).
+
+        Sets ``_over_budget`` to whether an unknown answer came from the budget (counted in
+        ``stats.over_budget``) rather than from the timeout or an interrupt.
+        """
+        self._over_budget = False
+        if self._checker is not None:  # it budgets its own checks
+            return self._checker.check(*assumptions)
+        before = rlimit_count(solver)
+        solver.set("rlimit", budget)
+        try:
+            answer = solver.check(*assumptions)
+        finally:
+            if budget:
+                solver.set("rlimit", 0)
+        if answer == z3.unknown and budget and rlimit_count(solver) - before >= budget:
+            self._over_budget = True
+            self.stats.over_budget += 1
+        return answer
 
     def _recentred(
         self, enc: ScenarioEncoding, proj: FeatureEncoding, model: z3.ModelRef

@@ -166,7 +166,11 @@ def actor_trajectory(
                 heading_interval_deg=actor.constants[chosen[0]].degrees,
             )
         )
-    return ActorTrajectory(params=actor.params, slices=tuple(slices))
+    return ActorTrajectory(
+        params=actor.params,
+        slices=tuple(slices),
+        intervals_deg=tuple(c.degrees for c in actor.constants),
+    )
 
 
 def to_concrete(
@@ -203,11 +207,13 @@ def to_concrete(
 
 
 def smoothness_record(config: EncodingConfig) -> dict[str, Any]:
-    """The ``continuity`` and ``steering_rate_max_deg`` fields a concrete scenario records.
+    """The encoding fields a concrete scenario records (``key_margin``, ``continuity``, ...).
 
-    The verifier checks C2 and the steering rate of scenarios that claim them.
+    ``continuity`` and ``steering_rate_max_deg`` are written where set. The verifier checks C2
+    and the steering rate of scenarios that claim them, and decides the
+    labels and feature values of the class key with half the key margin.
     """
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {"key_margin": config.key_margin}
     if config.continuity == "C2":
         out["continuity"] = "C2"
     if config.steering_rate_max is not None:

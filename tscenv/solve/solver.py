@@ -68,22 +68,25 @@ class QuickChecker:
         self.solver.set(_PROPAGATION, 0 if on else 1)
         self.solver.set("rlimit", self.budget if on else 0)  # 0: no limit
 
-    def check(self) -> z3.CheckSatResult:
-        """Check the solver's assertions (unknown only on a timeout or an incomplete theory)."""
-        before = _rlimit_count(self.solver)
-        answer = self.solver.check()
-        if answer != z3.unknown or _rlimit_count(self.solver) - before < self.budget:
+    def check(self, *assumptions: z3.BoolRef) -> z3.CheckSatResult:
+        """Check the assertions under ``assumptions`` (unknown: a timeout, or incompleteness)."""
+        before = rlimit_count(self.solver)
+        answer = self.solver.check(*assumptions)
+        if answer != z3.unknown or rlimit_count(self.solver) - before < self.budget:
             return answer
         self.fallbacks += 1
         self._quick(False)
         try:
-            return self.solver.check()
+            return self.solver.check(*assumptions)
         finally:
             self._quick(True)
 
 
-def _rlimit_count(solver: z3.Solver) -> int:
-    """z3's resource units spent so far in ``solver``'s context."""
+def rlimit_count(solver: z3.Solver) -> int:
+    """z3's resource units spent so far in ``solver``'s context.
+
+    A budget (``rlimit``) counts from a check's start: compare the counts before and after it.
+    """
     try:
         return int(solver.statistics().get_key_value("rlimit count"))
     except z3.Z3Exception:  # no such statistic: every unknown is a timeout

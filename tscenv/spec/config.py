@@ -11,6 +11,9 @@ from tscenv.errors import SpecError
 AccBound = Literal["paper", "tight"]
 Continuity = Literal["C1", "C2"]
 
+MAX_KEY_MARGIN = 0.1
+""" Largest class-key margin accepted [m, m/s]: a wider band excludes visible motion """
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class EncodingConfig:
@@ -28,6 +31,11 @@ class EncodingConfig:
     turn_speed_min: float = 2.0
     """ With ``steering_rate_max``: the least speed along a curved slice's axis [m/s], which
     makes the rate bound linear (curvature changes fastest at low speed) """
+    key_margin: float = 1e-5
+    """ Class-key margin [m, m/s]: a condition the encoding reads as false (a scene on a slice,
+    a narrower heading interval, a bin of a feature) is violated by at least this much, so that
+    the labels and the class key are functions of the trajectory, decided alike by a checker
+    reading floats (``docs/encoding.md``) """
 
     def __post_init__(self) -> None:
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
@@ -58,6 +66,11 @@ class EncodingConfig:
         if not self.turn_speed_min > 0 or not math.isfinite(self.turn_speed_min):
             raise SpecError(
                 f"must be a positive number, got {self.turn_speed_min!r}", key="turn_speed_min"
+            )
+        if not 0 < self.key_margin <= MAX_KEY_MARGIN:
+            raise SpecError(
+                f"must be a number in (0, {MAX_KEY_MARGIN:g}], got {self.key_margin!r}",
+                key="key_margin",
             )
 
 

@@ -7,15 +7,19 @@ A feature is written as text, in a scenario's ``coverage:`` list or on the comma
 - ``headings(ACTOR)``: the heading interval the encoding chose for ACTOR on every slice;
 - ``reverse(ACTOR)``: ACTOR's driving direction on every slice;
 - ``lane(ACTOR)@T``: the lanes or regions of the road containing ACTOR's reference point (rear
-  axle) at T seconds (a slice boundary, or ``end``): on straight and parking roads the lanes,
-  on a crossing its in/out lanes and the crossing box;
+  axle) at T seconds (a slice boundary, or ``end``): on straight and parking roads the lanes
+  (and bays), on a crossing its in/out lanes and the crossing box;
+- ``lanes(ACTOR)``: the same at every slice boundary, from t = 0 to the end: when ACTOR changes
+  lanes;
 - ``EXPR in LO:HI:WIDTH``: a linear expression over timed attributes, in bins of WIDTH from LO
   to HI (values below LO and from HI on fall in two open bins), e.g. ``other.v@0 in 0:40:2`` or
   ``other.rear@0 - ego.front@0 in 0:100:5``.
 
 Two scenarios are distinct when their class keys differ, i.e. some feature takes another value.
-Without a ``coverage:`` list the features are the scenes, and the heading intervals and (for
-actors that may reverse) the driving directions of every moving actor.
+Every feature is a function of the trajectory (``docs/encoding.md``, class keys), so distinct
+keys mean distinct motion. Without a ``coverage:`` list the features are
+:func:`default_features`: the scene timing, the driving directions of actors that may reverse,
+and the initial speeds, gaps and named quantities in bins.
 """
 
 from __future__ import annotations
@@ -29,14 +33,14 @@ from typing import Literal
 from tscenv.errors import SpecError
 from tscenv.spec.scene import Linear, parse_atom
 
-FeatureKind = Literal["scenes", "headings", "reverse", "lane", "bins"]
+FeatureKind = Literal["scenes", "headings", "reverse", "lane", "lanes", "bins"]
 
-_ACTOR_FEATURE = re.compile(r"\s*(headings|reverse)\s*\(\s*([A-Za-z_]\w*)\s*\)\s*\Z")
+_ACTOR_FEATURE = re.compile(r"\s*(headings|reverse|lanes)\s*\(\s*([A-Za-z_]\w*)\s*\)\s*\Z")
 _LANE_FEATURE = re.compile(r"\s*lane\s*\(\s*([A-Za-z_]\w*)\s*\)\s*@\s*(\S+)\s*\Z")
 _BINS = re.compile(r"(.+?)\s+in\s+(\S+)\s*\Z")
 
 FORMS = (
-    "scenes, headings(ACTOR), reverse(ACTOR), lane(ACTOR)@T, or EXPR in LO:HI:WIDTH "
+    "scenes, headings(ACTOR), reverse(ACTOR), lanes(ACTOR), lane(ACTOR)@T, or EXPR in LO:HI:WIDTH "
     "(e.g. 'other.v@0 in 0:40:2')"
 )
 """ The feature forms, for error messages """
@@ -50,7 +54,7 @@ class Feature:
     text: str
     """ The feature as written (normalised spaces); its name in class keys and ``features`` """
     actor: str | None = None
-    """ The actor of ``headings``, ``reverse`` and ``lane`` """
+    """ The actor of ``headings``, ``reverse``, ``lanes`` and ``lane`` """
     time: float | None = None
     """ Time of ``lane`` [s] (``math.inf``: the end) """
     expr: Linear | None = None
@@ -161,7 +165,7 @@ def parse_feature(
         return Feature("scenes", norm)
     m = _ACTOR_FEATURE.match(norm)
     if m:
-        kind: FeatureKind = "headings" if m.group(1) == "headings" else "reverse"
+        kind: FeatureKind = m.group(1)  # type: ignore[assignment]
         return Feature(kind, norm, actor=known(m.group(2)))
     m = _LANE_FEATURE.match(norm)
     if m:
@@ -188,9 +192,101 @@ def parse_feature(
     raise SpecError(f"{norm!r} is not a feature; features are {FORMS}")
 
 
-def default_features(moving: tuple[str, ...], reversing: tuple[str, ...]) -> tuple[Feature, ...]:
-    """Return the default projection: scenes, every moving actor's headings, reverse flags."""
+SPEED_BIN = 2.0
+""" Width of the default features' speed bins [m/s] """
+
+GAP_BIN = 10.0
+""" Width of the default features' gap and length bins [m] """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DefaultInputs:
+    """What the default projection is made of, read off a scenario (``ScenarioSpec.features``)."""
+
+    moving: tuple[str, ...]
+    """ The moving actors, in order """
+    reversing: tuple[str, ...] = ()
+    """ The actors that may drive backwards """
+    speed_ranges: Mapping[str, tuple[float, float]]
+    """ Per moving actor, the range its speed at t = 0 can take [m/s] """
+    x_range: tuple[float, float]
+    """ The road's extent along x [m] """
+    y_range: tuple[float, float]
+    """ The road's extent along y [m] """
+    quantities: Mapping[str, Linear]
+    """ The named quantities """
+
+
+def default_features(inputs: DefaultInputs) -> tuple[Feature, ...]:
+    """Return the default projection (``docs/scenario-language.md``, class keys).
+
+    What the vehicles do, as a person comparing two plots would tell them apart: the scene of
+    every slice (scene timing), every moving actor's lane at every slice boundary
+    (``lanes(A)``), the driving direction of every actor that may reverse, and the quantities a
+    test engineer varies at t = 0: every moving actor's speed in :data:`SPEED_BIN` bins over its
+    speed range, every named quantity in :data:`GAP_BIN` bins (:data:`SPEED_BIN` for one of
+    speeds only) over the range the road allows, and the longitudinal offset ``B.x@0 - A.x@0``
+    of every pair of moving actors that no named quantity already measures (one that subtracts
+    one actor's x, front or rear from the other's), in :data:`GAP_BIN` bins.
+    """
     out = [Feature("scenes", "scenes")]
-    out += [Feature("headings", f"headings({a})", actor=a) for a in moving]
-    out += [Feature("reverse", f"reverse({a})", actor=a) for a in reversing]
+    out += [Feature("lanes", f"lanes({a})", actor=a) for a in inputs.moving]
+    out += [Feature("reverse", f"reverse({a})", actor=a) for a in inputs.reversing]
+    texts: list[str] = []
+    for a in inputs.moving:
+        lo, hi = inputs.speed_ranges[a]
+        texts.append(f"{a}.v@0 in {_bins(lo, hi, SPEED_BIN)}")
+    for name, expr in inputs.quantities.items():
+        lo, hi = _reach(expr, inputs)
+        speeds = all(t.attribute == "v" for t in expr.terms)
+        texts.append(f"{name}@0 in {_bins(lo, hi, SPEED_BIN if speeds else GAP_BIN)}")
+    measured = {pair for expr in inputs.quantities.values() if (pair := gap_pair(expr))}
+    for ia, a in enumerate(inputs.moving):
+        for b in inputs.moving[ia + 1 :]:
+            if frozenset((a, b)) not in measured:
+                size = inputs.x_range[1] - inputs.x_range[0]
+                lo, hi = -size, size
+                texts.append(f"{b}.x@0 - {a}.x@0 in {_bins(lo, hi, GAP_BIN)}")
+    names = (*inputs.moving,)
+    out += [parse_feature(t, names, quantities=inputs.quantities) for t in dict.fromkeys(texts)]
     return tuple(out)
+
+
+LONGITUDINAL = ("x", "front", "rear")
+""" The attributes that measure a position along the road """
+
+
+def gap_pair(expr: Linear) -> frozenset[str] | None:
+    """Return the two actors whose longitudinal gap ``expr`` measures, if any.
+
+    ``b.rear - a.front`` does, as does any difference of one actor's x, front or rear and
+    another's, with opposite coefficients.
+    """
+    if len(expr.terms) != 2:
+        return None
+    s, t = expr.terms
+    if s.actor == t.actor or s.coefficient != -t.coefficient:
+        return None
+    if s.attribute not in LONGITUDINAL or t.attribute not in LONGITUDINAL:
+        return None
+    return frozenset((s.actor, t.actor))
+
+
+def _reach(expr: Linear, inputs: DefaultInputs) -> tuple[float, float]:
+    """The range a linear expression can take: positions on the road, speeds in their ranges."""
+    lo = hi = expr.constant
+    for t in expr.terms:
+        if t.attribute == "v":
+            a, b = inputs.speed_ranges.get(t.actor, (0.0, 0.0))
+        else:
+            a, b = inputs.x_range if t.attribute in LONGITUDINAL else inputs.y_range
+        lo += min(t.coefficient * a, t.coefficient * b)
+        hi += max(t.coefficient * a, t.coefficient * b)
+    return lo, hi
+
+
+def _bins(lo: float, hi: float, width: float) -> str:
+    """``LO:HI:WIDTH`` with LO and HI moved out to multiples of WIDTH (one bin at least)."""
+    first = math.floor(lo / width) * width
+    last = max(math.ceil(hi / width) * width, first + width)
+    return f"{first:g}:{last:g}:{width:g}"

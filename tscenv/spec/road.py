@@ -166,6 +166,16 @@ class RoadSpec:
         out["vertical"] = Box(-h, h, -far, far)
         return out
 
+    def lane_regions(self) -> list[str]:
+        """Return the regions a lane feature tells apart (lanes and bays; a crossing's lanes)."""
+        regions = self.regions()
+        if self.kind == "crossing":
+            return [k for k in regions if k.endswith(("_in", "_out"))] + ["crossing"]
+        names = [str(k) for k in range(self.lanes)]
+        if self.kind == "parking":
+            names += [k for k in regions if k.startswith("bay")]
+        return names
+
     def drivable_boxes(self) -> list[Box]:
         """Return the boxes whose union (with :meth:`fillets`) is the drivable area."""
         regions = self.regions()

@@ -7,12 +7,14 @@ from dataclasses import dataclass, field
 
 from tscenv.errors import SpecError
 from tscenv.spec.config import EncodingConfig
-from tscenv.spec.coverage import Feature, default_features
+from tscenv.spec.coverage import DefaultInputs, Feature, default_features
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scene import (
+    All,
     Formula,
     InRegion,
     Linear,
+    Speed,
     actors_of,
     atoms_of,
 )
@@ -134,8 +136,32 @@ class ScenarioSpec:
         """Return the coverage features: ``coverage`` if given, else the default projection."""
         if self.coverage:
             return self.coverage
-        moving = tuple(a.name for a in self.moving)
-        return default_features(moving, tuple(a.name for a in self.moving if a.reverse))
+        boxes = list(self.road.regions().values())
+        return default_features(
+            DefaultInputs(
+                moving=tuple(a.name for a in self.moving),
+                reversing=tuple(a.name for a in self.moving if a.reverse),
+                speed_ranges={a.name: self.initial_speed_range(a) for a in self.moving},
+                x_range=(min(b.xlo for b in boxes), max(b.xhi for b in boxes)),
+                y_range=(min(b.ylo for b in boxes), max(b.yhi for b in boxes)),
+                quantities=self.quantities,
+            )
+        )
+
+    def initial_speed_range(self, actor: ActorSpec) -> tuple[float, float]:
+        """The range of ``actor``'s speed at t = 0 the spec states [m/s].
+
+        Its ``initial.speed``, else the tightest ``speed(actor, lo, hi)`` among the ``always``
+        formulas (as a whole formula or a conjunct of one), else [0, v_max].
+        """
+        if actor.initial.speed is not None:
+            return actor.initial.speed
+        lo, hi = 0.0, actor.params.v_max
+        for f in self.always:
+            for item in f.items if isinstance(f, All) else (f,):
+                if isinstance(item, Speed) and item.actor == actor.name:
+                    lo, hi = max(lo, item.lo), min(hi, item.hi)
+        return lo, max(lo, hi)
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.actors]

@@ -1,0 +1,192 @@
+"""What the vehicles do, as a person comparing plots would tell two scenarios apart.
+
+A scenario's *behaviour* is computed from sampled states alone, never from the solver's labels:
+
+- every moving actor's lane at every whole second (the lanes or regions holding its reference
+  point, as the ``lanes`` feature names them; ``none`` off them);
+- every moving actor's initial speed, in :data:`SPEED_BIN` bins;
+- the initial gap of every pair of moving actors, in :data:`GAP_BIN` bins: the named quantity
+  that measures it, if the scenario has one (``gap: other.rear - ego.front``, evaluated on the
+  real rotated bodies), else the longitudinal offset of their reference points ``B.x - A.x``.
+
+Two scenarios with the same behaviour look alike in their plots; the benchmarks count distinct
+behaviours (``benchmarks.peers``) and the environments split libraries so that no test scenario
+shares its behaviour with a training one (``tscenv.replay.library``). The bins are closed below
+and open above, aligned at multiples of their width, as the default class-key features' bins
+are (``tscenv.spec.coverage``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.state import actor_state
+from tscenv.spec.coverage import gap_pair
+from tscenv.spec.road import RoadSpec
+from tscenv.spec.scene import Linear
+from tscenv.spec.vehicle import VehicleParams
+
+FloatArray = NDArray[np.float64]
+
+LANE_STEP = 1.0
+""" Time between two lane samples [s] """
+
+SPEED_BIN = 2.0
+""" Width of the initial-speed bins [m/s] """
+
+GAP_BIN = 10.0
+""" Width of the initial-gap bins [m] """
+
+EDGE_TOL = 1e-9
+""" A sampled value this close below a bin edge, or a point this close outside a region, counts
+as on it (float noise of states computed from exact rationals) [m, m/s] """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Track:
+    """One moving actor's states at the lane sample times (t = 0, 1, 2, ... s)."""
+
+    params: VehicleParams
+    t: FloatArray
+    """ Sample times [s], the first one 0 """
+    x: FloatArray
+    """ Rear-axle x [m] """
+    y: FloatArray
+    """ Rear-axle y [m] """
+    heading: FloatArray
+    """ Body heading [rad] """
+    speed: FloatArray
+    """ Speed [m/s] """
+
+    def attribute(self, name: str, k: int = 0) -> float:
+        """The scene attribute ``name`` (x, y, v, front, rear, left, right) at sample ``k``."""
+        if name in ("x", "y", "v"):
+            return float({"x": self.x, "y": self.y, "v": self.speed}[name][k])
+        p = self.params
+        c, s = math.cos(self.heading[k]), math.sin(self.heading[k])
+        corners = [
+            (self.x[k] + a * c - b * s, self.y[k] + a * s + b * c)
+            for a in (-p.rear_overhang, p.wheelbase + p.front_overhang)
+            for b in (-p.width / 2, p.width / 2)
+        ]
+        xs, ys = [q[0] for q in corners], [q[1] for q in corners]
+        return float({"front": max(xs), "rear": min(xs), "left": max(ys), "right": min(ys)}[name])
+
+
+@dataclass(frozen=True, slots=True)
+class Behaviour:
+    """The behaviour of one scenario (module doc)."""
+
+    lanes: tuple[tuple[str, tuple[str, ...]], ...]
+    """ Per moving actor, its lane at every sample time """
+    speeds: tuple[tuple[str, int], ...]
+    """ Per moving actor, its initial-speed bin (bin k holds [k w, (k + 1) w)) """
+    gaps: tuple[tuple[str, int], ...]
+    """ Per pair of moving actors (or the quantity measuring it), its initial-gap bin """
+
+    @property
+    def key(self) -> str:
+        """The behaviour as one string: equal strings, equal behaviour."""
+        parts = [f"{a}:{','.join(lanes)}" for a, lanes in self.lanes]
+        parts += [f"{a}.v={k}" for a, k in self.speeds]
+        parts += [f"{name}={k}" for name, k in self.gaps]
+        return ";".join(parts)
+
+    @property
+    def lane_pattern(self) -> str:
+        """The lanes over time alone (when each actor changes lanes)."""
+        return ";".join(f"{a}:{','.join(lanes)}" for a, lanes in self.lanes)
+
+
+def behaviour(
+    tracks: Mapping[str, Track], road: RoadSpec, quantities: Mapping[str, Linear] | None = None
+) -> Behaviour:
+    """Return the behaviour of sampled runs (module doc).
+
+    Args:
+        tracks: Every moving actor's states at t = 0, 1, 2, ... s, in the scenario's order.
+        road: The road.
+        quantities: The scenario's named quantities (a gap it measures replaces ``B.x - A.x``).
+    """
+    regions = road.regions()
+    names = road.lane_regions()
+    lanes = []
+    for actor, track in tracks.items():
+        samples = []
+        for x, y in zip(track.x, track.y, strict=True):
+            inside = [
+                n
+                for n in names
+                if regions[n].xlo - EDGE_TOL <= x <= regions[n].xhi + EDGE_TOL
+                and regions[n].ylo - EDGE_TOL <= y <= regions[n].yhi + EDGE_TOL
+            ]
+            samples.append("+".join(inside) or "none")
+        lanes.append((actor, tuple(samples)))
+    speeds = [(a, _bin(float(t.speed[0]), SPEED_BIN)) for a, t in tracks.items()]
+    gaps: list[tuple[str, int]] = []
+    measured: set[frozenset[str]] = set()
+    for name, expr in (quantities or {}).items():
+        pair = gap_pair(expr)
+        if pair is None or not pair <= tracks.keys():
+            continue
+        value = expr.constant + sum(
+            t.coefficient * tracks[t.actor].attribute(t.attribute) for t in expr.terms
+        )
+        gaps.append((name, _bin(value, GAP_BIN)))
+        measured.add(pair)
+    order = list(tracks)
+    for ia, a in enumerate(order):
+        for b in order[ia + 1 :]:
+            if frozenset((a, b)) not in measured:
+                dx = float(tracks[b].x[0] - tracks[a].x[0])
+                gaps.append((f"{b}.x-{a}.x", _bin(dx, GAP_BIN)))
+    return Behaviour(tuple(lanes), tuple(speeds), tuple(gaps))
+
+
+def scenario_behaviour(
+    sc: ConcreteScenario, quantities: Mapping[str, Linear] | None = None
+) -> Behaviour:
+    """Return the behaviour of a concrete scenario, from its splines sampled every second."""
+    end = sc.n_slices * sc.slice_duration
+    times = np.arange(0.0, math.floor(end / LANE_STEP + EDGE_TOL) + 1.0) * LANE_STEP
+    tracks = {}
+    for name, traj in sc.actors.items():
+        if traj.static:
+            continue
+        state = actor_state(traj, sc.slice_duration, times)
+        tracks[name] = Track(
+            params=traj.params,
+            t=times,
+            x=state.x,
+            y=state.y,
+            heading=state.heading,
+            speed=state.speed,
+        )
+    return behaviour(tracks, RoadSpec.from_json_dict(sc.road), quantities)
+
+
+def distinct(behaviours: Sequence[Behaviour]) -> int:
+    """How many different behaviours ``behaviours`` holds."""
+    return len({b.key for b in behaviours})
+
+
+def _bin(value: float, width: float) -> int:
+    return math.floor((value + EDGE_TOL) / width)
+
+
+__all__ = [
+    "GAP_BIN",
+    "LANE_STEP",
+    "SPEED_BIN",
+    "Behaviour",
+    "Track",
+    "behaviour",
+    "distinct",
+    "scenario_behaviour",
+]

@@ -1,0 +1,114 @@
+"""Which class an enumeration looks for next: new motion from the first model on, in bounded work.
+
+Left alone, an all-SMT solver finds the next class by changing the cheapest bit of the last
+model: the first hundred models of a library then differ only in, say, the other car's speed,
+all with the same lane changes at the same times. :class:`Steering` asks for novelty instead,
+taking turns over *groups* of the class-key features:
+
+- ``bins``: a combination of the binned features' values (initial speeds, gaps) no model has
+  had so far;
+- ``lanes``: a lanes-over-time pattern no model has had (``lanes(A)``, ``lane(A)@T``);
+- ``scenes``: a scene timing no model has had;
+- ``directions``: a pattern of driving directions or heading intervals no model has had.
+
+Each group has an activation literal: "novel in this group" is a set of blocking clauses that
+hold only under it, so a check asks for novelty by assuming the literal. An UNSAT answer under
+the assumption proves that every remaining class repeats one of the group's values seen; the
+group then leaves the rotation for good. Every steered check gets a deterministic work budget
+(z3's ``rlimit``): when the novelty asked for turns out expensive, the enumerator asks for any
+new class instead, then for a small move (a class that keeps every group but one as the last
+model had it), and only then checks without a budget. Blocking clauses for the whole class key
+hold throughout, so every model is a new class, and an UNSAT answer without assumptions still
+proves that none is left. Everything depends only on the seed and the solver's answers, which a
+budget counted in z3's resource units (not in time) leaves deterministic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import z3
+
+from tscenv.encoding.features import FeatureEncoding
+
+CHECK_BUDGET = 1_500_000
+""" Work budget of a steered check [z3 resource units, ``rlimit``]: about ten times the median
+check of an overtaking enumeration (N = 20), a few tenths of a second; checks past it are the
+long tail that takes most of the time when left to run """
+
+GROUP_KINDS = {
+    "bins": ("bins",),
+    "lanes": ("lanes", "lane"),
+    "scenes": ("scenes",),
+    "directions": ("reverse", "headings"),
+}
+""" The feature kinds of each named group """
+
+
+@dataclass
+class Group:
+    """Features whose joint value a check may ask to be new."""
+
+    name: str
+    features: tuple[int, ...]
+    """ Indices of its features in the projection """
+    literal: z3.BoolRef
+    """ The activation literal: assumed, the group's value must be new """
+    alive: bool = True
+    """ False once the solver proved that no remaining class has a new value """
+
+
+class Steering:
+    """The novelty groups of one enumeration and whose turn it is (module doc).
+
+    Args:
+        proj: The projection (class-key features) of the run.
+    """
+
+    def __init__(self, proj: FeatureEncoding) -> None:
+        self.proj = proj
+        ctx = proj.ctx
+        kinds = [ef.feature.kind for ef in proj.features]
+        self.groups: list[Group] = []
+        for name, members in GROUP_KINDS.items():
+            features = tuple(i for i, k in enumerate(kinds) if k in members)
+            if features:
+                self.groups.append(Group(name, features, z3.Bool(f"novel.{name}", ctx)))
+        self.turn = 0
+
+    def next_groups(self) -> list[Group]:
+        """The live groups, starting with the one whose turn it is."""
+        order = [g for g in self.groups if g.alive]
+        if not order:
+            return []
+        start = self.turn % len(order)
+        return order[start:] + order[:start]
+
+    def found(self, truth: Sequence[bool], *, steered: Group | None) -> list[z3.BoolRef]:
+        """Record a model (its literals' ``truth``); return the clauses of every live group.
+
+        ``steered`` is the group the model was asked to be new in (its turn has passed).
+        """
+        if steered is not None:
+            self.turn += 1
+        return [
+            z3.Implies(g.literal, self.proj.blocking(truth, only=g.features))
+            for g in self.groups
+            if g.alive
+        ]
+
+    def keep_all_but(
+        self, truth: Sequence[bool], group: Group
+    ) -> tuple[z3.BoolRef, list[z3.BoolRef]]:
+        """A literal and its clauses: every group but ``group`` keeps the values of a model.
+
+        Assumed, it asks for a small move away from that model (the enumerator's fallback).
+        """
+        keep = [i for g in self.groups if g is not group for i in g.features]
+        literal = z3.FreshBool("keep", self.proj.ctx)
+        same = self.proj.same_as(truth, keep)
+        return literal, [z3.Implies(literal, same)]
+
+
+__all__ = ["CHECK_BUDGET", "Group", "Steering"]
