@@ -79,7 +79,7 @@ def train(
     import gymnasium as gym
     import torch
 
-    import tscenv  # registers the environments
+    import tscenv.envs  # registers the environments
 
     torch.set_num_threads(threads)
 

@@ -16,7 +16,7 @@ from typing import Any
 import gymnasium as gym
 import highway_env  # registers highway-fast-v0
 
-import tscenv
+import tscenv.envs
 from benchmarks.common import median, write_json
 
 ENVS = ("TSCOvertake-v0", "highway-fast-v0")

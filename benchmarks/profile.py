@@ -78,7 +78,7 @@ def env_steps(n: int) -> Callable[[], None]:
     def run() -> None:
         import gymnasium as gym
 
-        import tscenv  # noqa: F401  (registers the ids)
+        import tscenv.envs  # noqa: F401  (registers the ids)
 
         env = gym.make("TSCOvertake-v0")
         env.reset(seed=0)

@@ -1,7 +1,7 @@
 """Tracking error of the trajectory follower (the paper's Table 3), ego and traffic.
 
 Run: ``python -m benchmarks.tracking [-n 100] [--quick]``. For every bundled scenario, the first
-``n`` scenarios of its default library (``tscenv.replay.library.default_library``) are replayed
+``n`` scenarios of its default library (``tscenv.envs.library.default_library``) are replayed
 with every moving actor a :class:`~tscenv.replay.vehicle.TrajectoryVehicle` started at its
 planned initial state, at the envs' 15 Hz simulation frequency; the follower records the largest
 lateral and longitudinal error of its rear axle in the planned frame, the heading error and the
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.common import median, write_json
-from tscenv.replay.library import default_library
+from tscenv.envs.library import default_library
 from tscenv.replay.road import build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
 from tscenv.scenario.concrete import ConcreteScenario

@@ -4,7 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import tscenv  # noqa: F401
+import tscenv.envs  # noqa: F401
 from agents import BASELINES, AgentError, env_overrides, make_agent
 from agents.policy import Policy
 from tscenv.replay.env import resolve_spec

@@ -7,8 +7,8 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-import tscenv  # noqa: F401
-from tscenv import ENV_IDS
+import tscenv.envs  # noqa: F401
+from tscenv.envs import ENV_IDS
 from tscenv.cli import main
 from tscenv.evaluation.metrics import wilson
 from tscenv.scenario.concrete import ConcreteScenario

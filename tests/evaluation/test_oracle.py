@@ -5,9 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 
-import tscenv  # noqa: F401
+import tscenv.envs  # noqa: F401
 from agents import env_overrides, make_agent
-from tscenv import ENV_IDS
+from tscenv.envs import ENV_IDS
 from tscenv.evaluation.command import DEFAULT_LIBRARY_SIZES
 from tscenv.evaluation.episodes import EpisodePlan, run_episode
 from tscenv.replay.env import resolve_spec

@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tscenv.replay.library import default_library
+from tscenv.envs.library import default_library
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.spec.vehicle import VehicleParams
 

@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from tscenv.replay.library import default_library
+from tscenv.envs.library import default_library
 from tscenv.scenario.concrete import ConcreteScenario
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")

@@ -13,12 +13,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import tscenv
+import tscenv.envs
 from tscenv.scenario.concrete import ConcreteScenario
 
 LIBRARY_SIZE = 3  # as in conftest.py
 SMALL = {"library_size": LIBRARY_SIZE}
-IDS = [i for i in tscenv.ENV_IDS if i != "TSC-v0"]
+IDS = [i for i in tscenv.envs.ENV_IDS if i != "TSC-v0"]
 
 # The tolerated checker warnings, each with its reason in docs/replay.md ("check_env").
 WHITELIST = (

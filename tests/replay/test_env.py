@@ -6,15 +6,19 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import tscenv
-from tscenv.replay.env import TSCEnv, split_of
+import tscenv.envs
+from tscenv.data import bundled_scenario
+from tscenv.envs.env import TSCEnv
+from tscenv.envs.library import default_library
 from tscenv.replay.oracle import OracleAgent
+from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.spec.loader import load_scenario
 
 LIBRARY_SIZE = 3  # as in conftest.py
 
 SMALL = {"library_size": LIBRARY_SIZE}
-IDS = [i for i in tscenv.ENV_IDS if i != "TSC-v0"]
+IDS = [i for i in tscenv.envs.ENV_IDS if i != "TSC-v0"]
 
 
 def rollout(env: Any, seed: int, steps: int = 10) -> list[Any]:
@@ -84,18 +88,38 @@ def test_same_seed_same_rollout(libraries: dict[str, list[ConcreteScenario]]) ->
         assert repr(sa[4]) == repr(sb[4])
 
 
-def test_splits_are_disjoint(libraries: dict[str, list[ConcreteScenario]]) -> None:
-    sample = [sc for lib in libraries.values() for sc in lib]
-    keys = {sc.class_key or sc.id: split_of(sc) for sc in sample}
-    assert set(keys.values()) <= {"train", "test"}
-    env = TSCEnv(config={"library_size": 8, "split": "train"})
-    train = {sc.id for sc in env.scenarios}
-    try:
-        test = {sc.id for sc in TSCEnv(config={"library_size": 8, "split": "test"}).scenarios}
-    except tscenv.SpecError:
-        test = set()
-    assert train and not train & test
-    assert len(train | test) == 8
+def test_splits_hold_disjoint_behaviours() -> None:
+    # Held-out means unseen motion: no test scenario moves as some training scenario does.
+    spec = load_scenario(bundled_scenario("overtake"))
+    lib = default_library("overtake", 60)
+    train = TSCEnv(config={"library_size": 60, "split": "train"}).scenarios
+    test = TSCEnv(config={"library_size": 60, "split": "test"}).scenarios
+    assert train and test
+    assert {sc.id for sc in train} | {sc.id for sc in test} == {sc.id for sc in lib}
+    seen = {scenario_behaviour(sc, spec.quantities).key for sc in train}
+    assert not any(scenario_behaviour(sc, spec.quantities).key in seen for sc in test)
+
+
+def test_misspelt_key_is_refused_with_a_suggestion() -> None:
+    with pytest.raises(tscenv.SpecError, match=r"libary_size.*did you mean 'library_size'"):
+        gym.make("TSCOvertake-v0", libary_size=3)
+    env = TSCEnv(config=SMALL)
+    with pytest.raises(tscenv.SpecError, match="normalize_reward"):
+        env.configure({"normalise_reward": False})
+
+
+def test_every_key_is_a_keyword_and_takes_effect_at_the_next_reset() -> None:
+    env = gym.make("TSCOvertake-v0", library_size=2, normalize_reward=False)
+    assert len(env.unwrapped.scenarios) == 2
+    _, info = env.reset(seed=0)
+    assert info["scenario_id"].startswith("overtake-") and "action" in info
+    env.unwrapped.configure({"scenario": "left_turn", "library_size": 3})
+    _, info = env.reset(seed=0)
+    assert info["scenario_id"].startswith("left_turn-")
+    assert len(env.unwrapped.scenarios) == 3
+    assert env.unwrapped.config["screen_height"] == 600  # a crossing's default
+    _, info = env.reset(options={"config": {"scenario": "overtake"}, "scenario_index": 1})
+    assert info["scenario_id"] == default_library("overtake", 3)[1].id
 
 
 def realise_all(env: Any, agent: Any = None) -> None:

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from highway_env.envs.common.observation import KinematicObservation
 
-import tscenv
+import tscenv.envs
 from tscenv.replay.observation import FastKinematicObservation
 from tscenv.scenario.concrete import ConcreteScenario
 
-IDS = [i for i in tscenv.ENV_IDS if i != "TSC-v0"]
+IDS = [i for i in tscenv.envs.ENV_IDS if i != "TSC-v0"]
 
 CONFIGS: list[dict[str, Any]] = [
     {"type": "Kinematics"},

@@ -174,11 +174,17 @@ class FeatureEncoding:
     def _bin(
         self, name: str, e: z3.ArithRef, lo: Fraction | None, hi: Fraction | None
     ) -> z3.BoolRef:
-        """A bin's literal: true only ``margin`` inside [lo, hi] (one bin holds; module doc)."""
+        """A bin's literal: true only in [lo, hi - margin] (one bin holds; module doc).
+
+        A value on an edge belongs to the bin above it, as the bins are closed below; a value
+        within the margin below an edge belongs to no bin, so that the bin of every model is
+        decided alike from floats. (Values pinned on an edge, such as a speed of 0 at the
+        start, stay feasible.)
+        """
         b = z3.Bool(name, self.ctx)
         mu = self.enc.margin
         if lo is not None:
-            self.definitions.append(z3.Implies(b, e >= const(lo + mu, self.ctx)))
+            self.definitions.append(z3.Implies(b, e >= const(lo, self.ctx)))
         if hi is not None:
             self.definitions.append(z3.Implies(b, e <= const(hi - mu, self.ctx)))
         return b

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from tscenv import ENV_IDS
+from tscenv.envs import ENV_IDS
 from tscenv.arguments import non_negative_int, positive_int
 from tscenv.errors import SpecError, TscenvError
 

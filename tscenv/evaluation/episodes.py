@@ -191,7 +191,7 @@ def make_env(env_id: str, env_kwargs: Mapping[str, Any]) -> Any:
     """
     import gymnasium as gym
 
-    import tscenv  # noqa: F401  (registers the ids)
+    import tscenv.envs  # noqa: F401  (registers the ids)
 
     if env_id not in gym.registry:
         tsc = sorted(k for k in gym.registry if k.startswith("TSC"))

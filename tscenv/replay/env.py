@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import hashlib
+import difflib
 import math
 from pathlib import Path
 from typing import Any
@@ -16,10 +16,10 @@ from highway_env.vehicle.graphics import VehicleGraphics
 from tscenv.data import bundled_names, bundled_scenario
 from tscenv.errors import SpecError
 from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle
-from tscenv.replay.library import default_library
 from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
+from tscenv.scenario.behaviour import scenario_behaviour, split_of
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library
 from tscenv.scenario.state import actor_state
@@ -28,17 +28,25 @@ from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify.semantics import SampledActor, SceneTracker, road_margin, separation
 
-TRAIN_FRACTION = 0.8
-""" Share of class keys in the ``train`` split """
-
-_KWARGS = ("scenario", "library", "split", "ego", "observation", "action")
+LIBRARY_KEYS = ("scenario", "library", "library_size", "library_seed", "split")
+""" The configuration keys that select the scenarios (a change reloads them at the next reset) """
 
 
-def split_of(sc: ConcreteScenario) -> str:
-    """Return ``train`` or ``test``: a stable hash of the class key (the id if it is empty)."""
-    key = sc.class_key or sc.id
-    bucket = int.from_bytes(hashlib.sha256(key.encode()).digest()[:8], "big") % 1000
-    return "train" if bucket < TRAIN_FRACTION * 1000 else "test"
+def check_keys(config: dict[str, Any], known: dict[str, Any]) -> None:
+    """Refuse configuration keys that ``known`` lacks, suggesting the closest known one.
+
+    Raises:
+        SpecError: Some key is unknown.
+    """
+    for key in config:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), list(known), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise SpecError(
+                f"unknown configuration key {key!r}{hint} (the keys: docs/replay.md, "
+                "configuration)",
+                key=str(key),
+            )
 
 
 def resolve_spec(scenario: str | Path) -> ScenarioSpec:
@@ -53,77 +61,12 @@ def resolve_spec(scenario: str | Path) -> ScenarioSpec:
     return load_scenario(Path(text))
 
 
-class TSCEnv(AbstractEnv):  # type: ignore[misc]
-    """Replay of concrete traffic-sequence-chart scenarios, with the agent driving the ego.
+class ReplayEnv(AbstractEnv):  # type: ignore[misc]
+    """Replay of a given library of concrete scenarios, with the agent driving the ego.
 
-    ## Description
-
-    Each episode replays one concrete scenario (solver output, ``tscenv.concrete/1``) on a
-    highway-env road built from its RoadSpec (``tscenv.replay.road``). Every actor but ``ego``
-    is a :class:`~tscenv.replay.vehicle.TrajectoryVehicle` that follows its planned trajectory;
-    parked obstacles stand still. The ego starts at the ego trajectory's state at t = 0 (pose and
-    speed) with the scenario ego's body, and is driven by the agent (``ego="agent"``) or follows
-    its own trajectory (``ego="replay"``, to watch a scenario and confirm it is drivable in
-    highway-env). A scene tracker (``tscenv.verify.semantics.SceneTracker``) judges the actual
-    states at every simulation step: which scenes of the abstract scenario the run has realised,
-    in order.
-
-    ## Action Space
-
-    highway-env's action types. Default: ``DiscreteMetaAction`` (lane changes and target speeds
-    from 0 to the ego's top planned speed in 5 steps), except for scenarios in which the ego may
-    reverse (``TSCParking-v0``), which default to ``ContinuousAction`` (acceleration in
-    [-5, 5] m/s^2 and steering in +-max_steering, both clipped to the ego's VehicleParams by the
-    vehicle; negative speeds down to -v_max_reverse). In the crossing the ego's route is set to the
-    arm where its trajectory ends, so lane following drives the turn.
-
-    ## Observation Space
-
-    highway-env's observation types; default ``Kinematics`` (5 vehicles, 5 features).
-
-    ## Rewards
-
-    Built as highway-env builds its rewards: a weighted sum of terms, each weight a config key,
-    mapped to [0, 1] when ``normalize_reward`` is True (the default). The terms of a step:
-
-    - ``progress_reward`` (1) times the share of the scenes newly realised at this step;
-    - ``high_speed_reward`` (0.5) times the ego's speed mapped from ``reward_speed_range``
-      (default: 0 to the ego's top planned speed) onto [0, 1], clipped, and divided by the number
-      of policy steps of the scenario, so that it adds at most 0.5 over an episode;
-    - ``success_reward`` (1) at the last step if the run realised the scenario;
-    - ``violation_reward`` (-0.5) once, when the run stops realising it;
-    - ``collision_reward`` (-1) on a crash and ``offroad_reward`` (-1) on leaving the road.
-
-    Normalised, the sum is mapped linearly from [collision + offroad + violation, progress +
-    high_speed + success] (the lowest and highest a step can give, -2.5 and 2.5 by default) onto
-    [0, 1], as highway-env maps [collision, high_speed + right_lane]: a step that gives nothing is
-    worth 0.5, so ending an episode early by a crash or off the road costs the rest of it.
-    ``info["rewards"]`` holds the terms before weighting. Unnormalised, an episode's return lies
-    in [-2.5, 2.5]. The shipped training configs (``configs/agents/``) train on the scene terms
-    alone, unnormalised and without the speed term: PPO on the normalised reward learnt never to
-    finish the overtaking (a crash costs the rest of the episode's survival value), and with the
-    speed term it learnt to speed into the car ahead (docs/replay.md).
-
-    ## Episode End
-
-    Terminated on a collision or when the ego's body leaves the drivable area by more than
-    ``offroad_tolerance``; truncated when the scenario's duration (n_slices * slice_duration) is
-    over. ``info["success"]`` is True when every scene has been realised in order, the last
-    one still holding, without a collision.
-
-    ## Arguments
-
-    ``gym.make("TSC-v0", scenario=..., library=..., split=..., ego=..., observation=...,
-    action=...)`` or ``config={...}`` with the keys of :meth:`default_config`. ``scenario`` is a
-    bundled name or a YAML path (the abstract scenario, also used to enumerate the default
-    library); ``library`` a JSON Lines file of concrete scenarios of it (or a list of them);
-    ``split`` ``"train"`` or ``"test"`` (disjoint class keys).
-    ``reset(options={"scenario_index": k})`` selects scenario k of the (split) library,
-    otherwise the reset's random generator picks one.
-
-    ## Version History
-
-    - v0: initial version.
+    The environment of :class:`tscenv.envs.TSCEnv` (its docstring documents the spaces, rewards,
+    episode end and arguments), without the default libraries: ``library`` must be given. The
+    envs layer, above the solver, adds the default libraries (:meth:`default_library`).
     """
 
     observation_type: Any
@@ -135,23 +78,18 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
-        merged = dict(config or {})
-        for key, value in kwargs.items():
-            if key not in _KWARGS:
-                raise TypeError(f"TSCEnv got an unexpected keyword argument {key!r}")
-            if value is not None:
-                merged[key] = value
-        base = self.default_config()
-        base.update(merged)
-        self.spec_: ScenarioSpec = resolve_spec(base["scenario"])
+        merged = {**(config or {}), **{k: v for k, v in kwargs.items() if v is not None}}
+        check_keys(merged, self.default_config())
+        self._user_keys: set[str] = set(merged)
+        """ The keys the user set (the others follow the scenario: action, screen height) """
+        self.spec_: ScenarioSpec
         """ The abstract scenario """
-        self.scenarios: list[ConcreteScenario] = self._load_library(base)
+        self.scenarios: list[ConcreteScenario]
         """ The concrete scenarios episodes are drawn from """
-        if "action" not in merged:
-            reverse = any(a.reverse for a in self.spec_.moving if a.name == "ego")
-            merged["action"] = self._action_config(reverse)
-        if "screen_height" not in merged and self.spec_.road.kind == "crossing":
-            merged["screen_height"] = 600
+        self._library_config: dict[str, Any] = {}
+        """ The configuration the library was loaded with (reloaded at a reset when it changed) """
+        base = {**self.default_config(), **merged}
+        merged.update(self._load(base))
         self.scenario: ConcreteScenario = self.scenarios[0]
         """ The scenario of the current episode """
         self.tracker = SceneTracker(self.spec_)
@@ -168,7 +106,36 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         self._names: list[str] = []
         self._index = 0
         self.viewer: Any = None
+        self._initialised = False
         super().__init__(merged, render_mode)
+        self._initialised = True
+
+    def _load(self, config: dict[str, Any]) -> dict[str, Any]:
+        """Load the spec and library of ``config``; return the keys that follow the scenario."""
+        self.spec_ = resolve_spec(config["scenario"])
+        self.scenarios = self._load_library(config)
+        self._library_config = {k: config[k] for k in LIBRARY_KEYS}
+        derived: dict[str, Any] = {}
+        if "action" not in self._user_keys:
+            reverse = any(a.reverse for a in self.spec_.moving if a.name == "ego")
+            derived["action"] = self._action_config(reverse)
+        if "screen_height" not in self._user_keys:
+            crossing = self.spec_.road.kind == "crossing"
+            derived["screen_height"] = 600 if crossing else self.default_config()["screen_height"]
+        return derived
+
+    def configure(self, config: dict[str, Any] | None) -> None:
+        """Update the configuration, as highway-env does; every key takes effect at the next reset.
+
+        Raises:
+            SpecError: A key is not one of :meth:`default_config` (the message suggests the
+                closest one).
+        """
+        if config:
+            check_keys(config, self.default_config())
+            if getattr(self, "_initialised", False):
+                self._user_keys |= set(config)
+        super().configure(config)
 
     @classmethod
     def default_config(cls) -> dict[str, Any]:
@@ -178,7 +145,7 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
             {
                 "scenario": "overtake",
                 "library": None,
-                "library_size": 8,
+                "library_size": None,
                 "library_seed": 0,
                 "split": None,
                 "ego": "agent",
@@ -244,14 +211,18 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
                     f"(e.g. from `tscenv sample`)",
                     key="library",
                 )
-            scenarios = default_library(
-                name, int(config["library_size"]), int(config["library_seed"])
+            size = config["library_size"]
+            scenarios = self.default_library(
+                name, None if size is None else int(size), int(config["library_seed"])
             )
         split = config["split"]
         if split is not None:
             if split not in ("train", "test"):
                 raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
-            scenarios = [sc for sc in scenarios if split_of(sc) == split]
+            quantities = resolve_spec(config["scenario"]).quantities
+            scenarios = [
+                sc for sc in scenarios if split_of(scenario_behaviour(sc, quantities)) == split
+            ]
         if not scenarios:
             raise SpecError(
                 f"no scenarios in the library{f' for split {split!r}' if split else ''}; "
@@ -260,12 +231,34 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
             )
         return scenarios
 
+    def default_library(self, name: str, size: int | None, seed: int) -> list[ConcreteScenario]:
+        """Return the default library of bundled scenario ``name`` (``tscenv.envs`` has them).
+
+        Raises:
+            SpecError: Always, here: pass ``library``, or use ``tscenv.envs.TSCEnv``.
+        """
+        raise SpecError(
+            f"{type(self).__name__} replays a given library: pass library=PATH, or make the "
+            "environment with gym.make after `import tscenv.envs` for the default libraries",
+            key="library",
+        )
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
-        """Reset to a scenario: ``options["scenario_index"]``, else one drawn by the seed."""
+        """Reset to a scenario: ``options["scenario_index"]``, else one drawn by the seed.
+
+        A configuration changed since the last reset (:meth:`configure`, or ``options["config"]``
+        as highway-env takes it) takes effect here, the scenario and library keys included.
+        """
         self._options = dict(options or {})
-        obs, info = super().reset(seed=seed, options=options)
+        if options and "config" in options:
+            self.configure(options["config"])
+        if {k: self.config[k] for k in LIBRARY_KEYS} != self._library_config:
+            self.config.update(self._load(self.config))
+        obs, info = super().reset(
+            seed=seed, options={k: v for k, v in self._options.items() if k != "config"} or None
+        )
         return obs, info
 
     def _reset(self) -> None:
@@ -488,6 +481,7 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
             if isinstance(v, TrajectoryVehicle) and not v.static
         }
         return {
+            "action": action,
             "scenario_id": self.scenario.id,
             "class_key": self.scenario.class_key,
             "scenario_index": self._index,
@@ -507,4 +501,4 @@ class TSCEnv(AbstractEnv):  # type: ignore[misc]
         }
 
 
-__all__ = ["TRAIN_FRACTION", "TSCEnv", "resolve_spec", "split_of"]
+__all__ = ["ReplayEnv", "resolve_spec"]

@@ -1,7 +1,7 @@
 """An oracle agent: continuous actions that make the ego track its own planned trajectory.
 
 It applies the follower's control law (``tscenv.replay.vehicle``) to the ego of a
-:class:`~tscenv.replay.env.TSCEnv` with ``ContinuousAction``; it shows that the ego's vehicle
+:class:`~tscenv.replay.env.ReplayEnv` with ``ContinuousAction``; it shows that the ego's vehicle
 model and limits can realise the scenario, and is a scripted baseline with a ``predict`` method
 like a stable-baselines3 model's.
 """

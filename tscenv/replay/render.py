@@ -167,7 +167,7 @@ def record_replay(
     """
     from tscenv.data import bundled_names
     from tscenv.errors import SpecError
-    from tscenv.replay.env import TSCEnv
+    from tscenv.replay.env import ReplayEnv
 
     if scenario is None:
         if sc.abstract not in bundled_names():
@@ -182,7 +182,7 @@ def record_replay(
         config["screen_width"] = width
     if height is not None:
         config["screen_height"] = height
-    env = TSCEnv(config=config, render_mode="rgb_array")
+    env = ReplayEnv(config=config, render_mode="rgb_array")
     try:
         frames, info = run_episode(env, seed=0, scenario_index=0)
     finally:

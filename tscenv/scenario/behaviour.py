@@ -3,7 +3,8 @@
 A scenario's *behaviour* is computed from sampled states alone, never from the solver's labels:
 
 - every moving actor's lane at every whole second (the lanes or regions holding its reference
-  point, as the ``lanes`` feature names them; ``none`` off them);
+  point, as the ``lanes`` feature names them; ``none`` off them), marked ``<`` where it moves
+  backwards;
 - every moving actor's initial speed, in :data:`SPEED_BIN` bins;
 - the initial gap of every pair of moving actors, in :data:`GAP_BIN` bins: the named quantity
   that measures it, if the scenario has one (``gap: other.rear - ego.front``, evaluated on the
@@ -11,16 +12,18 @@ A scenario's *behaviour* is computed from sampled states alone, never from the s
 
 Two scenarios with the same behaviour look alike in their plots; the benchmarks count distinct
 behaviours (``benchmarks.peers``) and the environments split libraries so that no test scenario
-shares its behaviour with a training one (``tscenv.replay.library``). The bins are closed below
+shares its behaviour with a training one (:func:`split_of`). The bins are closed below
 and open above, aligned at multiples of their width, as the default class-key features' bins
 are (``tscenv.spec.coverage``).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,6 +46,11 @@ SPEED_BIN = 2.0
 GAP_BIN = 10.0
 """ Width of the initial-gap bins [m] """
 
+TRAIN_FRACTION = 0.8
+""" Share of the behaviours in a library's ``train`` split """
+
+Split = Literal["train", "test"]
+
 EDGE_TOL = 1e-9
 """ A sampled value this close below a bin edge, or a point this close outside a region, counts
 as on it (float noise of states computed from exact rationals) [m, m/s] """
@@ -63,6 +71,8 @@ class Track:
     """ Body heading [rad] """
     speed: FloatArray
     """ Speed [m/s] """
+    signed_speed: FloatArray | None = None
+    """ Speed along the heading, negative when reversing [m/s]; ``speed`` if None """
 
     def attribute(self, name: str, k: int = 0) -> float:
         """The scene attribute ``name`` (x, y, v, front, rear, left, right) at sample ``k``."""
@@ -119,14 +129,15 @@ def behaviour(
     lanes = []
     for actor, track in tracks.items():
         samples = []
-        for x, y in zip(track.x, track.y, strict=True):
+        signed = track.speed if track.signed_speed is None else track.signed_speed
+        for x, y, v in zip(track.x, track.y, signed, strict=True):
             inside = [
                 n
                 for n in names
                 if regions[n].xlo - EDGE_TOL <= x <= regions[n].xhi + EDGE_TOL
                 and regions[n].ylo - EDGE_TOL <= y <= regions[n].yhi + EDGE_TOL
             ]
-            samples.append("+".join(inside) or "none")
+            samples.append(("+".join(inside) or "none") + ("<" if v < -EDGE_TOL else ""))
         lanes.append((actor, tuple(samples)))
     speeds = [(a, _bin(float(t.speed[0]), SPEED_BIN)) for a, t in tracks.items()]
     gaps: list[tuple[str, int]] = []
@@ -167,8 +178,19 @@ def scenario_behaviour(
             y=state.y,
             heading=state.heading,
             speed=state.speed,
+            signed_speed=state.signed_speed,
         )
     return behaviour(tracks, RoadSpec.from_json_dict(sc.road), quantities)
+
+
+def split_of(b: Behaviour) -> Split:
+    """Return ``train`` or ``test`` for a behaviour: a stable hash of its key.
+
+    Scenarios with the same behaviour always land in the same split, so that no test scenario
+    moves as a training one does (about :data:`TRAIN_FRACTION` of the behaviours train).
+    """
+    bucket = int.from_bytes(hashlib.sha256(b.key.encode()).digest()[:8], "big") % 1000
+    return "train" if bucket < TRAIN_FRACTION * 1000 else "test"
 
 
 def distinct(behaviours: Sequence[Behaviour]) -> int:
@@ -184,9 +206,12 @@ __all__ = [
     "GAP_BIN",
     "LANE_STEP",
     "SPEED_BIN",
+    "TRAIN_FRACTION",
     "Behaviour",
+    "Split",
     "Track",
     "behaviour",
     "distinct",
     "scenario_behaviour",
+    "split_of",
 ]

@@ -92,13 +92,13 @@ def loads_scenario(text: str, *, source: str | None = None) -> ConcreteScenario:
 
 def write_scenario(path: PathLike, sc: ConcreteScenario) -> None:
     """Write one scenario as a ``.json`` file, atomically (temp file in its folder, then rename)."""
-    _atomic_write(Path(path), dumps_scenario(sc) + "\n")
+    atomic_write(Path(path), dumps_scenario(sc) + "\n")
 
 
 def write_library(path: PathLike, scenarios: Iterable[ConcreteScenario]) -> int:
     """Write scenarios as a JSON Lines library, atomically; return how many were written."""
     lines = [dumps_scenario(sc) + "\n" for sc in scenarios]
-    _atomic_write(Path(path), "".join(lines))
+    atomic_write(Path(path), "".join(lines))
     return len(lines)
 
 
@@ -376,12 +376,21 @@ def _where(source: str | None, line: int | None, field: str | None, message: str
     return f"{place}: {message}"
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically: a temporary file in its folder, synced, renamed.
+
+    An interrupted write leaves the old file (or none), never a partial one.
+    """
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_write`)."""
     directory = path.parent
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         mode = path.stat().st_mode & 0o777 if path.exists() else _default_mode()
@@ -404,6 +413,8 @@ __all__ = [
     "PathLike",
     "TruncatedLibraryWarning",
     "append_to_library",
+    "atomic_write",
+    "atomic_write_bytes",
     "dumps_scenario",
     "exact_steering_degrees",
     "iter_library",
