@@ -2,19 +2,23 @@
 
 It solves the overtaking once and plots it (as Fig. 6 of the paper does), enumerates a small
 library of distinct scenarios, checks all of them with the independent verifier and the scene
-monitor, draws the library's feature histograms, decides a small coverage sweep, and writes a
+monitor, draws how the library spreads (every ego path, the initial speeds and gaps) and its
+feature histograms, decides a small coverage sweep, and writes a
 short Markdown report that links everything. If the replay stage is installed, it also renders
 one scenario replayed in highway-env.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
 from tscenv.data import bundled_scenario
 from tscenv.evaluation.plots import plot_scenario
+from tscenv.evaluation.spread import plot_spread
 from tscenv.evaluation.stats import library_stats, plot_stats
+from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library, write_scenario
 from tscenv.solve.enumerate import sample_library
@@ -41,7 +45,8 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
 
     start = time.perf_counter()
     result = solve_scenario(spec, SolverConfig(seed=seed))
-    sc = result.scenario
+    # Its own id: the library's first scenario is overtake-0000000.
+    sc = dataclasses.replace(result.scenario, id=f"{spec.name}-solved")
     write_scenario(out / "overtake.json", sc)
     plot_scenario(sc, out / "overtake.png")
     ok = verify_scenario(sc).ok and monitor_scenario(spec, sc).ok
@@ -70,18 +75,25 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
     failed |= passed != len(scenarios)
     summary = library_stats(scenarios)
     plot_stats(summary, out / "library_features.png")
+    plot_spread(scenarios, out / "library_spread.png", quantities=spec.quantities)
+    behaviours = len({scenario_behaviour(s, spec.quantities).key for s in scenarios})
     for k, s in enumerate(scenarios[:3]):
         plot_scenario(s, out / f"library_{k}.png")
     print(
-        f"sampled {len(scenarios)} distinct scenarios in {stats.seconds:.1f} s, "
-        f"{summary.classes} classes; {passed} pass the verifier and the scene monitor"
+        f"sampled {len(scenarios)} distinct scenarios in {stats.seconds:.1f} s: "
+        f"{summary.classes} classes, {behaviours} distinct behaviours; {passed} pass the "
+        "verifier and the scene monitor"
     )
     lines += [
         "## A library of distinct scenarios (all-SMT)",
         "",
         f"{len(scenarios)} scenarios with {summary.classes} distinct class keys in "
-        f"{stats.seconds:.1f} s; {passed} of {len(scenarios)} pass the verifier and the "
-        "scene monitor. [library.jsonl](library.jsonl)",
+        f"{stats.seconds:.1f} s, {behaviours} distinct behaviours (each vehicle's lane at every "
+        "second, initial speeds and gaps: what the vehicles do, computed from the trajectories); "
+        f"{passed} of {len(scenarios)} pass the verifier and the scene monitor. "
+        "[library.jsonl](library.jsonl)",
+        "",
+        "![spread](library_spread.png)",
         "",
         "![features](library_features.png)",
         "",
