@@ -10,7 +10,14 @@ from PIL import Image
 
 from tscenv.cli import main
 from tscenv.errors import FormatError
-from tscenv.replay.render import render_replay, write_frames
+from tscenv.replay.env import ReplayEnv
+from tscenv.replay.render import (
+    CROSSING_FRAME,
+    FRAME_HEIGHT,
+    FRAME_WIDTH,
+    render_replay,
+    write_frames,
+)
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import write_library, write_scenario
 
@@ -29,7 +36,7 @@ def test_render_replay_writes_a_gif(
             total += image.info["duration"]
         assert total == pytest.approx((sc.duration * 5 + 1) * 200)
         assert 10 < image.n_frames <= sc.duration * 5 + 1
-        assert max(image.size) <= 400
+        assert image.size == (CROSSING_FRAME, CROSSING_FRAME)  # a crossing: square frames
 
 
 def test_cli_replay_library_and_scenario(
@@ -79,7 +86,7 @@ def test_cli_replay_writes_an_mp4_of_every_step(
     reader = imageio_ffmpeg.read_frames(str(out))
     meta = next(reader)
     frames = [np.frombuffer(f, dtype=np.uint8) for f in reader]
-    assert meta["size"] == (600, 300) and meta["fps"] == 5.0
+    assert meta["size"] == (FRAME_WIDTH, FRAME_HEIGHT) and meta["fps"] == 5.0
     assert len(frames) == round(sc.duration * 5) + 1
     # Not a blank video: road, markings and vehicles differ in colour.
     assert frames[0].std() > 10
@@ -102,3 +109,42 @@ def test_write_frames_pads_odd_sizes_and_explains_a_missing_encoder(
     with pytest.raises(FormatError, match=r"tscenv\[video\]"):
         write_frames(frames, tmp_path / "none.mp4")
     assert not (tmp_path / "none.mp4").exists()
+
+
+def test_framing_camera_keeps_every_actor_in_view(
+    libraries: dict[str, list[ConcreteScenario]],
+) -> None:
+    # highway-env's camera follows the ego; in an overtaking the other car leaves the frame.
+    sc = max(libraries["overtake"], key=lambda s: abs(_gap0(s)))
+    seen = {"ego": [], "all": []}
+    for camera in seen:
+        env = ReplayEnv(
+            config={
+                "scenario": "overtake",
+                "library": [sc],
+                "ego": "replay",
+                "camera": camera,
+                "screen_width": 900,
+                "screen_height": 300,
+            },
+            render_mode="rgb_array",
+        )
+        env.reset(seed=0)
+        done = False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(1)
+            env.render()
+            surface = env.viewer.sim_surface
+            w, h = surface.get_width(), surface.get_height()
+            pixels = [surface.vec2pix(v.position) for v in env.road.vehicles]
+            seen[camera].append(all(0 <= x < w and 0 <= y < h for x, y in pixels))
+            done = terminated or truncated
+        env.close()
+    assert all(seen["all"])
+    assert not all(seen["ego"])  # the case the framing camera exists for
+
+
+def _gap0(sc: ConcreteScenario) -> float:
+    return float(
+        sc.actors["other"].slices[0].points[0][0] - sc.actors["ego"].slices[0].points[0][0]
+    )

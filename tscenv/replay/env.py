@@ -169,6 +169,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
                 "screen_height": 300,
                 "centering_position": [0.5, 0.5],
                 "scaling": 5.5,
+                "camera": "ego",
             }
         )
         return config
@@ -410,10 +411,12 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         highway-env skips drawing altogether when ``SDL_VIDEODRIVER=dummy``, which would make
         headless frames black; off-screen frames need no display, so drawing is re-enabled.
         """
-        if self.render_mode == "rgb_array" and self.viewer is None:
-            from highway_env.envs.common.graphics import EnvViewer
+        if self.viewer is None and (
+            self.render_mode == "rgb_array" or self.config["camera"] == "all"
+        ):
+            from tscenv.replay.camera import viewer
 
-            self.viewer = EnvViewer(self)
+            self.viewer = viewer(self)
         if self.viewer is not None and self.viewer.offscreen:
             self.viewer.enabled = True
         return super().render()

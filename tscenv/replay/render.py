@@ -24,6 +24,15 @@ Frame = NDArray[np.uint8]
 REPLAY_FPS = 5.0
 """ Frames per second of a recorded replay: the policy frequency, so it plays in real time """
 
+FRAME_WIDTH = 900
+""" Width of a recorded replay's frames [px] """
+
+FRAME_HEIGHT = 300
+""" Height of a recorded replay's frames [px] """
+
+CROSSING_FRAME = 600
+""" Width and height of a recorded replay's frames on a crossing [px] """
+
 
 def run_episode(
     env: Any, policy: Any = None, *, seed: int | None = None, scenario_index: int | None = None
@@ -177,11 +186,19 @@ def record_replay(
                 key="scenario",
             )
         scenario = sc.abstract
-    config: dict[str, Any] = {"scenario": str(scenario), "library": [sc], "ego": "replay"}
-    if width is not None:
-        config["screen_width"] = width
-    if height is not None:
-        config["screen_height"] = height
+    config: dict[str, Any] = {
+        "scenario": str(scenario),
+        "library": [sc],
+        "ego": "replay",
+        "camera": "all",  # every actor in view (tscenv.replay.camera)
+    }
+    crossing = sc.road.get("type") == "crossing"
+    config["screen_width"] = (
+        (CROSSING_FRAME if crossing else FRAME_WIDTH) if width is None else width
+    )
+    config["screen_height"] = (
+        (CROSSING_FRAME if crossing else FRAME_HEIGHT) if height is None else height
+    )
     env = ReplayEnv(config=config, render_mode="rgb_array")
     try:
         frames, info = run_episode(env, seed=0, scenario_index=0)
@@ -193,18 +210,20 @@ def record_replay(
 def render_replay(sc: ConcreteScenario, out: Path) -> Path:
     """Write a GIF of a replay of ``sc`` (``ego="replay"``) to ``out.gif``; return its path.
 
-    The abstract scenario is ``sc.abstract`` (a bundled name); frames are 400 px wide at
-    :data:`REPLAY_FPS` frames per second, one per policy step, so the GIF plays in real time.
+    The abstract scenario is ``sc.abstract`` (a bundled name); frames are :func:`record_replay`'s,
+    at :data:`REPLAY_FPS` frames per second, one per policy step, so the GIF plays in real time.
 
     Raises:
         SpecError: ``sc.abstract`` is not a bundled scenario.
     """
-    height = 400 if sc.road.get("type") == "crossing" else 200
-    path, _ = record_replay(sc, Path(out).with_suffix(".gif"), width=400, height=height)
+    path, _ = record_replay(sc, Path(out).with_suffix(".gif"))
     return path
 
 
 __all__ = [
+    "CROSSING_FRAME",
+    "FRAME_HEIGHT",
+    "FRAME_WIDTH",
     "REPLAY_FPS",
     "episode_frames",
     "record_replay",
