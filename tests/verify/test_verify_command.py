@@ -16,11 +16,10 @@ from tscenv.verify.command import add_arguments, run
 
 
 def make(index: int, speed: float = 20.0) -> ConcreteScenario:
-    step = speed * 2.0
+    # Each index starts elsewhere: a library must not repeat a motion (tscenv.verify.keys).
+    step, start = speed * 2.0, 10.0 * index
     slices = tuple(
-        SliceCurve(
-            points=np.array([[step * i, 0.0], [step * (i + 0.5), 0.0], [step * (i + 1), 0.0]])
-        )
+        SliceCurve(points=np.array([[start + step * (i + s), 0.0] for s in (0.0, 0.5, 1.0)]))
         for i in range(2)
     )
     return ConcreteScenario(

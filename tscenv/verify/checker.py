@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import iter_scenarios
+from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify.config import VerifyConfig
 from tscenv.verify.dynamics import check_actor, check_c2, check_steering_rate
+from tscenv.verify.keys import check_library
 from tscenv.verify.overlap import check_overlaps
 from tscenv.verify.report import LibraryReport, VerifyReport, Violation
 from tscenv.verify.sampling import sample_actor
@@ -68,8 +71,14 @@ def verify_library(
     config: VerifyConfig | None = None,
     *,
     allow_truncated_tail: bool = False,
+    spec: ScenarioSpec | None = None,
+    keys: bool = True,
 ) -> LibraryReport:
     """Verify scenarios given as objects or as files (``.json``: one scenario; else JSON Lines).
+
+    Every scenario gets :func:`verify_scenario`; with ``keys`` the library's class keys are
+    checked as well (:func:`with_key_checks`): with ``spec`` every key is recomputed from its
+    trajectory, without it the heading labels, driving directions and distinct motions are.
 
     Raises:
         FormatError: A file is not valid ``tscenv.concrete/1``.
@@ -78,13 +87,39 @@ def verify_library(
     if isinstance(items, (str, os.PathLike)):
         items = [items]
     reports = []
+    scenarios: list[ConcreteScenario] = []
     for item in items:
         if isinstance(item, ConcreteScenario):
             reports.append(verify_scenario(item, config))
+            scenarios.append(item)
             continue
         for sc in load_scenarios(item, allow_truncated_tail=allow_truncated_tail):
             reports.append(verify_scenario(sc, config, source=str(item)))
+            scenarios.append(sc)
+    if keys:
+        reports = with_key_checks(reports, scenarios, spec)
     return LibraryReport(reports=tuple(reports))
+
+
+def with_key_checks(
+    reports: Sequence[VerifyReport],
+    scenarios: Sequence[ConcreteScenario],
+    spec: ScenarioSpec | None,
+) -> list[VerifyReport]:
+    """Return ``reports`` (one per scenario, in order) with the library's class-key checks added.
+
+    See ``tscenv.verify.keys``: each scenario's labels (and with ``spec`` its split, features and
+    key, recomputed), then the distinctness of the library as a whole.
+    """
+    return [
+        dataclasses.replace(
+            report,
+            key_check=keyed.check,
+            class_key=keyed.class_key,
+            key_failures=keyed.failures,
+        )
+        for report, keyed in zip(reports, check_library(spec, scenarios), strict=True)
+    ]
 
 
 def load_scenarios(

@@ -1,5 +1,12 @@
 """The ``tscenv verify`` sub-command: check scenario files, print margins and violations.
 
+The input files are checked as one library. Besides each scenario's dynamics and overlaps, its
+class key is checked (``tscenv.verify.keys``): without ``--spec`` its heading labels and driving
+directions, and that no two scenarios repeat one motion; with ``--spec`` also the scene split,
+every feature value and the class key itself, recomputed from the trajectory, and that the
+recomputed keys are pairwise distinct (with the spec's features, or those ``--feature`` names,
+as ``tscenv sample --feature`` made the library with).
+
 Exit status: 0 when every scenario passes, 1 when any check fails, 2 when an input cannot be read
 (the message names the file and line; readable inputs are still verified and reported).
 """
@@ -7,6 +14,7 @@ Exit status: 0 when every scenario passes, 1 when any check fails, 2 when an inp
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import warnings
@@ -18,7 +26,7 @@ from tscenv.errors import TscenvError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import TruncatedLibraryWarning
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify.checker import load_scenarios, verify_scenario
+from tscenv.verify.checker import load_scenarios, verify_scenario, with_key_checks
 from tscenv.verify.config import VerifyConfig
 from tscenv.verify.report import LibraryReport, VerifyReport
 
@@ -35,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     Destinations: ``files`` (list of Path), ``samples`` (int), ``json_report`` (Path or None),
     ``max_violations`` (int), ``allow_truncated_tail`` (bool), ``no_overlap`` (bool),
-    ``spec`` (Path or None).
+    ``spec`` (Path or None), ``feature`` (list of str or None).
     """
     parser.add_argument(
         "files",
@@ -74,7 +82,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="SCENARIO.yaml",
-        help="also run the scene monitor: do the scenes of this abstract scenario hold in order?",
+        help="also run the scene monitor (do the scenes of this abstract scenario hold in order?) "
+        "and recompute every class key from its trajectory",
+    )
+    parser.add_argument(
+        "--feature",
+        action="append",
+        default=None,
+        metavar="FEATURE",
+        help="a class-key feature the library was made with, repeatable, in place of the spec's "
+        "coverage (as for tscenv sample --feature); needs --spec",
     )
     parser.add_argument(
         "--no-overlap",
@@ -103,9 +120,20 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
         except (TscenvError, OSError) as exc:
             print(f"tscenv verify: error: --spec {exc}", file=err)
             return EXIT_UNREADABLE
+    texts = getattr(args, "feature", None)
+    if texts:
+        if spec is None:
+            print("tscenv verify: error: --feature needs --spec", file=err)
+            return EXIT_UNREADABLE
+        try:
+            spec = with_features(spec, texts)
+        except TscenvError as exc:
+            print(f"tscenv verify: error: --feature {exc}", file=err)
+            return EXIT_UNREADABLE
     unreadable = 0
     monitor_failed = 0
     reports: list[VerifyReport] = []
+    everything: list[ConcreteScenario] = []
     for path in args.files:
         try:
             with warnings.catch_warnings(record=True) as caught:
@@ -124,9 +152,11 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
         for warning in caught:
             print(f"tscenv verify: warning: {warning.message}", file=err)
         reports += [verify_scenario(sc, config, source=str(path)) for sc in scenarios]
+        everything += scenarios
         if spec is not None:
             monitor_failed += _monitor(spec, scenarios, config.samples_per_slice, out, err)
-    library = LibraryReport(reports=tuple(reports))
+    # The input files are one library: its class keys are checked across all of them.
+    library = LibraryReport(reports=tuple(with_key_checks(reports, everything, spec)))
     print(library.summary(max_violations=args.max_violations), file=out)
     if spec is not None:
         print(
@@ -147,6 +177,28 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     if unreadable:
         return EXIT_UNREADABLE
     return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
+
+
+def with_features(spec: ScenarioSpec, texts: Sequence[str]) -> ScenarioSpec:
+    """Return ``spec`` with the class-key features ``texts`` as its coverage.
+
+    Raises:
+        SpecError: A text is no feature of ``spec``.
+    """
+    from tscenv.spec.coverage import parse_feature
+
+    t = spec.time
+    features = tuple(
+        parse_feature(
+            text,
+            tuple(a.name for a in spec.actors),
+            end_time=t.max_slices * t.slice_duration,
+            slice_duration=t.slice_duration,
+            quantities=spec.quantities,
+        )
+        for text in texts
+    )
+    return dataclasses.replace(spec, coverage=features)
 
 
 def _monitor(

@@ -5,7 +5,17 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Literal
+
+KeyCheck = Literal["", "labels", "full"]
+""" Which class-key checks ran on a scenario: none, the heading labels and driving directions
+(no spec), or everything, the key recomputed from the trajectory (``tscenv.verify.keys``) """
+
+KEY_CHECK_LABELS = {
+    "labels": "heading labels and driving directions canonical, motions distinct; no spec",
+    "full": "labels, scene split, feature values and key recomputed, keys distinct",
+}
+""" How the summary names each level of key checks """
 
 RATIO_LABELS = {
     "speed": "speed / v_max",
@@ -54,6 +64,34 @@ class Violation:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class KeyFailure:
+    """A failed class-key check: the key, or a label it is made of, is not what the motion gives.
+
+    Checks: ``heading_label`` (a slice's heading interval is not the canonical one, or not one of
+    the actor's set), ``direction`` (a reverse slice that does not move), ``scene_split``
+    (``scene_of_slice`` is not the earliest valid split), ``feature`` (a recorded feature value
+    differs from its recomputation, or lies on a bin edge), ``class_key`` (the recorded key is
+    not the recomputed one), ``duplicate_key`` and ``duplicate_motion`` (the scenario repeats
+    the scenario ``other``), ``key_input`` (the spec and the scenario do not fit together).
+    """
+
+    check: str
+    """ What was checked (class doc) """
+    message: str
+    """ What was found, for a person """
+    actor: str = ""
+    """ The actor concerned, if one """
+    slice: int | None = None
+    """ The 0-based slice concerned, if one """
+    other: str = ""
+    """ The id of the scenario a duplicate repeats """
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the failure as a JSON object."""
+        return asdict(self)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class VerifyReport:
     """The result of verifying one concrete scenario."""
 
@@ -72,25 +110,37 @@ class VerifyReport:
     """ Number of actors checked """
     source: str = ""
     """ Where the scenario was read from, if from a file """
+    key_check: KeyCheck = ""
+    """ Which class-key checks ran (:data:`KeyCheck`) """
+    class_key: str | None = None
+    """ The class key recomputed from the trajectory (``key_check == "full"``), if it could be """
+    key_failures: tuple[KeyFailure, ...] = ()
+    """ Every failed class-key check """
 
     @property
     def ok(self) -> bool:
         """Whether every check passed."""
-        return not self.violations
+        return not self.violations and not self.key_failures
 
     def summary(self, max_violations: int = 20) -> str:
         """Return a human-readable summary: verdict, margins and the first violations."""
-        verdict = "OK" if self.ok else f"FAILED ({len(self.violations)} violations)"
+        problems = len(self.violations) + len(self.key_failures)
+        verdict = "OK" if self.ok else f"FAILED ({problems} violations)"
         where = f" [{self.source}]" if self.source else ""
         lines = [
             f"scenario {self.scenario_id}{where}: {verdict}; {self.n_actors} actors x "
             f"{self.n_samples} samples"
         ]
         lines += format_margins(self.max_ratio, self.min_gap)
+        if self.key_check:
+            lines.append(f"class key checks: {KEY_CHECK_LABELS[self.key_check]}")
         if self.violations:
             lines.append(
                 format_violations([(self.scenario_id, v) for v in self.violations], max_violations)
             )
+        if self.key_failures:
+            rows = [(self.scenario_id, f) for f in self.key_failures]
+            lines.append(format_key_failures(rows, max_violations))
         return "\n".join(lines)
 
     def to_json_dict(self) -> dict[str, Any]:
@@ -104,6 +154,9 @@ class VerifyReport:
             "max_ratio": {k: _finite_or_none(v) for k, v in self.max_ratio.items()},
             "min_gap": self.min_gap,
             "violations": [v.to_json_dict() for v in self.violations],
+            "key_check": self.key_check,
+            "class_key": self.class_key,
+            "key_failures": [f.to_json_dict() for f in self.key_failures],
         }
 
 
@@ -163,10 +216,25 @@ class LibraryReport:
         ]
         if self.reports:
             lines += format_margins(self.max_ratio, self.min_gap)
+        lines += self._key_verdicts()
         rows = [(r.scenario_id, v) for r in self.failed for v in r.violations]
         if rows:
             lines.append(format_violations(rows, max_violations))
+        failures = [(r.scenario_id, f) for r in self.reports for f in r.key_failures]
+        if failures:
+            lines.append(format_key_failures(failures, max_violations))
         return "\n".join(lines)
+
+    def _key_verdicts(self) -> list[str]:
+        """One line per level of class-key checks that ran: how many scenarios, and the verdict."""
+        lines = []
+        for level, label in KEY_CHECK_LABELS.items():
+            checked = [r for r in self.reports if r.key_check == level]
+            if checked:
+                failed = sum(bool(r.key_failures) for r in checked)
+                verdict = "PASS" if not failed else f"FAIL ({failed} scenario(s))"
+                lines.append(f"class keys of {len(checked)} scenarios ({label}): {verdict}")
+        return lines
 
     def to_json_dict(self) -> dict[str, Any]:
         """Return the library report as a JSON object."""
@@ -177,6 +245,7 @@ class LibraryReport:
             "ok": self.ok,
             "max_ratio": {k: _finite_or_none(v) for k, v in self.max_ratio.items()},
             "min_gap": self.min_gap,
+            "key_failures": sum(len(r.key_failures) for r in self.reports),
             "reports": [r.to_json_dict() for r in self.reports],
         }
 
@@ -219,6 +288,19 @@ def format_violations(rows: Sequence[tuple[str, Violation]], max_rows: int) -> s
     if hidden > 0:
         text.append(f"  ... and {hidden} more violations")
     return "\n".join(["violations:", *text])
+
+
+def format_key_failures(rows: Sequence[tuple[str, KeyFailure]], max_rows: int) -> str:
+    """Return the first ``max_rows`` class-key failures, one per line."""
+    text = ["class key failures:"]
+    for scenario_id, f in rows[: max(max_rows, 0)]:
+        where = [w for w in (f.actor, "" if f.slice is None else f"slice {f.slice}") if w]
+        place = f" ({', '.join(where)})" if where else ""
+        text.append(f"  {scenario_id}: {f.check}{place}: {f.message}")
+    hidden = len(rows) - max(max_rows, 0)
+    if hidden > 0:
+        text.append(f"  ... and {hidden} more class key failures")
+    return "\n".join(text)
 
 
 def _finite_or_none(value: float) -> float | None:
