@@ -17,6 +17,7 @@ from tscenv.data import bundled_names, bundled_scenario
 from tscenv.errors import SpecError
 from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle
 from tscenv.replay.observation import FastKinematicObservation
+from tscenv.replay.reactive import ReactiveVehicle
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
 from tscenv.scenario.behaviour import scenario_behaviour, split_of
@@ -170,6 +171,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
                 "centering_position": [0.5, 0.5],
                 "scaling": 5.5,
                 "camera": "ego",
+                "traffic": "replay",
             }
         )
         return config
@@ -313,10 +315,18 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         self.road.vehicles.append(ego)
         self.controlled_vehicles = [ego]
         self._names = ["ego"]
+        traffic = self.config["traffic"]
+        if traffic not in ("replay", "reactive"):
+            raise SpecError(f"traffic must be 'replay' or 'reactive', got {traffic!r}")
         for name, other in sc.actors.items():
             if name == "ego":
                 continue
-            v = TrajectoryVehicle(self.road, other, sc.slice_duration, dt=self._dt(), name=name)
+            v: TrajectoryVehicle
+            if traffic == "reactive" and not other.static:
+                v = ReactiveVehicle(self.road, other, sc.slice_duration, dt=self._dt(), name=name)
+                v.ego = ego
+            else:
+                v = TrajectoryVehicle(self.road, other, sc.slice_duration, dt=self._dt(), name=name)
             v.color = VehicleGraphics.BLUE
             self.road.vehicles.append(v)
             self._names.append(name)
