@@ -163,50 +163,79 @@ def render() -> str:
     return "\n".join(out)
 
 
+PEER_SCENARIOS = {
+    "overtake": "the overtaking",
+    "left_turn": "the left turn: the ego waits in its lane until the oncoming car has passed",
+}
+""" How the README names each scenario of ``benchmarks.peers`` """
+
+
 def _peers_section(d: dict[str, Any]) -> list[str]:
-    """The peers' table, ratios, grid coverage and rejection reasons (``benchmarks.peers``)."""
+    """Every scenario's behaviour table, grid key, and rejection reasons (``benchmarks.peers``).
+
+    Results written before the behaviour key (one table, no ``scenarios``) render nothing.
+    """
+    scenarios = d.get("scenarios")
+    if not isinstance(scenarios, dict) or not scenarios:
+        return []
+    out = [
+        "All-SMT against rejection sampling, one judge, same run (`python -m benchmarks.peers`; "
+        "the peers and the judge are described in its module doc). A run's behaviour is the "
+        "judge's, from its sampled states: every vehicle's lane at every second, initial speeds "
+        "in 2 m/s bins, initial gaps in 10 m bins; two runs are distinct when their behaviours "
+        "differ.",
+        "",
+    ]
+    for name, s in scenarios.items():
+        out += _peers_scenario(name, s)
+    return out
+
+
+def _peers_scenario(name: str, d: dict[str, Any]) -> list[str]:
+    """One scenario's behaviour table, ratios, grid line, grid-key table and rejections."""
     budget = d.get("budget_s")
     grid = d.get("grid") or {}
     feasible = grid.get("feasible")
+    quick = " (`--quick`)" if d.get("quick") else ""
     out = [
-        "All-SMT against rejection sampling, one judge, same run "
-        "(`python -m benchmarks.peers`; the peers are described in its module doc):",
+        f"**{d.get('description', name)}**, {PEER_SCENARIOS.get(name, name)}{quick}:",
         "",
-        f"| generator | attempts | valid | distinct classes | s | valid distinct / s | "
-        f"classes in {_f(budget, 0)} s | grid cells hit |",
-        "|---|---|---|---|---|---|---|---|",
+        f"| generator | attempts | valid | distinct behaviours | distinct / valid | s | "
+        f"distinct / s | distinct in {_f(budget, 0)} s | scene patterns | grid cells hit |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in d["rows"]:
         cells = "-" if r.get("cells_hit") is None else f"{r['cells_hit']} / {feasible}"
         out.append(
-            f"| {r['generator']} | {r['attempts']} | {r['valid']} | {r['distinct_classes']} | "
-            f"{_f(r['seconds'], 1)} | {_f(r['valid_distinct_per_second'])} | "
-            f"{r.get('classes_in_budget', '-')} | {cells} |"
+            f"| {r['generator']} | {r['attempts']} | {r['valid']} | "
+            f"{r['distinct_behaviours']} | {_f(r['distinct_per_valid'])} | "
+            f"{_f(r['seconds'], 1)} | {_f(r['behaviours_per_second'])} | "
+            f"{r['behaviours_in_budget']} | {r['scene_patterns']} | {cells} |"
         )
-    ratios = []
-    for k, v in d["ratios"].items():
-        if not isinstance(v, dict):  # results written before the budget column existed
-            v = {"valid_distinct_per_second": v}
-        parts = [
+    ratios = [
+        f"{k}: "
+        + ", ".join(
             f"{what} {'-' if v.get(key) is None else f'{v[key]:.2f}x'}"
             for key, what in (
-                ("valid_distinct_per_second", "per second"),
-                ("classes_in_budget", "in the budget"),
+                ("behaviours_per_second", "per second"),
+                ("behaviours_in_budget", "in the budget"),
             )
-            if key in v
-        ]
-        ratios.append(f"{k}: {', '.join(parts)}")
+        )
+        for k, v in d["ratios"].items()
+    ]
     out += ["", "all-SMT / peer (- where the peer found none): " + "; ".join(ratios) + "."]
     smt = d["rows"][-1]
     if grid:
         out += [
             "",
             f"Grid `{' x '.join(grid['axes'])}`: the sweep decides {feasible} cells feasible "
-            f"and {grid['infeasible']} infeasible in {_f(grid['sweep_s'], 1)} s; with its "
+            f"and {grid['infeasible']} infeasible"
+            + (f" ({grid['undecided']} undecided)" if grid.get("undecided") else "")
+            + f" in {_f(grid['sweep_s'], 1)} s; with its "
             f"witnesses all-SMT hits {smt.get('cells_hit', '-')} of them "
             f"({smt.get('cells_hit_by_enumeration', '-')} by the enumerated models alone). "
             f"all-SMT's models are distinct by its own class key "
-            f"({smt.get('own_distinct_classes', '-')}); the table counts the judge's key.",
+            f"({smt.get('own_distinct_classes', '-')}); the table counts the judge's behaviours.",
         ]
     out += _peers_grid_key(d.get("grid_key"), budget, feasible)
     reasons = [

@@ -1,19 +1,21 @@
-"""The rejection-sampling peers of ``benchmarks.peers``: random runs of the overtaking.
+"""The rejection-sampling peers of ``benchmarks.peers``: random overtakings and left turns.
 
 Each peer maps a seeded random generator and the scenario to one run, the actors' states every
 ``DT`` seconds in the judge's reference (rear axle, scenario frame); ``benchmarks.peers``
-describes them and judges their runs.
+describes them and judges their runs. :func:`generators` returns a scenario's peers by name.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
+from numpy.typing import NDArray
 
 from tscenv.replay.frame import pose_from_hw, pose_to_hw
 from tscenv.replay.road import build_road
@@ -25,6 +27,7 @@ from tscenv.verify.semantics import SampledActor
 DT = 0.1
 """ Sample and integration step of the peers, and highway-env's simulation step [s] """
 
+FloatArray = NDArray[np.float64]
 Actors = dict[str, SampledActor]
 Make = Callable[[np.random.Generator, ScenarioSpec], Actors]
 
@@ -37,11 +40,12 @@ def simulate(
     steering: np.ndarray,
     acceleration: np.ndarray,
     duration: float,
+    heading: float = 0.0,
 ) -> SampledActor:
     """Integrate the rear-axle single-track model with inputs held for 1 s each (Euler, DT)."""
     n = round(duration / DT) + 1
     xs, ys, hs, vs = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    h = 0.0
+    h = heading
     for j in range(n):
         xs[j], ys[j], hs[j], vs[j] = x, y, h, v
         k = min(int(j * DT), len(steering) - 1)
@@ -209,8 +213,175 @@ def idm(rng: np.random.Generator, spec: ScenarioSpec, constants: dict[str, float
     }
 
 
+def horizon(spec: ScenarioSpec) -> FloatArray:
+    """The sample times of a run over the spec's longest horizon [s]."""
+    n = round(spec.time.max_slices * spec.time.slice_duration / DT) + 1
+    return np.arange(n, dtype=np.float64) * DT
+
+
+def naive_left_turn(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
+    """Peer (a) of the left turn: random states in the start lanes, random inputs in the limits."""
+    duration = spec.time.max_slices * spec.time.slice_duration
+    seconds = int(duration) + 1
+    w, far = spec.road.lane_width, spec.road.half_width + spec.road.arm_length
+    out = {}
+    for name, x0, y0, h0 in (
+        ("ego", rng.uniform(-0.8 * far, -10.0), -w / 2, 0.0),
+        ("other", rng.uniform(10.0, 0.8 * far), w / 2, math.pi),
+    ):
+        p = _params(spec, name)
+        lo, hi = speed_range(spec, name)
+        steering = rng.uniform(-p.max_steering, p.max_steering, seconds)
+        acceleration = rng.uniform(p.a_min, p.a_max, seconds)
+        y0 += rng.uniform(-0.5, 0.5)
+        out[name] = simulate(
+            p, x0, y0, rng.uniform(lo, hi), steering, acceleration, duration, heading=h0
+        )
+    return out
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LeftTurn:
+    """The ego's path and speed profile of a parameterised left turn (peers (b) of the left turn).
+
+    The path runs east along the ego's lane centre (``y_lane``), turns left on a quarter circle of
+    ``radius`` and runs north along the exit lane's centre (``x_exit``). The speed: ``v0`` until
+    ``t_brake``, braking at ``brake`` to a stop, standing until ``t_go``, then speeding up at
+    ``acc`` to ``v_turn``, held to the end.
+    """
+
+    x0: float
+    """ Start, rear-axle x [m] """
+    y_lane: float
+    """ The approach lane's centre [m] """
+    x_exit: float
+    """ The exit lane's centre [m] """
+    radius: float
+    """ Radius of the turn, rear axle [m] """
+    v0: float
+    """ Approach speed [m/s] """
+    t_brake: float
+    """ When braking starts [s] """
+    brake: float
+    """ Braking rate, > 0 [m/s^2] """
+    t_go: float
+    """ When the ego moves off again, no earlier than it stops [s] """
+    acc: float
+    """ Rate of speeding up after the stop [m/s^2] """
+    v_turn: float
+    """ Speed through the turn and beyond [m/s] """
+
+    def speed(self, t: FloatArray) -> FloatArray:
+        """The speed at times ``t`` [m/s]."""
+        braking = np.maximum(self.v0 - self.brake * np.maximum(t - self.t_brake, 0.0), 0.0)
+        return braking + np.minimum(self.acc * np.maximum(t - self.t_go, 0.0), self.v_turn)
+
+    def distance(self, t: FloatArray) -> FloatArray:
+        """The distance along the path at times ``t`` (the exact integral of :meth:`speed`) [m]."""
+        u = np.clip(t - self.t_brake, 0.0, self.v0 / self.brake)
+        approach = self.v0 * np.minimum(t, self.t_brake) + self.v0 * u - self.brake * u * u / 2
+        ramp = self.v_turn / self.acc
+        g = np.maximum(t - self.t_go, 0.0)
+        go = np.where(
+            g <= ramp, self.acc * g * g / 2, self.v_turn * ramp / 2 + self.v_turn * (g - ramp)
+        )
+        return np.asarray(approach + go, dtype=np.float64)
+
+    def pose(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The rear-axle x, y and heading at distance ``s`` along the path [m, m, rad]."""
+        r = self.radius
+        x_turn = self.x_exit - r
+        straight = x_turn - self.x0
+        arc = math.pi * r / 2
+        phi = np.clip(s - straight, 0.0, arc) / r
+        north = np.maximum(s - straight - arc, 0.0)
+        x = np.minimum(self.x0 + s, x_turn) + r * np.sin(phi)
+        y = self.y_lane + r * (1.0 - np.cos(phi)) + north
+        return x, y, phi
+
+    def actor(self, params: VehicleParams, t: FloatArray) -> SampledActor:
+        """The ego's samples at times ``t``."""
+        x, y, heading = self.pose(self.distance(t))
+        return SampledActor.of(params, t=t, x=x, y=y, heading=heading, speed=self.speed(t))
+
+
+def _left_turn(rng: np.random.Generator, spec: ScenarioSpec, *, reactive: bool) -> Actors:
+    """Draw a parameterised left turn (:class:`LeftTurn`) and the oncoming car's run."""
+    t = horizon(spec)
+    ego_p, other_p = _params(spec, "ego"), _params(spec, "other")
+    road = spec.road
+    w, h, far = road.lane_width, road.half_width, road.half_width + road.arm_length
+    # The oncoming car: a random constant speed from a random start in its lane, both drawn
+    # from what keeps it on the road to the end (the west arm ends at -far).
+    nose = other_p.wheelbase + other_p.front_overhang
+    x_lo, x_hi = h + nose, far - other_p.rear_overhang
+    lo, hi = speed_range(spec, "other")
+    v_other = rng.uniform(lo, max(lo, min(hi, (x_hi + far - nose) / float(t[-1]))))
+    x_other = rng.uniform(max(x_lo, nose - far + v_other * float(t[-1])), x_hi)
+    other = SampledActor.of(
+        other_p, t=t, x=x_other - v_other * t, y=w / 2, heading=math.pi, speed=v_other
+    )
+    # The ego: approach at a random speed, stop with its front 0-5 m before the crossing.
+    lo, hi = speed_range(spec, "ego")
+    v0 = rng.uniform(max(lo, 1.0), hi)
+    x_stop = -h - ego_p.wheelbase - ego_p.front_overhang - rng.uniform(0.0, 5.0)
+    x0 = rng.uniform(-far + ego_p.rear_overhang, x_stop - 1.0)
+    brake = rng.uniform(1.0, -ego_p.a_min)
+    # Brake so as to stop at the line (harder if the line is too close for the drawn rate).
+    brake = max(brake, v0 * v0 / (2.0 * (x_stop - x0)))
+    t_brake = (x_stop - x0 - v0 * v0 / (2.0 * brake)) / v0
+    t_stop = t_brake + v0 / brake
+    if reactive:
+        # Gap acceptance: go once the oncoming car is a random gap past the stop line.
+        gap = rng.uniform(10.0, 20.0)
+        t_clear = (x_other - (x_stop - gap)) / v_other
+        t_go = max(t_stop, t_clear) + rng.uniform(0.0, 2.0)
+    else:
+        t_go = t_stop + rng.uniform(0.0, 10.0)
+    radius = rng.uniform(1.0 / ego_p.max_curvature, 8.0)
+    v_turn = rng.uniform(1.0, min(hi, math.sqrt(ego_p.a_lat_max * radius)))
+    turn = LeftTurn(
+        x0=x0,
+        y_lane=-w / 2,
+        x_exit=w / 2,
+        radius=radius,
+        v0=v0,
+        t_brake=t_brake,
+        brake=brake,
+        t_go=t_go,
+        acc=rng.uniform(0.3, ego_p.a_max),
+        v_turn=v_turn,
+    )
+    return {"ego": turn.actor(ego_p, t), "other": other}
+
+
+def strong_left_turn(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
+    """Peer (b) of the left turn: approach, stop, wait a random time, turn at random speed."""
+    return _left_turn(rng, spec, reactive=False)
+
+
+def gap_acceptance(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
+    """Peer (b) of the left turn, reactive: as strong, but go once the oncoming car has passed."""
+    return _left_turn(rng, spec, reactive=True)
+
+
 def generators(spec: ScenarioSpec) -> dict[str, Make]:
-    """Return the peers by name: (a) naive, (b) strong, (b) IDM/MOBIL shipped and tuned."""
+    """Return the peers of ``spec`` (the bundled overtaking or left turn) by name.
+
+    Overtaking: (a) naive, (b) strong, (b) IDM/MOBIL shipped and tuned. Left turn: (a) naive,
+    (b) strong and gap acceptance.
+
+    Raises:
+        KeyError: No peers are written for this scenario.
+    """
+    if spec.name == "left_turn":
+        return {
+            "naive": naive_left_turn,
+            "strong": strong_left_turn,
+            "gap-acceptance": gap_acceptance,
+        }
+    if spec.name != "overtake":
+        raise KeyError(f"no peers for scenario {spec.name!r}; they exist for: overtake, left_turn")
     tuned = tuned_constants(_params(spec, "ego"), spec.road.lane_width)
     return {
         "naive": naive,

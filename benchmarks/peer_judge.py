@@ -1,9 +1,10 @@
-"""The judge of ``benchmarks.peers``: is a sampled run a valid overtaking, and of which class.
+"""The judge of ``benchmarks.peers``: is a sampled run a valid instance of a spec; what it does.
 
 The same judge decides for every generator (``benchmarks.peers`` describes its checks), on the
-actors' states every ``DT`` seconds; :func:`sample_concrete` samples a solver scenario so. It has
-two class keys: the fine key (:meth:`Judge.key`) and the grid key, a run's cell of the coverage
-grid (:meth:`Grid.cell`).
+actors' states every ``DT`` seconds; :func:`sample_concrete` samples a solver scenario so. Its
+verdict on a valid run carries the run's behaviour (``tscenv.scenario.behaviour``, from the
+states at whole seconds) and its scene-timing pattern (the canonical split's scene at every
+slice's midpoint); a second class key is a run's cell of a coverage grid (:meth:`Grid.cell`).
 """
 
 from __future__ import annotations
@@ -16,10 +17,12 @@ from typing import Any
 import numpy as np
 
 from benchmarks.peer_generators import DT, Actors
+from tscenv.scenario.behaviour import LANE_STEP, Behaviour, Track, behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.sweep import Axis
 from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import Linear
 from tscenv.verify.monitor import sample_slice
 from tscenv.verify.semantics import (
     SampledActor,
@@ -31,16 +34,38 @@ from tscenv.verify.semantics import (
 )
 
 
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """The judge's decision on one run: why it failed, or what a valid run does."""
+
+    reason: str = ""
+    """ The first failing check, in the judge's order; empty for a valid run """
+    behaviour: Behaviour | None = None
+    """ What the vehicles do, for a valid run """
+    scenes: str | None = None
+    """ The scene-timing pattern of a valid run: the scene of every slice, at its midpoint """
+
+    @property
+    def valid(self) -> bool:
+        """Whether the run passed every check."""
+        return self.behaviour is not None
+
+    @property
+    def key(self) -> str | None:
+        """The behaviour key of a valid run, None for a rejected one."""
+        return None if self.behaviour is None else self.behaviour.key
+
+
 @dataclass
 class Judge:
-    """Accepts a run when it is a valid overtaking; returns its class key."""
+    """Accepts a run when it is a valid instance of ``spec``; tells what it does."""
 
     spec: ScenarioSpec
     tol: float = 0.05
 
     def __post_init__(self) -> None:
-        self.slices = self.spec.time.max_slices
         self.delta = self.spec.time.slice_duration
+        self.moving = [a.name for a in self.spec.moving]
 
     def limit_failures(self, a: SampledActor) -> Iterator[str]:
         """Yield the limits the actor breaks (speed, curvature, lateral acceleration, ...)."""
@@ -65,16 +90,34 @@ class Judge:
 
     def _failures(self, actors: Actors) -> Iterator[str]:
         """Yield the failing checks before the scenes, in the judge's order (lazily)."""
-        for name, a in actors.items():
-            yield from (f"{limit}({name})" for limit in self.limit_failures(a))
-        for name, a in actors.items():
-            if np.any(road_margin(a, self.spec.road) < -self.tol):
-                yield f"road({name})"
-        if np.any(separation(actors["ego"].corners(), actors["other"].corners()) < -self.tol):
-            yield "overlap"
+        for name in self.moving:
+            yield from (f"{limit}({name})" for limit in self.limit_failures(actors[name]))
+        if self.spec.on_road:
+            for name in self.moving:
+                if np.any(road_margin(actors[name], self.spec.road) < -self.tol):
+                    yield f"road({name})"
+        if not self.spec.collisions:
+            names = list(actors)
+            for i, a in enumerate(names):
+                for b in names[i + 1 :]:
+                    if np.any(separation(actors[a].corners(), actors[b].corners()) < -self.tol):
+                        yield "overlap" if len(names) == 2 else f"overlap({a}, {b})"
         for f in self.spec.always:
             if not np.all(evaluate_formula(f, actors, self.spec, tol=self.tol, speed_tol=self.tol)):
                 yield f"always({formula_text(f)})"
+        for c in self.spec.constraints:
+            if not self._constraint_holds(c, actors):
+                yield f"constraint({c.text})"
+
+    def _constraint_holds(self, c: Linear, actors: Actors) -> bool:
+        """Whether a linear relation at given times (``ego.x@0 == 20``) holds, up to ``tol``."""
+        value = c.constant
+        for term in c.terms:
+            a = actors[term.actor]
+            j = len(a) - 1 if term.time is None or math.isinf(term.time) else round(term.time / DT)
+            value += term.coefficient * float(attribute(a, term.attribute)[j])
+        margin = {">=": value, "<=": -value, "==": -abs(value)}[c.op]
+        return margin >= -self.tol
 
     def _scenes(self, actors: Actors) -> tuple[list[int] | None, str]:
         """Return the canonical split into scenes, or None and how far the scenes got."""
@@ -95,36 +138,53 @@ class Judge:
             return None, f"scenes({names[-1]} not kept)"
         return None, f"scenes(no {names[reached + 1]} after {names[reached]})"
 
-    def check(self, actors: Actors) -> tuple[str | None, str]:
-        """Return (class key, "") of a valid overtaking, or (None, the first failing check)."""
+    def check(self, actors: Actors) -> Verdict:
+        """Return the verdict on a run: its behaviour and scene pattern, or why it failed."""
         reason = next(self._failures(actors), None)
         if reason is not None:
-            return None, reason
+            return Verdict(reason)
         split, reason = self._scenes(actors)
         if split is None:
-            return None, reason
-        return self._key(actors["ego"], split), ""
+            return Verdict(reason)
+        return Verdict(behaviour=self.behaviour(actors), scenes=self.scene_pattern(actors, split))
 
     def failures(self, actors: Actors) -> list[str]:
-        """Return every failing check of a run (empty for a valid overtaking)."""
+        """Return every failing check of a run (empty for a valid one)."""
         out = list(self._failures(actors))
         split, reason = self._scenes(actors)
         return out if split is not None else [*out, reason]
 
     def key(self, actors: Actors) -> str | None:
-        """Return the class key of a valid overtaking, or None if the judge rejects it."""
-        return self.check(actors)[0]
+        """Return the behaviour key of a valid run, or None if the judge rejects it."""
+        return self.check(actors).key
 
-    def _key(self, ego: SampledActor, split: list[int]) -> str:
-        m = len(ego)
+    def behaviour(self, actors: Actors) -> Behaviour:
+        """Return what a run's moving actors do, from their states at whole seconds."""
+        per = round(LANE_STEP / DT)
+        tracks = {}
+        for name in self.moving:
+            a = actors[name]
+            tracks[name] = Track(
+                params=a.params,
+                t=a.t[::per],
+                x=a.x[::per],
+                y=a.y[::per],
+                heading=a.heading[::per],
+                speed=a.speed[::per],
+                signed_speed=a.signed_speed[::per],
+            )
+        return behaviour(tracks, self.spec.road, self.spec.quantities)
+
+    def scene_pattern(self, actors: Actors, split: Sequence[int]) -> str:
+        """Return the scene of every slice of the run (the split's, at the slice's midpoint)."""
+        m = len(split)
         per_slice = max(1, round(self.delta / DT))
-        scenes, turns = [], []
-        for i in range(self.slices):
-            mid = min(m - 1, i * per_slice + per_slice // 2)
-            scenes.append(self.spec.scenes[split[mid]].name)
-            window = slice(i * per_slice, min(m, (i + 1) * per_slice + 1))
-            turns.append("1" if np.ptp(ego.heading[window]) > 1e-9 else "0")
-        return f"scenes={','.join(scenes)};turns(ego)={''.join(turns)}"
+        slices = max(1, round((m - 1) / per_slice))
+        names = [
+            self.spec.scenes[split[min(m - 1, i * per_slice + per_slice // 2)]].name
+            for i in range(slices)
+        ]
+        return ",".join(names)
 
 
 def _canonical_split(holds: np.ndarray) -> list[int] | None:
@@ -187,6 +247,8 @@ class Grid:
     witnesses: dict[tuple[int, ...], ConcreteScenario] = field(default_factory=dict)
     """ The sweep's verified witness of every feasible cell """
     infeasible: int = 0
+    undecided: int = 0
+    """ Cells the sweep could not decide within its timeout (UNKNOWN) """
 
     def values(self, actors: Actors) -> list[float]:
         """Return the value of every axis's expression on a run."""

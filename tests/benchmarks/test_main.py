@@ -21,22 +21,30 @@ def _grid_row(name: str, cells: int, complete: bool | None) -> dict[str, Any]:
     }
 
 
-def test_peers_section_has_both_keys() -> None:
+def _scenario(description: str, *, quick: bool = False) -> dict[str, Any]:
     row = {
         "generator": "strong",
         "attempts": 10,
         "valid": 5,
-        "distinct_classes": 4,
+        "distinct_behaviours": 4,
+        "distinct_per_valid": 0.8,
         "seconds": 2.0,
-        "valid_distinct_per_second": 2.0,
-        "classes_in_budget": 4,
+        "behaviours_per_second": 2.0,
+        "behaviours_in_budget": 4,
+        "scene_patterns": 3,
+        "lane_patterns": 4,
         "cells_hit": 1,
-        "rejections": {},
+        "rejections": {"overlap": 5},
     }
-    d = {
+    smt = {**row, "generator": "all-SMT", "valid": 10, "distinct_behaviours": 10}
+    smt.update(distinct_per_valid=1.0, rejections={}, own_distinct_classes=10)
+    return {
+        "description": description,
+        "quick": quick,
         "budget_s": 20.0,
-        "rows": [row, {**row, "generator": "all-SMT"}],
-        "ratios": {"strong": {"valid_distinct_per_second": 1.0, "classes_in_budget": 1.0}},
+        "grid": {"axes": ["a=0:1:1", "b=0:1:1"], "feasible": 4, "infeasible": 1, "sweep_s": 1.0},
+        "rows": [row, smt],
+        "ratios": {"strong": {"behaviours_per_second": 1.0, "behaviours_in_budget": None}},
         "grid_key": {
             "rows": [_grid_row("strong", 2, None), _grid_row("all-SMT grid", 4, True)],
             "ratios": {"strong": {"cells_in_budget": 2.0, "grid_distinct_per_second": None}},
@@ -50,11 +58,37 @@ def test_peers_section_has_both_keys() -> None:
             },
         },
     }
+
+
+def test_peers_section_has_both_scenarios_and_both_keys() -> None:
+    d = {
+        "scenarios": {
+            "overtake": _scenario("overtake: 20 slices of 2 s"),
+            "left_turn": _scenario("left_turn: 8 slices of 3 s", quick=True),
+        }
+    }
     text = "\n".join(_peers_section(d))
-    assert "| strong | 10 | 5 | 4 | 2.0 | 2.00 | 4 |" in text
-    assert "| strong | 2 / - | 2.0 | 1.00 | 2 | 0.5 / never / never | cannot tell |" in text
-    assert "| all-SMT grid | 4 / - | 2.0 | 2.00 | 4 | 0.5 / never / never | yes (UNSAT) |" in text
-    assert "strong: in the budget 2.00x, per second -" in text
-    # Results written before the grid key existed render without its table.
-    del d["grid_key"]
-    assert "Grid key" not in "\n".join(_peers_section(d))
+    assert "**overtake: 20 slices of 2 s**, the overtaking:" in text
+    assert "**left_turn: 8 slices of 3 s**, the left turn: the ego waits" in text
+    assert "has passed (`--quick`):" in text
+    assert text.count("| generator | attempts | valid | distinct behaviours |") == 2
+    assert "| strong | 10 | 5 | 4 | 0.80 | 2.0 | 2.00 | 4 | 3 | 1 / 4 |" in text
+    assert "| all-SMT | 10 | 10 | 10 | 1.00 | 2.0 | 2.00 | 4 | 3 | 1 / 4 |" in text
+    assert "strong: per second 1.00x, in the budget -" in text
+    assert (
+        text.count("| strong | 2 / 4 | 2.0 | 1.00 | 2 | 0.5 / never / never | cannot tell |") == 2
+    )
+    assert "| all-SMT grid | 4 / 4 | 2.0 | 2.00 | 4 | 0.5 / never / never | yes (UNSAT) |" in text
+    assert "Rejected by (first failing check): strong: overlap 5." in text
+    assert "decides 4 cells feasible and 1 infeasible in 1.0 s" in text
+    d["scenarios"]["overtake"]["grid"]["undecided"] = 2
+    assert "and 1 infeasible (2 undecided) in" in "\n".join(_peers_section(d))
+
+
+def test_peers_section_of_old_results_is_empty() -> None:
+    # Results written before the behaviour key (one table, no scenarios) render nothing.
+    assert _peers_section({"rows": [], "ratios": {}}) == []
+    # A scenario without a grid key renders without its table.
+    s = _scenario("overtake: 20 slices of 2 s")
+    del s["grid_key"]
+    assert "Grid key" not in "\n".join(_peers_section({"scenarios": {"overtake": s}}))
