@@ -1,0 +1,308 @@
+"""Falsification: search an abstract scenario's space for concrete scenarios an agent fails.
+
+``tscenv falsify`` plays the agent under test on concrete scenarios the solver makes, and spends
+its budget where the agent fails:
+
+- **explore**: the next scenario of an all-SMT enumeration of the whole scenario (steered, so
+  consecutive scenarios differ in what they do: ``tscenv.solve.steering``);
+- **exploit**: around a failure, a *neighbourhood*: the same scenario with every binned feature
+  of the class key (initial speeds, gaps, named quantities) held within one bin of the
+  failure's, enumerated on its own solver with every class seen so far blocked. A neighbourhood
+  that runs out of classes is exhausted, and the solver proved it: no other scenario of that
+  box exists (``cells proved empty``). A failure's neighbourhood is searched once.
+
+Turns alternate: ``explore_every`` - 1 exploit steps (while failures wait) for every explore
+step. Every scenario is verified and monitored by the enumerator before it is played, so a
+failure is a real scenario the agent fails, never a solver artefact. An episode fails when the
+ego crashes, leaves the road, breaks an ``always`` formula, or does not realise the scenes in
+order (``EpisodeOutcome.mode``). Every choice depends only on the seed and on what happened
+before, so a run is deterministic up to where its time budget (or ``max_evaluations``) stops it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from tscenv.scenario.behaviour import scenario_behaviour
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.spec.coverage import Feature, parse_feature
+from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import Linear
+
+FailureMode = Literal["collision", "offroad", "always", "scene"]
+AgentFactory = Callable[[Any, int], Any]
+""" ``(env, seed) -> policy`` with SB3's ``predict``: how the agent under test is made """
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FalsifyConfig:
+    """The knobs of one falsification run."""
+
+    budget: float = 120.0
+    """ Wall time of the search [s] """
+    seed: int = 0
+    """ Seed of the enumerations and of the episodes """
+    max_evaluations: int | None = None
+    """ Stop after this many episodes (None: the budget alone) """
+    explore_every: int = 3
+    """ One explore step in this many, while failures wait for their neighbourhood """
+    neighbourhood: int = 4
+    """ Scenarios enumerated per neighbourhood """
+    traffic: str = "replay"
+    """ The environment's traffic: ``replay`` or ``reactive`` """
+
+    def __post_init__(self) -> None:
+        if not self.budget > 0:
+            raise ValueError(f"budget must be positive, got {self.budget!r}")
+        if self.explore_every < 1 or self.neighbourhood < 1:
+            raise ValueError("explore_every and neighbourhood must be >= 1")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EpisodeOutcome:
+    """What happened when the agent played one scenario."""
+
+    scenario: ConcreteScenario
+    success: bool
+    mode: FailureMode | None
+    """ How it failed (None: it did not) """
+    detail: str = ""
+    """ The violation's message, where the scene tracker gave one """
+    time: float = 0.0
+    """ Scenario time at the end of the episode [s] """
+    phase: Literal["explore", "exploit"] = "explore"
+
+
+@dataclass
+class FalsifyReport:
+    """What a falsification run found."""
+
+    outcomes: list[EpisodeOutcome] = field(default_factory=list)
+    exhausted: list[dict[str, tuple[float, float]]] = field(default_factory=list)
+    """ Neighbourhoods the solver proved to hold no further scenario: feature text -> range """
+    seconds: float = 0.0
+    stopped_by: str = ""
+
+    @property
+    def failures(self) -> list[EpisodeOutcome]:
+        """The failed episodes, in the order they were found."""
+        return [o for o in self.outcomes if o.mode is not None]
+
+    def distinct_failures(self, quantities: Mapping[str, Linear] | None = None) -> int:
+        """How many different behaviours (``tscenv.scenario.behaviour``) the failures hold."""
+        return len({scenario_behaviour(o.scenario, quantities).key for o in self.failures})
+
+
+def failure_mode(info: Mapping[str, Any]) -> FailureMode | None:
+    """The failure mode of an episode's last ``info`` (None: the ego realised the scenario)."""
+    if info.get("crashed"):
+        return "collision"
+    if info.get("offroad"):
+        return "offroad"
+    if info.get("success"):
+        return None
+    if str(info.get("violation") or "").startswith("always"):
+        return "always"
+    return "scene"
+
+
+def binned(spec: ScenarioSpec, features: Sequence[Feature]) -> list[Feature]:
+    """The binned features of a projection (those a neighbourhood constrains)."""
+    return [f for f in features if f.kind == "bins" and f.expr is not None]
+
+
+def neighbourhood(
+    spec: ScenarioSpec, sc: ConcreteScenario, features: Sequence[Feature], width: int = 1
+) -> tuple[ScenarioSpec, dict[str, tuple[float, float]]]:
+    """Return ``spec`` with every binned feature held within ``width`` bins of ``sc``'s.
+
+    Returns:
+        The constrained spec, and the box it spans (feature text -> (lo, hi)).
+    """
+    extra: list[Linear] = []
+    box: dict[str, tuple[float, float]] = {}
+    for f in binned(spec, features):
+        value = sc.features.get(f.text)
+        if not isinstance(value, list) or len(value) != 2:
+            continue
+        lo = f.lo - f.width if value[0] is None else float(value[0]) - width * f.width
+        hi = f.hi + f.width if value[1] is None else float(value[1]) + width * f.width
+        assert f.expr is not None
+        expr = f.expr
+        extra.append(Linear(expr.terms, expr.constant - lo, ">=", f"{f.text} >= {lo:g}"))
+        extra.append(Linear(expr.terms, expr.constant - hi, "<=", f"{f.text} <= {hi:g}"))
+        box[f.text] = (lo, hi)
+    return dataclasses.replace(spec, constraints=spec.constraints + tuple(extra)), box
+
+
+class Falsifier:
+    """One falsification run (module doc).
+
+    Args:
+        spec: The abstract scenario.
+        make_agent: Makes the agent under test for an env (and a seed).
+        config: Budget, seed, turns.
+        play: Plays one scenario and returns the episode's last ``info``; the default makes a
+            ``TSC-v0`` environment on the scenario (:func:`play_scenario`).
+    """
+
+    def __init__(
+        self,
+        spec: ScenarioSpec,
+        make_agent: AgentFactory,
+        config: FalsifyConfig | None = None,
+        play: Callable[[ConcreteScenario], Mapping[str, Any]] | None = None,
+    ) -> None:
+        self.spec = spec
+        self.config = config or FalsifyConfig()
+        self.features = spec.features()
+        self.make_agent = make_agent
+        self.play = play or self._play
+        self.report = FalsifyReport()
+        self._seen: list[Mapping[str, Any]] = []
+        """ The features records of every scenario played (blocked in every enumeration) """
+        self._waiting: list[ConcreteScenario] = []
+        """ Failures whose neighbourhood is still to search """
+        self._unblocked: list[Mapping[str, Any]] = []
+        """ Records of neighbourhood scenarios the explore enumeration has not blocked yet """
+        self._count = 0
+
+    def run(self, on_outcome: Callable[[EpisodeOutcome], None] | None = None) -> FalsifyReport:
+        """Search until the budget (or ``max_evaluations``) is spent; return the report."""
+        from tscenv.solve.enumerate import Enumerator
+        from tscenv.spec.config import SolverConfig
+
+        start = time.perf_counter()
+        cfg = self.config
+        explore = Enumerator(self.spec, features=self.features, config=SolverConfig(seed=cfg.seed))
+        explored = explore.run(10**9, verify_workers=0)
+        step = 0
+        report = self.report
+        while True:
+            if time.perf_counter() - start >= cfg.budget:
+                report.stopped_by = "budget"
+                break
+            if cfg.max_evaluations is not None and len(report.outcomes) >= cfg.max_evaluations:
+                report.stopped_by = "max_evaluations"
+                break
+            exploit = bool(self._waiting) and step % cfg.explore_every != 0
+            step += 1
+            if exploit:
+                for near in self._search(self._waiting.pop(0)):
+                    self._record(near, "exploit", on_outcome)
+                continue
+            if self._unblocked:  # classes the neighbourhoods found: not again
+                explore.block(self._unblocked)
+                self._unblocked.clear()
+            sc = next(explored, None)
+            if sc is None:
+                report.stopped_by = "complete" if explore.stats.complete else "timeout"
+                break
+            self._record(sc, "explore", on_outcome)
+        report.seconds = time.perf_counter() - start
+        return report
+
+    def _search(self, failure: ConcreteScenario) -> Iterator[ConcreteScenario]:
+        """The scenarios of a failure's neighbourhood not seen yet (module doc)."""
+        from tscenv.solve.enumerate import Enumerator
+        from tscenv.spec.config import SolverConfig
+
+        near, box = neighbourhood(self.spec, failure, self.features)
+        seed = self.config.seed * 1_000_003 + self._count
+        enumerator = Enumerator(near, features=self.features, config=SolverConfig(seed=seed))
+        enumerator.block(self._seen)
+        yield from enumerator.run(self.config.neighbourhood, verify_workers=0)
+        if enumerator.stats.complete:
+            self.report.exhausted.append(box)
+
+    def _record(
+        self,
+        sc: ConcreteScenario,
+        phase: Literal["explore", "exploit"],
+        on_outcome: Callable[[EpisodeOutcome], None] | None,
+    ) -> None:
+        sc = dataclasses.replace(sc, id=f"{self.spec.name}-f{self._count:07d}", index=self._count)
+        self._count += 1
+        info = self.play(sc)
+        mode = failure_mode(info)
+        outcome = EpisodeOutcome(
+            scenario=sc,
+            success=bool(info.get("success")),
+            mode=mode,
+            detail=str(info.get("violation") or ""),
+            time=float(info.get("time", 0.0)),
+            phase=phase,
+        )
+        self.report.outcomes.append(outcome)
+        self._seen.append(sc.features)
+        if phase == "exploit":
+            self._unblocked.append(sc.features)
+        if mode is not None:
+            self._waiting.append(sc)
+        if on_outcome is not None:
+            on_outcome(outcome)
+
+    def _play(self, sc: ConcreteScenario) -> Mapping[str, Any]:
+        return play_scenario(
+            self.spec, sc, self.make_agent, seed=self.config.seed, traffic=self.config.traffic
+        )
+
+
+def play_scenario(
+    spec: ScenarioSpec,
+    sc: ConcreteScenario,
+    make_agent: AgentFactory,
+    *,
+    seed: int = 0,
+    traffic: str = "replay",
+) -> Mapping[str, Any]:
+    """Play ``sc`` once with the agent ``make_agent`` makes; return the last ``info``."""
+    import numpy as np
+
+    from tscenv.evaluation.episodes import make_env
+
+    scenario = spec.source if spec.source else spec.name
+    env = make_env("TSC-v0", {"scenario": scenario, "library": [sc], "traffic": traffic})
+    try:
+        agent = make_agent(env, seed)
+        obs, info = env.reset(seed=seed, options={"scenario_index": 0})
+        state: Any = None
+        start = np.ones((1,), dtype=bool)
+        done = False
+        while not done:
+            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
+            start = np.zeros((1,), dtype=bool)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = bool(terminated or truncated)
+        return dict(info)
+    finally:
+        env.close()
+
+
+def feature_of(spec: ScenarioSpec, text: str) -> Feature:
+    """Parse one class-key feature of ``spec`` (for reports)."""
+    t = spec.time
+    return parse_feature(
+        text,
+        tuple(a.name for a in spec.actors),
+        end_time=t.max_slices * t.slice_duration,
+        slice_duration=t.slice_duration,
+        quantities=spec.quantities,
+    )
+
+
+__all__ = [
+    "AgentFactory",
+    "EpisodeOutcome",
+    "FailureMode",
+    "Falsifier",
+    "FalsifyConfig",
+    "FalsifyReport",
+    "failure_mode",
+    "neighbourhood",
+    "play_scenario",
+]
