@@ -52,12 +52,9 @@ def check_actor(samples: ActorSamples, config: VerifyConfig) -> ActorCheck:
 
 
 def _check_samples(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
-    p, rtol, vtol, atol = (
-        samples.params,
-        config.rel_tol,
-        config.velocity_tol,
-        config.acceleration_tol,
-    )
+    p, rtol = samples.params, config.rel_tol
+    _, dv, da = config.noise(samples.points, samples.duration)
+    vtol, atol = dv[:, None], da[:, None]  # per slice, broadcast over its samples
     vel, acc = samples.velocity, samples.acceleration
     speed = samples.speed
     moving = speed > config.min_speed
@@ -149,15 +146,16 @@ def _record(
 def _check_boundaries(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
     rtol = config.rel_tol
     speed = samples.speed
+    dp, dv, _ = config.noise(samples.points, samples.duration)
     for i in range(samples.points.shape[0] - 1):
         time = float(samples.t[i + 1, 0])
         end, start = samples.points[i, -1], samples.points[i + 1, 0]
         gap = float(np.hypot(*(end - start)))
-        if gap > config.position_tol + rtol * float(np.max(np.abs(end))):
+        if gap > 2.0 * max(dp[i], dp[i + 1]):
             out.violations.append(_boundary(samples, i, time, "continuity_c0", gap, 0.0))
         v_end, v_start = samples.velocity[i, -1], samples.velocity[i + 1, 0]
         jump = float(np.hypot(*(v_end - v_start)))
-        if jump > config.velocity_tol + rtol * float(np.hypot(*v_end)):
+        if jump > 2.0 * max(dv[i], dv[i + 1]) + rtol * float(np.hypot(*v_end)):
             out.violations.append(_boundary(samples, i, time, "continuity_c1", jump, 0.0))
         boundary_speed = max(float(speed[i, -1]), float(speed[i + 1, 0]))
         if boundary_speed > config.min_speed:
@@ -184,12 +182,13 @@ def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
     rtol = config.rel_tol
     acc, vel = samples.acceleration, samples.velocity
     wheelbase = samples.params.wheelbase
+    _, _, da = config.noise(samples.points, samples.duration)
     for i in range(samples.points.shape[0] - 1):
         time = float(samples.t[i + 1, 0])
         a_end, a_start = acc[i, -1], acc[i + 1, 0]
         jump = float(np.hypot(*(a_end - a_start)))
         scale = max(1.0, float(np.hypot(*a_end)))
-        if jump > config.velocity_tol + rtol * scale:
+        if jump > 2.0 * max(da[i], da[i + 1]) + rtol * scale:
             out.append(_boundary(samples, i, time, "continuity_c2", jump, 0.0))
         speed = float(np.hypot(*vel[i, -1]))
         if speed > config.min_speed:
@@ -281,18 +280,19 @@ def _standstill_heading(
         d = derivative_points(d)
         value = d[-1] if at_end else d[0]
         size = float(np.hypot(*value))
-        if size > config.position_tol:
+        noise = float(config.noise(samples.points[i : i + 1], samples.duration)[0][0]) * 2**m
+        if size > noise:
             direction = value * ((-1.0) ** (m - 1) if at_end else 1.0)
             flip = math.pi if samples.reverse[i] else 0.0
-            return math.atan2(direction[1], direction[0]) + flip, config.position_tol / size
+            return math.atan2(direction[1], direction[0]) + flip, noise / size
     return None
 
 
 def _check_static(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
     anchor = samples.points[0, 0]
     moved = np.hypot(*(samples.points - anchor).transpose(2, 0, 1)).max(axis=1)
-    tol = config.position_tol + config.rel_tol * float(np.max(np.abs(anchor)))
-    for i in np.flatnonzero(moved > tol):
+    dp, _, _ = config.noise(samples.points, samples.duration)
+    for i in np.flatnonzero(moved > 2.0 * dp):
         out.violations.append(
             Violation(
                 actor=samples.name,

@@ -122,11 +122,15 @@ def check_key(
         failures += found
         if value is not None:
             record[f.text] = value
-    failures += _record_failures(sc, features, record)
+    # A scenario that records no class (``tscenv solve``'s) has no key to disagree with; its
+    # labels and split are still checked, and its recomputed key still counts for duplicates.
+    keyed = bool(sc.class_key or sc.features)
+    if keyed:
+        failures += _record_failures(sc, features, record)
     key = None
     if len(record) == len(features):
         key = class_key([(f.kind, f.text) for f in features], record)
-        if key != sc.class_key:
+        if keyed and key != sc.class_key:
             failures.append(
                 KeyFailure(
                     check="class_key",

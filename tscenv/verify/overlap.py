@@ -59,13 +59,17 @@ def separation(corners_a: FloatArray, corners_b: FloatArray) -> FloatArray:
 def check_overlaps(
     actors: list[ActorSamples], config: VerifyConfig
 ) -> tuple[list[Violation], float | None]:
-    """Flag every sample time where two bodies overlap by more than ``position_tol``.
+    """Flag every sample time where two bodies overlap by more than their corners' noise.
 
-    Touching is allowed. Returns the violations (one per pair and slice: the first
+    Touching is allowed. A corner is trusted to the position noise of its slice plus the
+    body's reach times the heading's noise (``VerifyConfig``: the heading of motion is known
+    to ``heading_tol + dv / |v|``; a stopped body's heading is its interval's, exact).
+    Returns the violations (one per pair and slice: the first
     overlapping time and the deepest penetration)
     and the smallest gap over all pairs and samples (None with fewer than two actors).
     """
     corners = [body_corners(a.position, a.body_heading(config.min_speed), a.params) for a in actors]
+    noise = [_corner_noise(a, config) for a in actors]
     violations: list[Violation] = []
     smallest: float | None = None
     for ia in range(len(actors)):
@@ -73,10 +77,10 @@ def check_overlaps(
             gap = separation(corners[ia], corners[ib])
             low = float(gap.min())
             smallest = low if smallest is None else min(smallest, low)
-            depth = -gap
-            for i in np.flatnonzero(np.any(depth > config.position_tol, axis=1)):
+            depth = -gap - noise[ia] - noise[ib]
+            for i in np.flatnonzero(np.any(depth > 0, axis=1)):
                 j = int(np.argmax(depth[i]))
-                first = int(np.argmax(depth[i] > config.position_tol))
+                first = int(np.argmax(depth[i] > 0))
                 violations.append(
                     Violation(
                         actor=actors[ia].name,
@@ -84,9 +88,20 @@ def check_overlaps(
                         slice=int(i),
                         time=float(actors[ia].t[i, first]),
                         quantity="overlap",
-                        value=float(depth[i, j]),
+                        value=float(-gap[i, j]),
                         limit=0.0,
-                        count=int(np.sum(depth[i] > config.position_tol)),
+                        count=int(np.sum(depth[i] > 0)),
                     )
                 )
     return violations, smallest
+
+
+def _corner_noise(a: ActorSamples, config: VerifyConfig) -> FloatArray:
+    """How far each sample's body corners may be off, (N, m) [m] (``check_overlaps``)."""
+    dp, dv, _ = config.noise(a.points, a.duration)
+    p = a.params
+    reach = float(np.hypot(max(p.wheelbase + p.front_overhang, p.rear_overhang), p.width / 2))
+    speed = a.speed
+    moving = speed > config.min_speed
+    turn = np.where(moving, config.heading_tol + dv[:, None] / np.where(moving, speed, 1.0), 0.0)
+    return np.asarray(dp[:, None] + reach * turn, dtype=np.float64)

@@ -49,6 +49,8 @@ class ActorSamples:
     """ Whether the file marks the actor as a parked obstacle """
     points: FloatArray
     """ Control points, (N, n + 1, 2) [m] """
+    duration: float
+    """ Slice length Delta [s] """
     t: FloatArray
     """ Sample times, (N, m) [s] """
     position: FloatArray
@@ -109,6 +111,7 @@ def sample_actor(
         params=traj.params,
         static=traj.static,
         points=points,
+        duration=slice_duration,
         t=(np.arange(n_slices)[:, None] + s[None, :]) * slice_duration,
         position=evaluate_curves(points, s),
         velocity=evaluate_curves(first, s) / slice_duration,
