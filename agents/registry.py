@@ -2,16 +2,27 @@
 
 Names: ``random``, ``idle``, ``idm`` (:mod:`agents.baselines`) and ``oracle``
 (:class:`tscenv.replay.oracle.OracleAgent`, which needs ``ContinuousAction``). Anything else is
-read as the path of a stable-baselines3 model saved by :mod:`agents.train` (or by SB3 itself).
+read as the path of a stable-baselines3 model saved by :mod:`agents.train` (or by SB3 itself),
+exactly as given: ``evil`` never means ``evil.zip``.
 
 Loading a model runs :mod:`pickle` (SB3's ``load`` unpickles parts of the zip): a crafted file
-can execute any code. Load only model files you made or trust.
+can execute any code. Load only model files you made or trust; every load issues an
+:class:`UntrustedModelWarning`. Before anything is unpickled, the zip's ``data`` entry (plain
+JSON) is read with :mod:`zipfile`: it tells the algorithm (so the file is loaded once, by that
+algorithm, not tried by each) and the observation and action spaces, which
+:func:`check_model_spaces` compares with the env's. A process loads a model file once
+(:func:`load_model` keeps it).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
-from collections.abc import Callable
+import os
+import re
+import warnings
+import zipfile
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +40,31 @@ ALGOS = ("ppo", "dqn", "a2c", "sac", "td3")
 
 META_FILE = "meta.json"
 """ File beside a trained model: algorithm, seed, env id and env kwargs (agents.train) """
+
+MAX_MODEL_DATA_BYTES = 16_777_216
+""" Largest ``data`` entry of a model zip read for its metadata [bytes] """
+
+MAX_META_BYTES = 1_048_576
+""" Largest ``meta.json`` read beside a model [bytes] """
+
+SPACE_KEYS = ("observation", "action")
+""" Env config keys that make a model's observation and action spaces """
+
+
+class UntrustedModelWarning(UserWarning):
+    """A model file is being unpickled: it can run any code it holds."""
+
+
+def model_warning(path: str | Path) -> str:
+    """Return the warning given wherever a model file is loaded."""
+    return (
+        f"loading the model {path} unpickles it: a model file can run any code it holds; "
+        "load only files you made or trust"
+    )
+
+
+_LOADED: dict[tuple[str, int, int, str], Policy] = {}
+""" Models loaded by this process: (real path, size, mtime, algorithm) -> model """
 
 
 def continuous_action(params: VehicleParams) -> dict[str, Any]:
@@ -62,12 +98,127 @@ def read_meta(model: str | Path) -> dict[str, Any]:
     if not path.is_file():
         return {}
     try:
-        meta = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_META_BYTES + 1)
+        if len(raw) > MAX_META_BYTES:
+            raise ValueError(f"larger than {MAX_META_BYTES} bytes")
+        meta = json.loads(raw.decode("utf-8"))
+    except (OSError, ValueError, RecursionError) as exc:
         raise AgentError(f"{path}: unreadable ({exc})") from None
     if not isinstance(meta, dict):
         raise AgentError(f"{path}: not a JSON object")
     return meta
+
+
+def read_model_data(model: str | Path) -> dict[str, Any]:
+    """Return the ``data`` entry of an SB3 model zip: plain JSON, read without unpickling.
+
+    Raises:
+        AgentError: Not a zip, no ``data`` entry, or it is not a JSON object.
+    """
+    path = Path(model)
+    try:
+        with zipfile.ZipFile(path) as archive, archive.open("data") as fh:
+            raw = fh.read(MAX_MODEL_DATA_BYTES + 1)
+    except KeyError:
+        raise AgentError(f"{path}: not a stable-baselines3 model (no 'data' entry)") from None
+    except (OSError, zipfile.BadZipFile, RuntimeError, NotImplementedError) as exc:
+        raise AgentError(f"{path}: not a stable-baselines3 model ({exc})") from None
+    if len(raw) > MAX_MODEL_DATA_BYTES:
+        raise AgentError(f"{path}: its 'data' entry is larger than {MAX_MODEL_DATA_BYTES} bytes")
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except (ValueError, RecursionError) as exc:
+        raise AgentError(f"{path}: not a stable-baselines3 model (data: {exc})") from None
+    if not isinstance(data, dict):
+        raise AgentError(f"{path}: not a stable-baselines3 model (data is not an object)")
+    return data
+
+
+def model_algorithm(data: Mapping[str, Any]) -> str | None:
+    """Return the algorithm of a model's ``data`` (:func:`read_model_data`), or None.
+
+    The policy class's module names it (``stable_baselines3.dqn.policies``: dqn, likewise sac
+    and td3); PPO and A2C share ``common.policies``, and only PPO keeps ``clip_range``.
+    """
+    policy = data.get("policy_class")
+    module = policy.get("__module__") if isinstance(policy, Mapping) else None
+    if not isinstance(module, str):
+        return None
+    parts = module.split(".")
+    if len(parts) < 2 or parts[0] != "stable_baselines3":
+        return None
+    if parts[1] in ALGOS:
+        return parts[1]
+    if parts[1] == "common":
+        return "ppo" if "clip_range" in data else "a2c"
+    return None
+
+
+def _space(entry: Any) -> tuple[str, tuple[int, ...] | None, int | None]:
+    """(class name, shape, n) of a space as SB3's ``data`` records it (strings mostly)."""
+    if not isinstance(entry, Mapping):
+        return ("?", None, None)
+    kind = re.search(r"\.(\w+)'>", str(entry.get(":type:", "")))
+    shape: tuple[int, ...] | None = None
+    raw_shape = entry.get("_shape")
+    try:
+        value = json.loads(raw_shape) if isinstance(raw_shape, str) else raw_shape
+        if isinstance(value, list) and all(isinstance(v, int) for v in value):
+            shape = tuple(value)
+    except ValueError:
+        shape = None
+    n = entry.get("n")
+    try:
+        count = int(n) if n is not None else None
+    except (TypeError, ValueError):
+        count = None
+    return (kind.group(1) if kind else "?", shape, count)
+
+
+def _describe_space(kind: str, shape: tuple[int, ...] | None, n: int | None) -> str:
+    if n is not None:
+        return f"{kind}({n})"
+    return f"{kind}(shape {shape})" if shape is not None else kind
+
+
+def check_model_spaces(model: str | Path, env: Any) -> None:
+    """Check that the model's observation and action spaces are the env's, before loading it.
+
+    The spaces come from the zip's JSON metadata (:func:`read_model_data`), so a mismatch is
+    found without unpickling anything.
+
+    Raises:
+        AgentError: The spaces differ (the message shows both and how to pass the config the
+            model was trained with), or the file is not a model.
+    """
+    data = read_model_data(model)
+    problems = []
+    for name, space in (
+        ("observation", env.observation_space),
+        ("action", env.action_space),
+    ):
+        kind, shape, n = _space(data.get(f"{name}_space"))
+        env_n = getattr(space, "n", None)
+        env_kind = type(space).__name__
+        env_shape = tuple(space.shape) if getattr(space, "shape", None) is not None else None
+        if kind == "?":
+            continue
+        same = kind == env_kind and (shape is None or shape == env_shape)
+        if n is not None and env_n is not None:
+            same = same and int(env_n) == n
+        if not same:
+            theirs = _describe_space(env_kind, env_shape, None if env_n is None else int(env_n))
+            problems.append(
+                f"{name}s: the model takes {_describe_space(kind, shape, n)}, the env gives "
+                f"{theirs}"
+            )
+    if problems:
+        raise AgentError(
+            f"{model} was trained on another env config ({'; '.join(problems)}): pass the "
+            "config it was trained with (--env-config FILE.yaml|json with its observation and "
+            f"action keys, or keep its {META_FILE} from agents.train beside it)"
+        )
 
 
 def env_overrides(name_or_path: str | Path, spec: ScenarioSpec) -> dict[str, Any]:
@@ -75,7 +226,8 @@ def env_overrides(name_or_path: str | Path, spec: ScenarioSpec) -> dict[str, Any
 
     ``oracle`` needs ``ContinuousAction`` with the ego's limits (``idm`` works in either action
     space, so it gets none); a trained model needs the observation and action config it was
-    trained with, read from its ``meta.json`` (none if there is no such file).
+    trained with, read from its ``meta.json`` (``env_config``, as the training env resolved
+    them, else its ``env_kwargs``, at the top level or under ``config``; none without one).
 
     Raises:
         AgentError: Unknown name and no such model file.
@@ -83,55 +235,88 @@ def env_overrides(name_or_path: str | Path, spec: ScenarioSpec) -> dict[str, Any
     if _is_name(name_or_path):
         return {"action": continuous_action(_ego_params(spec))} if name_or_path == "oracle" else {}
     model = _model_path(name_or_path)
-    kwargs = read_meta(model).get("env_kwargs", {})
-    return {k: v for k, v in kwargs.items() if k in ("observation", "action")}
+    meta = read_meta(model)
+    resolved = meta.get("env_config", {})
+    kwargs = meta.get("env_kwargs", {})
+    resolved = dict(resolved) if isinstance(resolved, Mapping) else {}
+    kwargs = dict(kwargs) if isinstance(kwargs, Mapping) else {}
+    config = kwargs.get("config")
+    nested = dict(config) if isinstance(config, Mapping) else {}
+    # What the env resolved at training, else what was asked (a top-level key over config's).
+    merged = {**nested, **kwargs, **resolved}
+    return {k: merged[k] for k in SPACE_KEYS if k in merged}
 
 
 def _model_path(name_or_path: str | Path) -> Path:
+    """The model file, exactly as named (no ``.zip`` added, nothing looked up elsewhere)."""
     path = Path(name_or_path)
-    if not path.is_file() and path.suffix != ".zip" and path.with_suffix(".zip").is_file():
-        path = path.with_suffix(".zip")
     if not path.is_file():
+        sibling = Path(f"{path}.zip")
+        hint = f" (there is {sibling}: pass that path exactly)" if sibling.is_file() else ""
         if path.suffix == ".zip" or len(path.parts) > 1:
-            raise AgentError(f"no such model file: {name_or_path}")
+            raise AgentError(f"no such model file: {name_or_path}{hint}")
         raise AgentError(
             f"unknown agent {str(name_or_path)!r}: not one of {', '.join(BASELINES)} and no "
-            "such model file"
+            f"such model file{hint}"
         )
     return path
 
 
-def load_model(path: str | Path, algo: str | None = None) -> Policy:
-    """Load a stable-baselines3 model (trusted files only: this unpickles).
+def is_model(name_or_path: str | Path) -> bool:
+    """Whether ``name_or_path`` names a model file rather than a baseline."""
+    return not _is_name(name_or_path)
 
-    The algorithm is ``algo``, else the ``algo`` of the ``meta.json`` beside the file, else
-    each of :data:`ALGOS` in turn.
+
+def require_rl() -> None:
+    """Check that stable-baselines3 (the ``rl`` extra) is installed, before any work.
 
     Raises:
-        AgentError: No such file, stable-baselines3 missing, or no algorithm reads it.
+        AgentError: It is not.
+    """
+    if importlib.util.find_spec("stable_baselines3") is None:
+        raise AgentError("loading a model needs stable-baselines3: pip install 'tscenv[rl]'")
+
+
+def load_model(path: str | Path, algo: str | None = None) -> Policy:
+    """Load a stable-baselines3 model, once per process (trusted files only: this unpickles).
+
+    The algorithm is ``algo``, else the ``algo`` of the ``meta.json`` beside the file, else the
+    one the zip's JSON metadata names (:func:`model_algorithm`); the file is unpickled by that
+    algorithm alone, with an :class:`UntrustedModelWarning`.
+
+    Raises:
+        AgentError: No such file, stable-baselines3 missing, not a model, an unknown
+            algorithm, or the algorithm cannot read it.
     """
     model = _model_path(path)
-    try:
-        import stable_baselines3 as sb3
-    except ImportError:
+    require_rl()
+    import stable_baselines3 as sb3
+
+    data = read_model_data(model)
+    name = algo or read_meta(model).get("algo") or model_algorithm(data)
+    if not name:
         raise AgentError(
-            "loading a model needs stable-baselines3: pip install 'tscenv[rl]'"
+            f"{model}: cannot tell its algorithm from its metadata; name it as 'algo' in a "
+            f"{META_FILE} beside it ({', '.join(ALGOS)})"
+        )
+    candidate = str(name).lower()
+    if candidate not in ALGOS:
+        raise AgentError(f"{model}: unknown algorithm {candidate!r} (known: {', '.join(ALGOS)})")
+    stat = model.stat()
+    key = (os.path.realpath(model), stat.st_size, stat.st_mtime_ns, candidate)
+    if key in _LOADED:
+        return _LOADED[key]
+    warnings.warn(model_warning(model), UntrustedModelWarning, stacklevel=2)
+    cls = getattr(sb3, candidate.upper())
+    try:
+        with open(model, "rb") as fh:  # a file object: SB3 adds no suffix and looks nowhere else
+            loaded: Policy = cls.load(fh, device="cpu")
+    except Exception as exc:  # SB3 raises many kinds for a corrupt file or another algorithm
+        raise AgentError(
+            f"{model}: not a {candidate.upper()} model ({type(exc).__name__}: {exc})"
         ) from None
-    name = algo or read_meta(model).get("algo")
-    candidates = (str(name).lower(),) if name else ALGOS
-    errors: dict[str, list[str]] = {}
-    for candidate in candidates:
-        cls = getattr(sb3, candidate.upper(), None)
-        if cls is None:
-            raise AgentError(f"{model}: unknown algorithm {candidate!r}")
-        try:
-            loaded: Policy = cls.load(str(model), device="cpu")
-        except Exception as exc:  # SB3 raises many kinds for a file of another algorithm
-            errors.setdefault(f"{type(exc).__name__}: {exc}", []).append(candidate)
-            continue
-        return loaded
-    reasons = "; ".join(f"{'/'.join(algos)}: {text}" for text, algos in errors.items())
-    raise AgentError(f"{model}: not a stable-baselines3 model ({reasons})")
+    _LOADED[key] = loaded
+    return loaded
 
 
 def make_agent(name_or_path: str | Path, env: Any, seed: int = 0) -> Policy:
@@ -146,6 +331,7 @@ def make_agent(name_or_path: str | Path, env: Any, seed: int = 0) -> Policy:
         AgentError: Unknown agent, missing or unreadable model, or an env the agent cannot drive.
     """
     if not _is_name(name_or_path):
+        check_model_spaces(_model_path(name_or_path), env)
         return load_model(name_or_path)
     factories: dict[str, Callable[[], Policy]] = {
         "random": lambda: RandomAgent(env, seed),
@@ -168,9 +354,16 @@ __all__ = [
     "ALGOS",
     "BASELINES",
     "META_FILE",
+    "UntrustedModelWarning",
+    "check_model_spaces",
     "continuous_action",
     "env_overrides",
+    "is_model",
     "load_model",
     "make_agent",
+    "model_algorithm",
+    "model_warning",
     "read_meta",
+    "read_model_data",
+    "require_rl",
 ]

@@ -2,7 +2,8 @@
 
 ``python -m agents.train --env TSCOvertake-v0 --algo ppo --config configs/agents/ppo_overtake.yaml
 -o runs/ppo`` writes ``runs/ppo/model.zip``, ``config.yaml`` (the effective config), ``meta.json``
-(algorithm, env id and kwargs, seed, steps, wall time, steps/s, library versions) and
+(algorithm, env id and kwargs, the observation and action config the env resolved, which
+``tscenv evaluate`` makes its env with, seed, steps, wall time, steps/s, library versions) and
 ``checkpoints/``; with TensorBoard installed also ``tb/``. Exit status 0, or 2 on bad input.
 """
 
@@ -21,7 +22,7 @@ from typing import Any
 import yaml
 
 from agents.config import ALGOS, TrainConfig, load_train_config
-from agents.registry import META_FILE
+from agents.registry import META_FILE, SPACE_KEYS
 from tscenv.errors import TscenvError
 
 MODEL_FILE = "model.zip"
@@ -124,12 +125,17 @@ def train(
     )
     seconds = time.perf_counter() - start
     model.save(str(output / MODEL_FILE))
+    # The observation and action config the model was trained with, as the env resolved them
+    # (defaults included), so that an evaluation can make its env with the same spaces.
+    env_config = venv.get_attr("config", indices=[0])[0]
+    spaces = {k: env_config[k] for k in SPACE_KEYS if k in env_config}
     venv.close()
     (output / "config.yaml").write_text(yaml.safe_dump(config.to_dict(), sort_keys=False))
     meta = {
         "algo": config.algo,
         "env": config.env,
         "env_kwargs": _jsonable(kwargs),
+        "env_config": _jsonable(spaces),
         "seed": config.seed,
         "total_timesteps": int(model.num_timesteps),
         "seconds": round(seconds, 3),

@@ -1,13 +1,29 @@
-"""Argument types shared by the ``tscenv`` sub-commands (argparse ``type=`` callables)."""
+"""Argument types shared by the ``tscenv`` sub-commands (argparse ``type=`` callables).
+
+Each type refuses what would make a command loop or allocate without bound (``--slices`` is at
+most ``MAX_SLICES``, worker and episode counts have ceilings), so such arguments fail at once
+with exit status 2 and argparse's usage message.
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
+
+from tscenv.spec.limits import MAX_EPISODES, MAX_SLICES, MAX_WORKERS
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
 
 
 def positive_int(text: str) -> int:
     """An integer >= 1."""
-    value = int(text)
+    value = _integer(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
     return value
@@ -15,15 +31,41 @@ def positive_int(text: str) -> int:
 
 def non_negative_int(text: str) -> int:
     """An integer >= 0."""
-    value = int(text)
+    value = _integer(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
     return value
 
 
 def positive_float(text: str) -> float:
-    """A number > 0."""
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    """A finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
     return value
+
+
+def bounded_int(most: int, name: str) -> Callable[[str], int]:
+    """Return the type of an integer in 1..``most`` (the limit called ``name``)."""
+
+    def parse(text: str) -> int:
+        value = positive_int(text)
+        if value > most:
+            raise argparse.ArgumentTypeError(f"must be at most {most:,} ({name}), got {text}")
+        return value
+
+    parse.__name__ = f"integer in 1..{most}"
+    return parse
+
+
+slice_count = bounded_int(MAX_SLICES, "MAX_SLICES")
+""" ``--slices``: 1 .. MAX_SLICES """
+
+worker_count = bounded_int(MAX_WORKERS, "MAX_WORKERS")
+""" ``--workers``: 1 .. MAX_WORKERS """
+
+episode_count = bounded_int(MAX_EPISODES, "MAX_EPISODES")
+""" ``--episodes``: 1 .. MAX_EPISODES """

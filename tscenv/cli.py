@@ -1,21 +1,79 @@
-"""The ``tscenv`` command: one sub-command per pipeline stage."""
+"""The ``tscenv`` command: one sub-command per pipeline stage.
+
+Exit status of every sub-command:
+
+====  =================================================================================
+code  meaning
+====  =================================================================================
+0     success
+1     a check failed: the verifier or the scene monitor (``solve``, ``verify``), a replay
+      that did not realise its scenario (``replay``), a benchmark (``bench``)
+2     bad input (a spec, library, argument or config; the message names file, line and
+      key where there are ones), a missing optional package, or an unsatisfiable scenario
+      (the message names a minimised unsat core)
+3     solver timeout: z3 gave up (never reported as unsatisfiable)
+130   interrupted (Ctrl-C), including a solver check that z3 reports as interrupted
+141   broken pipe: the reader of the output went away (``tscenv ... | head``)
+====  =================================================================================
+
+Every input is checked against the limits of :mod:`tscenv.spec.limits` before any work, and
+a missing optional package (``video``, ``rl``, ``export``, ``commonroad``) is reported before
+the work that needs it starts.
+"""
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
-from tscenv.arguments import non_negative_int, positive_float, positive_int
+from tscenv.arguments import (
+    episode_count,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    slice_count,
+    worker_count,
+)
 from tscenv.errors import FormatError, SolverTimeout, SpecError, TscenvError, UnsatisfiableError
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
+    from tscenv.scenario.concrete import ConcreteScenario
+    from tscenv.solve.sweep import CellResult
     from tscenv.spec.coverage import Feature
     from tscenv.spec.scenario import ScenarioSpec
 
 Handler = Callable[[argparse.Namespace], int]
+
+EXIT_OK = 0
+""" Success """
+EXIT_CHECK_FAILED = 1
+""" A verifier, monitor, replay or benchmark check failed """
+EXIT_BAD_INPUT = 2
+""" Bad input, a missing optional package, or an unsatisfiable scenario """
+EXIT_TIMEOUT = 3
+""" The solver gave up """
+EXIT_INTERRUPTED = 130
+""" Interrupted (128 + SIGINT) """
+EXIT_BROKEN_PIPE = 141
+""" The output's reader went away (128 + SIGPIPE) """
+
+INTERRUPTED_REASONS = ("interrupted from keyboard", "canceled", "interrupted")
+""" What z3 gives as ``reason_unknown()`` when a check was stopped by Ctrl-C """
+
+
+class Interrupted(KeyboardInterrupt):
+    """A solver check that z3 reports as interrupted: the command stops as for Ctrl-C."""
+
+
+def is_interrupted(reason: str) -> bool:
+    """Whether z3's ``reason_unknown()`` says the check was interrupted, not out of time."""
+    return reason.strip().lower() in INTERRUPTED_REASONS
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -59,7 +117,7 @@ def _solve(args: argparse.Namespace) -> int:
     monitor = monitor_scenario(spec, sc)
     print(
         f"{spec.name}: SAT with N = {sc.n_slices} slices of {sc.slice_duration:g} s "
-        f"(tried N = {', '.join(map(str, result.tried))}) in {result.seconds:.2f} s; "
+        f"(tried N = {_spans(result.tried)}) in {result.seconds:.2f} s; "
         f"{result.variables} variables, {result.assertions} assertions"
     )
     print(f"scenes: {' '.join(sc.scene_of_slice)}")
@@ -73,18 +131,39 @@ def _solve(args: argparse.Namespace) -> int:
     return 0 if report.ok and monitor.ok else 1
 
 
-def _plot(args: argparse.Namespace) -> int:
-    from tscenv.evaluation.plots import plot_scenario
+def _pick(source: str, index: int, *, require_actor: str | None = None) -> ConcreteScenario:
+    """The scenario of a ``.json`` file, or the ``index``-th of a library (read up to it).
+
+    Raises:
+        FormatError: Unreadable, invalid, or no such index.
+    """
+    from pathlib import Path
+
     from tscenv.scenario.io import iter_library, read_scenario
 
-    source = str(args.scenario)
-    if source.endswith(".jsonl"):
-        scenarios = list(iter_library(source))
-        if not 0 <= args.index < len(scenarios):
-            raise FormatError(f"{source} holds {len(scenarios)} scenarios; --index {args.index}")
-        sc = scenarios[args.index]
-    else:
-        sc = read_scenario(source)
+    path = Path(source)
+    if not path.is_file():
+        what = "no such file" if not path.exists() else "not a file"
+        raise FormatError(f"cannot read {source}: {what}")
+    if path.suffix.lower() == ".json":
+        if index:
+            raise FormatError(f"{source} holds one scenario; --index {index} is for a library")
+        return read_scenario(path, require_actor=require_actor)
+    count = 0
+    for sc in iter_library(path, require_actor=require_actor):
+        if count == index:
+            return sc
+        count += 1
+    raise FormatError(
+        f"{source} holds {count} scenarios; --index {index} is outside "
+        + (f"0..{count - 1}" if count else "an empty library")
+    )
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from tscenv.evaluation.plots import plot_scenario
+
+    sc = _pick(str(args.scenario), args.index)
     path = plot_scenario(sc, args.output)
     print(f"wrote {path}")
     return 0
@@ -92,9 +171,14 @@ def _plot(args: argparse.Namespace) -> int:
 
 def _features(spec: ScenarioSpec, texts: Sequence[str] | None) -> tuple[Feature, ...] | None:
     from tscenv.spec.coverage import parse_feature
+    from tscenv.spec.limits import MAX_FEATURES, over_limit
 
     if not texts:
         return None
+    if len(texts) > MAX_FEATURES:
+        raise SpecError(
+            over_limit(f"{len(texts)} features", MAX_FEATURES, "MAX_FEATURES"), key="--feature"
+        )
     t = spec.time
     out = []
     for text in texts:
@@ -144,6 +228,12 @@ def _sample(args: argparse.Namespace) -> int:
         print(f"warning: {stats.rejected} models failed the verifier or monitor and were dropped")
     if stats.complete:
         print(f"all {total} classes enumerated (complete): no further class exists at this N")
+    elif stats.stopped_by == "timeout" and stats.seconds < args.timeout:
+        # z3 answers a Ctrl-C during a check with "unknown", which the enumeration records as
+        # a timeout; a run shorter than one check's timeout cannot have timed out.
+        print("stopped: interrupted; the classes found are not known to be all")
+        print("tscenv: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     elif stats.stopped_by == "timeout":
         print("stopped: the solver timed out; the classes found are not known to be all")
     return 0
@@ -157,6 +247,9 @@ def _stats(args: argparse.Namespace) -> int:
 
     scenarios = []
     for path in args.files:
+        if not Path(path).is_file():
+            what = "no such file" if not Path(path).exists() else "not a file"
+            raise FormatError(f"cannot read {path}: {what}")
         scenarios += load_scenarios(Path(path), allow_truncated_tail=args.allow_truncated_tail)
     stats = library_stats(scenarios)
     print(stats.summary())
@@ -170,6 +263,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
     from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
     from tscenv.spec.config import SolverConfig
+    from tscenv.spec.limits import MAX_GRID_CELLS, over_limit
     from tscenv.spec.loader import load_scenario
 
     spec = load_scenario(args.scenario)
@@ -177,11 +271,30 @@ def _sweep(args: argparse.Namespace) -> int:
     n_cells = 1
     for axis in axes:
         n_cells *= len(axis.bins())
+        if n_cells > MAX_GRID_CELLS:
+            raise SpecError(
+                over_limit(
+                    f"a grid of {' x '.join(str(len(a.bins())) for a in axes)} cells",
+                    MAX_GRID_CELLS,
+                    "MAX_GRID_CELLS",
+                ),
+                key="--grid",
+            )
+    if args.agent is not None:  # before the sweep: an unknown agent or a missing extra
+        _check_agent(args.agent, args.scenario)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
 
         bar = tqdm(total=n_cells, unit="cell", desc=f"{spec.name} sweep")
+
+    def on_cell(result: CellResult) -> None:
+        # z3 turns Ctrl-C into an UNKNOWN cell: stop as interrupted, and count no such cell.
+        if result.verdict == "UNKNOWN" and is_interrupted(result.reason):
+            raise Interrupted
+        if bar is not None:
+            bar.update(1)
+
     try:
         results = run_sweep(
             spec,
@@ -190,7 +303,7 @@ def _sweep(args: argparse.Namespace) -> int:
             backend=args.backend,
             workers=args.workers,
             address=args.address,
-            on_cell=(lambda _r: bar.update(1)) if bar is not None else None,
+            on_cell=on_cell,
         )
     finally:
         if bar is not None:
@@ -221,25 +334,86 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bench(args: argparse.Namespace) -> int:
-    import subprocess
+def _check_agent(agent: str, scenario: str) -> None:
+    """An agent that ``sweep --agent`` can play: a baseline, or a model file with the rl extra.
+
+    Raises:
+        TscenvError: Unknown agent, no such model file, or stable-baselines3 missing.
+    """
+    import warnings
+
+    from agents.registry import (
+        UntrustedModelWarning,
+        env_overrides,
+        is_model,
+        model_warning,
+        require_rl,
+    )
+    from tscenv.replay.env import resolve_spec
+
+    env_overrides(agent, resolve_spec(scenario))  # unknown name or no such file
+    if is_model(agent):
+        require_rl()
+        print(f"tscenv: warning: {model_warning(agent)}", file=sys.stderr)
+        warnings.simplefilter("ignore", UntrustedModelWarning)  # said once, here
+
+
+def project_root() -> Path | None:
+    """The source checkout the running tscenv is imported from, if it is one (else None).
+
+    A checkout has ``pyproject.toml`` naming the project ``tscenv`` and ``benchmarks/`` beside
+    the ``tscenv`` package; an installed wheel has neither.
+    """
     from pathlib import Path
 
-    root = next(
-        (
-            p
-            for p in (Path.cwd(), *Path.cwd().parents)
-            if (p / "benchmarks" / "__main__.py").is_file()
-        ),
-        None,
-    )
+    import tscenv
+
+    root = Path(tscenv.__file__).resolve().parent.parent
+    try:
+        pyproject = (root / "pyproject.toml").read_text(encoding="utf-8")
+    except OSError:
+        return None
+    named = re.search(r'^name\s*=\s*"tscenv"\s*$', pyproject, re.M) is not None
+    return root if named and (root / "benchmarks" / "__main__.py").is_file() else None
+
+
+BENCH_EXTRAS = {"agents": (("stable_baselines3", "rl"), ("torch", "rl"))}
+""" Optional packages a benchmark needs, with the extra that installs them """
+
+
+def _bench(args: argparse.Namespace) -> int:
+    import importlib.util
+    import subprocess
+
+    root = project_root()
     if root is None:
+        import tscenv
+
         raise TscenvError(
-            "tscenv bench runs the benchmarks of a checkout: run it inside the tscenv repository "
-            "(the benchmarks are not part of the installed package)"
+            "tscenv bench runs the benchmarks of the tscenv checkout it is installed from "
+            f"(pip install -e .); the tscenv imported here ({os.path.dirname(tscenv.__file__)}) "
+            "is not in one. Nothing from the current folder is run."
         )
-    command = [sys.executable, "-m", "benchmarks", *(["--quick"] if args.quick else [])]
-    return subprocess.call(command, cwd=root)
+    names = args.only or tuple(BENCH_EXTRAS)
+    missing = sorted(
+        {
+            f"{module} (pip install 'tscenv[{extra}]')"
+            for name in names
+            for module, extra in BENCH_EXTRAS.get(name, ())
+            if importlib.util.find_spec(module) is None
+        }
+    )
+    if missing:
+        raise TscenvError(
+            f"the benchmarks need {', '.join(missing)}; install it, or leave out the benchmarks "
+            "that need it with --only"
+        )
+    command = [sys.executable, "-m", "benchmarks"]
+    command += ["--quick"] if args.quick else []
+    command += ["--only", *args.only] if args.only else []
+    command += [] if args.update_readme else ["--no-readme"]
+    code = subprocess.call(command, cwd=root)
+    return 128 - code if code < 0 else code  # killed by signal N: 128 + N, as a shell says
 
 
 def _verify(args: argparse.Namespace) -> int:
@@ -261,24 +435,29 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from pathlib import Path
+    import importlib.util
 
-    from tscenv.scenario.io import iter_library, read_scenario
+    from tscenv.data import bundled_names
 
-    source = Path(args.scenario)
-    try:
-        if source.suffix == ".jsonl":
-            scenarios = list(iter_library(source))
-            if not 0 <= args.index < len(scenarios):
-                raise FormatError(
-                    f"{source} holds {len(scenarios)} scenarios; --index {args.index} is outside "
-                    f"0..{len(scenarios) - 1}"
-                )
-            sc = scenarios[args.index]
-        else:
-            sc = read_scenario(source)
-    except OSError as exc:
-        raise FormatError(f"cannot read {source}: {exc.strerror or exc}") from None
+    if (
+        str(args.output).lower().endswith(".mp4")
+        and importlib.util.find_spec("imageio_ffmpeg") is None
+    ):
+        raise TscenvError(
+            f"{args.output}: writing .mp4 needs the video extra: pip install 'tscenv[video]' "
+            "(or write a .gif, or a folder of PNG frames)"
+        )
+    sc = _pick(str(args.scenario), args.index, require_actor="ego")
+    if args.abstract is None and sc.abstract not in bundled_names():
+        raise SpecError(
+            f"scenario {sc.id!r} is of {sc.abstract!r}, which is not a bundled scenario "
+            f"({', '.join(bundled_names())}): pass its abstract scenario with --abstract YAML",
+            key="--abstract",
+        )
+    if args.abstract is not None:
+        from tscenv.replay.env import resolve_spec
+
+        resolve_spec(args.abstract)  # a bad YAML fails here, before the replay
     from tscenv.replay.render import record_replay
 
     path, info = record_replay(sc, args.output, scenario=args.abstract, fps=args.fps)
@@ -293,10 +472,15 @@ def _replay(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of every sub-command."""
+    from tscenv import __version__
+
     parser = argparse.ArgumentParser(
         prog="tscenv",
         description="Correct-by-construction driving scenarios: solve, verify, replay, evaluate.",
+        epilog="Exit status: 0 ok, 1 a check failed, 2 bad input or unsatisfiable, "
+        "3 solver timeout, 130 interrupted, 141 broken pipe.",
     )
+    parser.add_argument("--version", action="version", version=f"tscenv {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     demo = sub.add_parser("demo", help="solve, verify and plot a small scenario end to end")
@@ -313,7 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("-o", "--output", required=True, help="output file (tscenv.concrete/1 JSON)")
     solve.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
     solve.add_argument(
-        "--slices", type=positive_int, default=None, help="solve with exactly N slices"
+        "--slices", type=slice_count, default=None, help="solve with exactly N slices"
     )
     solve.add_argument(
         "--timeout", type=positive_float, default=60.0, help="seconds per solver call (default 60)"
@@ -333,7 +517,7 @@ def build_parser() -> argparse.ArgumentParser:
     sample.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")
     sample.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
     sample.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
-    sample.add_argument("--slices", type=positive_int, default=None, help="exactly N slices")
+    sample.add_argument("--slices", type=slice_count, default=None, help="exactly N slices")
     sample.add_argument(
         "--feature",
         action="append",
@@ -382,7 +566,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("-o", "--output", required=True, help="output folder")
     sweep.add_argument("--backend", choices=("process", "ray"), default="process")
-    sweep.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1)
+    sweep.add_argument(
+        "--workers", type=worker_count, default=os.cpu_count() or 1, help="parallel workers"
+    )
     sweep.add_argument("--address", default=None, help="Ray cluster address (default: local)")
     sweep.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
     sweep.add_argument(
@@ -394,10 +580,12 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--agent",
         default=None,
-        help="also play this agent (random, idle, idm, oracle, model.zip) on each SAT cell",
+        help="also play this agent (random, idle, idm, oracle, or a stable-baselines3 "
+        "model.zip, the path exactly: trusted files only, loading unpickles and a model file "
+        "can run any code) on each SAT cell",
     )
     sweep.add_argument(
-        "--episodes-per-cell", type=positive_int, default=4, help="episodes per cell (default 4)"
+        "--episodes-per-cell", type=episode_count, default=4, help="episodes per cell (default 4)"
     )
     sweep.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=_sweep)
@@ -426,8 +614,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     replay.set_defaults(handler=_replay)
 
-    bench = sub.add_parser("bench", help="run the benchmarks (in a checkout), update the README")
+    bench = sub.add_parser(
+        "bench",
+        help="run the benchmarks of the checkout tscenv is installed from (pip install -e .)",
+    )
     bench.add_argument("--quick", action="store_true", help="small runs, about three minutes")
+    bench.add_argument("--only", nargs="+", metavar="NAME", help="run only these benchmarks")
+    bench.add_argument(
+        "--update-readme",
+        action="store_true",
+        help="also rewrite the README's performance section from the results (default: not)",
+    )
     bench.set_defaults(handler=_bench)
 
     verify = sub.add_parser("verify", help="check concrete scenarios with the independent verifier")
@@ -437,7 +634,7 @@ def build_parser() -> argparse.ArgumentParser:
     verify.set_defaults(handler=_verify)
 
     evaluate = sub.add_parser(
-        "evaluate", help="run an agent on held-out scenarios: rates with 95% intervals, report"
+        "evaluate", help="run an agent on held-out scenarios: rates with 95%% intervals, report"
     )
     from tscenv.evaluation.command import add_arguments as add_evaluate_arguments
 
@@ -454,33 +651,72 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _spans(values: Sequence[int]) -> str:
+    """Slice counts as people write them: ``3..6, 8`` for 3, 4, 5, 6, 8."""
+    runs: list[list[int]] = []
+    for v in values:
+        if runs and v == runs[-1][1] + 1:
+            runs[-1][1] = v
+        else:
+            runs.append([v, v])
+    return ", ".join(f"{a}" if a == b else f"{a}..{b}" for a, b in runs)
+
+
+_RANGE = re.compile(r"range\((-?\d+), (-?\d+)\)")
+
+
+def _readable(message: str) -> str:
+    """A message as a person reads it: a Python ``range(3, 7)`` of slice counts is ``3..6``."""
+
+    def span(m: re.Match[str]) -> str:
+        lo, hi = int(m.group(1)), int(m.group(2)) - 1
+        return f"{lo}" if lo == hi else f"{lo}..{hi}"
+
+    return _RANGE.sub(span, message)
+
+
+def _error(kind: str, exc: BaseException) -> None:
+    print(f"tscenv: {kind}: {_readable(str(exc))}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 ok, 1 failed check, 2 bad input or unsat)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    handler: Handler = args.handler
+    """Run the command line; return the exit status (the table of this module's docstring)."""
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        handler: Handler = args.handler
         return handler(args)
     except UnsatisfiableError as exc:
-        print(f"tscenv: unsatisfiable: {exc}", file=sys.stderr)
-        return 2
+        text = str(exc)
+        if not exc.core:
+            text = text.replace(
+                "a minimal conflicting set: (no core)",
+                "no minimal conflicting set is known (the core minimisation was interrupted or "
+                "gave up)",
+            )
+        print(f"tscenv: unsatisfiable: {_readable(text)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except SolverTimeout as exc:
-        print(f"tscenv: solver timeout: {exc}", file=sys.stderr)
-        return 3
-    except (SpecError, FormatError) as exc:
-        print(f"tscenv: error: {exc}", file=sys.stderr)
-        return 2
-    except TscenvError as exc:
-        print(f"tscenv: error: {exc}", file=sys.stderr)
-        return 2
+        if is_interrupted(exc.reason) or any(r in str(exc) for r in INTERRUPTED_REASONS[:2]):
+            print("tscenv: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        _error("solver timeout", exc)
+        return EXIT_TIMEOUT
+    except TscenvError as exc:  # SpecError, FormatError and the others
+        _error("error", exc)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("tscenv: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader went away (``tscenv ... | head``): stop quietly, as Unix tools do.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
-        return 141
+        return EXIT_BROKEN_PIPE
+    except OSError as exc:  # an input that cannot be read, an output that cannot be written
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"tscenv: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

@@ -8,8 +8,8 @@ import gymnasium as gym
 import pytest
 
 import tscenv.envs  # noqa: F401
-from tscenv.envs import ENV_IDS
 from tscenv.cli import main
+from tscenv.envs import ENV_IDS
 from tscenv.evaluation.metrics import wilson
 from tscenv.scenario.concrete import ConcreteScenario
 

@@ -50,6 +50,9 @@ def test_smoke_training_saves_a_model_evaluate_loads(tmp_path: Path) -> None:
     assert meta["seed"] == 3
     assert meta["total_timesteps"] >= 128
     assert meta["env_kwargs"]["split"] == "train"
+    # The spaces' config as the env resolved it, which evaluate makes its env with.
+    assert meta["env_config"]["observation"]["type"] == "Kinematics"
+    assert "type" in meta["env_config"]["action"]
     assert yaml.safe_load((run / "config.yaml").read_text())["seed"] == 3
     assert list((run / "checkpoints").glob("ppo_*_steps.zip"))
     out = tmp_path / "eval"

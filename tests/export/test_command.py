@@ -57,7 +57,8 @@ def test_commonroad_through_the_main_command(
 
 
 def test_bad_inputs_exit_two(cubic: ConcreteScenario, tmp_path: Path) -> None:
-    code, _, err = cli(str(tmp_path / "missing.jsonl"), "--to", "commonroad", "-o", str(tmp_path))
+    pytest.importorskip("scenariogeneration")
+    code, _, err = cli(str(tmp_path / "missing.jsonl"), "--to", "openscenario", "-o", str(tmp_path))
     assert code == 2 and "missing.jsonl" in err
     bad = tmp_path / "bad.jsonl"
     bad.write_text("{not json\n")
@@ -66,7 +67,12 @@ def test_bad_inputs_exit_two(cubic: ConcreteScenario, tmp_path: Path) -> None:
     single = tmp_path / "one.json"
     write_scenario(single, cubic)
     code, _, err = cli(str(single), "--to", "commonroad", "--ego", "nobody", "-o", str(tmp_path))
-    assert code == 2 and "no actor 'nobody'" in err
+    try:
+        import commonroad  # noqa: F401
+    except ImportError:  # the missing extra is reported first, before any input is read
+        assert code == 2 and "tscenv[commonroad]" in err
+    else:
+        assert code == 2 and "no actor 'nobody'" in err
     code, _, err = cli(str(single), "--to", "openscenario", "--dt", "0", "-o", str(tmp_path))
     assert code == 2 and "--dt" in err
 

@@ -30,6 +30,14 @@ from tscenv.scenario.io import (
     write_library,
     write_scenario,
 )
+from tscenv.spec.limits import (
+    MAX_ACCELERATION,
+    MAX_DURATION,
+    MAX_MAGNITUDE,
+    MAX_SPEED,
+    MAX_VEHICLE_DIMENSION,
+)
+from tscenv.spec.road import RoadSpec
 from tscenv.spec.vehicle import VehicleParams
 
 
@@ -56,7 +64,7 @@ def make_scenario(index: int = 0, **kw: Any) -> ConcreteScenario:
         "scene_of_slice": ("a", "b"),
         "class_key": "a|b",
         "features": {"other.v@0": [12.0, 14.0]},
-        "road": {"kind": "straight", "lanes": 2},
+        "road": {"type": "straight", "lanes": 2},
     }
     base.update(kw)
     return ConcreteScenario(**base)
@@ -68,8 +76,18 @@ def bits(a: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------- hypothesis: exact round trip
 
-finite = st.floats(allow_nan=False, allow_infinity=False)
-positive = st.floats(min_value=5e-324, max_value=1e300, allow_nan=False, allow_infinity=False)
+# The domain the reader accepts (tscenv.spec.limits): coordinates within MAX_MAGNITUDE, vehicle
+# dimensions, speeds and accelerations within their limits, safe ids and actor names.
+finite = st.floats(min_value=-MAX_MAGNITUDE, max_value=MAX_MAGNITUDE)
+dimension = st.floats(min_value=5e-324, max_value=MAX_VEHICLE_DIMENSION)
+speed = st.floats(min_value=5e-324, max_value=MAX_SPEED)
+acceleration = st.floats(min_value=5e-324, max_value=MAX_ACCELERATION)
+duration = st.floats(min_value=5e-324, max_value=MAX_DURATION / 3)
+safe_id = st.from_regex(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,9}", fullmatch=True)
+identifier = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,5}", fullmatch=True)
+roads = st.sampled_from(
+    [{}, RoadSpec().to_json_dict(), RoadSpec(kind="crossing", lanes=3).to_json_dict()]
+)
 json_scalar = st.none() | st.booleans() | st.integers() | finite | st.text(max_size=8)
 json_value = st.recursive(
     json_scalar,
@@ -83,17 +101,17 @@ json_value = st.recursive(
 @st.composite
 def params_strategy(draw: st.DrawFn) -> VehicleParams:
     return VehicleParams(
-        wheelbase=draw(positive),
-        front_overhang=draw(st.floats(min_value=0.0, max_value=1e6)),
-        rear_overhang=draw(st.floats(min_value=0.0, max_value=1e6)),
-        width=draw(positive),
+        wheelbase=draw(dimension),
+        front_overhang=draw(st.floats(min_value=0.0, max_value=MAX_VEHICLE_DIMENSION)),
+        rear_overhang=draw(st.floats(min_value=0.0, max_value=MAX_VEHICLE_DIMENSION)),
+        width=draw(dimension),
         # As from YAML or a file: degrees converted once (see test_max_steering_*).
         max_steering=math.radians(draw(st.floats(min_value=1e-300, max_value=89.99999999999999))),
-        v_max=draw(positive),
-        v_max_reverse=draw(positive),
-        a_max=draw(positive),
-        a_min=-draw(positive),
-        a_lat_max=draw(positive),
+        v_max=draw(speed),
+        v_max_reverse=draw(speed),
+        a_max=draw(acceleration),
+        a_min=-draw(acceleration),
+        a_lat_max=draw(acceleration),
     )
 
 
@@ -101,7 +119,7 @@ def params_strategy(draw: st.DrawFn) -> VehicleParams:
 def scenario_strategy(draw: st.DrawFn) -> ConcreteScenario:
     degree = draw(st.integers(2, 4))
     n_slices = draw(st.integers(1, 3))
-    names = draw(st.lists(st.text(min_size=1, max_size=6), min_size=1, max_size=3, unique=True))
+    names = draw(st.lists(identifier, min_size=1, max_size=3, unique=True))
     actors = {}
     for name in names:
         slices = []
@@ -123,10 +141,10 @@ def scenario_strategy(draw: st.DrawFn) -> ConcreteScenario:
         lambda k: k not in TOP_LEVEL_FIELDS
     )
     return ConcreteScenario(
-        id=draw(st.text(max_size=10)),
-        abstract=draw(st.text(max_size=10)),
+        id=draw(safe_id),
+        abstract=draw(safe_id),
         degree=degree,
-        slice_duration=draw(positive),
+        slice_duration=draw(duration),
         n_slices=n_slices,
         actors=actors,
         seed=draw(st.integers()),
@@ -136,7 +154,7 @@ def scenario_strategy(draw: st.DrawFn) -> ConcreteScenario:
         ),
         class_key=draw(st.text(max_size=10)),
         features=draw(st.dictionaries(st.text(max_size=5), json_value, max_size=3)),
-        road=draw(st.dictionaries(st.text(max_size=5), json_value, max_size=3)),
+        road=draw(roads),
         extra=draw(st.dictionaries(extra_keys, json_value, max_size=3)),
     )
 
@@ -182,7 +200,7 @@ def test_any_max_steering_is_within_one_ulp(radians: float) -> None:
 
 
 @pytest.mark.parametrize(
-    "value", [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.1, 1 / 3, -0.0, 1e-17]
+    "value", [5e-324, 2.2250738585072014e-308, MAX_MAGNITUDE, 0.1, 1 / 3, -0.0, 1e-17]
 )
 def test_extreme_floats_round_trip(value: float) -> None:
     actor = straight_actor()

@@ -3,22 +3,34 @@
 ``tscenv evaluate --env TSCOvertake-v0 --agent idm --episodes 200 --split test --seed 0 -o
 results/`` writes ``episodes.csv``, ``summary.json``, ``report.md`` and
 ``success_by_feature.png`` (:mod:`tscenv.evaluation.report`). The agent is a baseline name
-(``random``, ``idle``, ``idm``, ``oracle``) or a stable-baselines3 model file; loading a model
-unpickles it, so load only files you trust. Exit status 0, or 2 on bad input (unknown env or
-agent, missing model file, bad library).
+(``random``, ``idle``, ``idm``, ``oracle``) or a stable-baselines3 model file, taken exactly as
+given; loading a model unpickles it, so load only files you trust (a warning says so). A model
+is checked before any episode: stable-baselines3 must be installed, and its observation and
+action spaces (read from the zip's JSON metadata, without unpickling) must be the env's; the
+env config it was trained with comes from its ``meta.json`` (written by ``agents.train``) or
+from ``--env-config FILE`` (YAML or JSON: ``gym.make`` keywords such as ``observation`` and
+``action``). Exit status 0, or 2 on bad input (unknown env or agent, missing model file, spaces
+that differ, bad library or config).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import sys
 import time
+import warnings
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import yaml
+
+from tscenv.arguments import episode_count, non_negative_int, positive_int, worker_count
 from tscenv.envs import ENV_IDS
-from tscenv.arguments import non_negative_int, positive_int
 from tscenv.errors import SpecError, TscenvError
+from tscenv.spec.limits import MAX_CONFIG_FILE_BYTES, over_limit
 
 EXIT_OK = 0
 """ The evaluation ran """
@@ -41,10 +53,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--agent",
         required=True,
-        help="random, idle, idm, oracle, or a stable-baselines3 model.zip (trusted files only: "
-        "loading unpickles)",
+        help="random, idle, idm, oracle, or a stable-baselines3 model.zip, the path exactly "
+        "(trusted files only: loading unpickles, and a model file can run any code)",
     )
-    parser.add_argument("--episodes", type=positive_int, default=100, help="default 100")
+    parser.add_argument(
+        "--env-config",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="YAML or JSON mapping of gym.make keywords the model was trained with (e.g. "
+        "observation, action); default: the model's meta.json from agents.train",
+    )
+    parser.add_argument("--episodes", type=episode_count, default=100, help="default 100")
     parser.add_argument(
         "--split", choices=("train", "test", "all"), default="test", help="default test"
     )
@@ -57,7 +77,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
     parser.add_argument("--backend", choices=("process", "ray"), default="process")
     parser.add_argument(
-        "--workers", type=positive_int, default=1, help="parallel workers (default 1: serial)"
+        "--workers", type=worker_count, default=1, help="parallel workers (default 1: serial)"
     )
     parser.add_argument("--address", default=None, help="Ray cluster address (default: local)")
     parser.add_argument(
@@ -99,9 +119,61 @@ def env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     return kwargs
 
 
+def read_env_config(path: Path) -> dict[str, Any]:
+    """Read ``--env-config``: a YAML (or JSON, a subset of YAML) mapping of ``gym.make`` keywords.
+
+    Raises:
+        SpecError: Unreadable, too large, not YAML, or not a mapping (the message names the file).
+    """
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CONFIG_FILE_BYTES + 1)
+    except OSError as exc:
+        raise SpecError(f"cannot read it: {exc.strerror or exc}", file=str(path)) from None
+    if len(raw) > MAX_CONFIG_FILE_BYTES:
+        raise SpecError(
+            over_limit("the file", MAX_CONFIG_FILE_BYTES, "MAX_CONFIG_FILE_BYTES", "bytes"),
+            file=str(path),
+        )
+    try:
+        data = yaml.safe_load(raw.decode("utf-8"))
+    except (UnicodeDecodeError, yaml.YAMLError, RecursionError) as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        raise SpecError(
+            f"not YAML or JSON: {type(exc).__name__}",
+            file=str(path),
+            line=None if line is None else line + 1,
+        ) from None
+    if not isinstance(data, Mapping) or not all(isinstance(k, str) for k in data):
+        raise SpecError(
+            "an env config is a mapping of gym.make keywords, e.g. observation: {type: Kinematics}",
+            file=str(path),
+        )
+    try:
+        json.dumps(data)  # plain data only (no dates or other YAML types)
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"holds a value that is not plain data ({exc})", file=str(path)) from None
+    return dict(data)
+
+
+def merge_env_kwargs(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``base`` updated by ``extra``, the two ``config`` mappings merged key by key."""
+    out = {**base, **extra}
+    if isinstance(base.get("config"), Mapping) and isinstance(extra.get("config"), Mapping):
+        out["config"] = {**base["config"], **extra["config"]}
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``tscenv evaluate``; return the exit status (bad input raises TscenvError: 2)."""
-    from agents.registry import env_overrides
+    from agents.registry import (
+        UntrustedModelWarning,
+        check_model_spaces,
+        env_overrides,
+        is_model,
+        model_warning,
+        require_rl,
+    )
     from tscenv.evaluation.episodes import Backend, make_env, plan_episodes, run_episodes
     from tscenv.evaluation.metrics import summarize
     from tscenv.evaluation.report import write_report
@@ -111,11 +183,21 @@ def run(args: argparse.Namespace) -> int:
     kwargs = env_kwargs(args)
     spec = resolve_spec(kwargs["scenario"])
     kwargs.update(env_overrides(args.agent, spec))
+    if getattr(args, "env_config", None) is not None:
+        kwargs = merge_env_kwargs(kwargs, read_env_config(args.env_config))
+    model = is_model(args.agent)
+    if model:
+        require_rl()
     env = make_env(args.env, kwargs)
     try:
         n_scenarios = len(env.unwrapped.scenarios)
+        if model:  # before any episode, and before anything is unpickled
+            check_model_spaces(args.agent, env)
     finally:
         env.close()
+    if model:
+        print(f"tscenv: warning: {model_warning(args.agent)}", file=sys.stderr)
+        warnings.simplefilter("ignore", UntrustedModelWarning)  # said once, here
     plans = plan_episodes(n_scenarios, args.episodes, args.seed)
     bar = None
     if not args.quiet:
@@ -168,4 +250,12 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-__all__ = ["DEFAULT_LIBRARY_SIZES", "EXIT_OK", "add_arguments", "env_kwargs", "run"]
+__all__ = [
+    "DEFAULT_LIBRARY_SIZES",
+    "EXIT_OK",
+    "add_arguments",
+    "env_kwargs",
+    "merge_env_kwargs",
+    "read_env_config",
+    "run",
+]

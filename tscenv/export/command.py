@@ -2,19 +2,28 @@
 
 Exit status: 0 when every scenario was written, 2 when an input cannot be read, an optional
 package is missing or a scenario cannot be exported (the message says which and why).
+
+Every file is written under a temporary name in the output folder and renamed when complete, so
+a killed export leaves no partial file under a final name; file names are the scenario ids,
+which the reader accepts only as safe names (no path separators, no control characters), so no
+file is written outside ``-o``. The optional package and ``--dt`` are checked before any input
+is read; a polyline or CommonRoad trajectory may have at most ``MAX_EXPORT_SAMPLES`` states
+per actor (``tscenv.spec.limits``).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TextIO
 
 from tscenv.errors import TscenvError
-from tscenv.export import MissingDependencyError
+from tscenv.export import MissingDependencyError, require
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.spec.limits import MAX_EXPORT_SAMPLES
 
 EXIT_OK = 0
 """ Every scenario was written """
@@ -26,6 +35,12 @@ FORMATS = ("openscenario", "commonroad")
 
 SHAPES = ("nurbs", "polyline")
 """ Values of ``--shape`` (OpenSCENARIO trajectory shapes) """
+
+REQUIRES = {
+    "openscenario": (("scenariogeneration.xosc", "export"), ("scenariogeneration.xodr", "export")),
+    "commonroad": (("commonroad.common.file_writer", "commonroad"),),
+}
+""" The optional modules each ``--to`` needs, with the extra that installs them """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -56,7 +71,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--dt",
         type=float,
         default=0.1,
-        help="sampling step of a polyline or of CommonRoad trajectories [s] (default: %(default)s)",
+        help="sampling step of a polyline or of CommonRoad trajectories [s] (default: "
+        f"%(default)s; at most {MAX_EXPORT_SAMPLES:,} states per actor)",
     )
     parser.add_argument(
         "--ego",
@@ -69,20 +85,26 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     """Run ``tscenv export`` with parsed ``args``; return the exit status."""
     out = out or sys.stdout
     err = err or sys.stderr
-    if not args.dt > 0:
-        print(f"tscenv export: error: --dt must be positive, got {args.dt}", file=err)
+    if not (math.isfinite(args.dt) and args.dt > 0):
+        print(f"tscenv export: error: --dt must be a positive number, got {args.dt}", file=err)
+        return EXIT_ERROR
+    try:  # before any input is read
+        for module, extra in REQUIRES[args.to]:
+            require(module, extra)
+    except MissingDependencyError as exc:
+        print(f"tscenv export: error: {exc}", file=err)
         return EXIT_ERROR
     written = 0
     failed = 0
     try:
-        for sc in _scenarios(args.files):
+        for where, sc in _scenarios(args.files):
             try:
                 paths = _export(sc, args)
             except MissingDependencyError as exc:
                 print(f"tscenv export: error: {exc}", file=err)
                 return EXIT_ERROR
             except TscenvError as exc:
-                print(f"tscenv export: error: {sc.id}: {exc}", file=err)
+                print(f"tscenv export: error: {where}: {sc.id}: {exc}", file=err)
                 failed += 1
                 continue
             written += 1
@@ -100,11 +122,13 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     return EXIT_OK
 
 
-def _scenarios(files: list[Path]) -> Iterator[ConcreteScenario]:
-    from tscenv.scenario.io import iter_scenarios
+def _scenarios(files: list[Path]) -> Iterator[tuple[str, ConcreteScenario]]:
+    """Every scenario of the files, with where it is (``lib.jsonl:7``)."""
+    from tscenv.scenario.io import iter_numbered
 
     for path in files:
-        yield from iter_scenarios(path)
+        for line, sc in iter_numbered(path):
+            yield f"{path}:{line}", sc
 
 
 def _export(sc: ConcreteScenario, args: argparse.Namespace) -> list[Path]:

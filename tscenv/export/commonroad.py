@@ -29,8 +29,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tscenv.export import ExportError, require, road_spec
+from tscenv.export import ExportError, output_path, require, road_spec, sample_count
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario
+from tscenv.scenario.io import atomic_path
 from tscenv.scenario.state import ActorState, actor_state
 from tscenv.spec.road import RoadSpec
 
@@ -104,16 +105,28 @@ def sample_actor(
 
 
 def time_steps(duration: float, dt: float) -> int:
-    """Return K = floor(duration / dt), tolerant of rounding (3 s / 0.1 s gives 30)."""
-    if not (math.isfinite(dt) and dt > 0):
-        raise ExportError(f"dt must be a positive number of seconds, got {dt!r}")
-    return math.floor(duration / dt * (1.0 + 1e-12))
+    """Return K = floor(duration / dt), tolerant of rounding (3 s / 0.1 s gives 30).
+
+    Raises:
+        ExportError: ``dt`` is invalid, longer than the scenario (no time step after 0), or
+            gives more than ``MAX_EXPORT_SAMPLES`` states.
+    """
+    steps = sample_count(duration, dt) - 1
+    if steps < 1:
+        raise ExportError(
+            f"dt {dt:g} s is longer than the scenario ({duration:g} s): a CommonRoad trajectory "
+            "needs at least one time step after t = 0"
+        )
+    return steps
 
 
 def export_commonroad(
     sc: ConcreteScenario, out_dir: str | Path, *, dt: float = 0.1, ego: str = "ego"
 ) -> Path:
     """Write ``<id>.xml`` for ``sc`` into ``out_dir`` (created if needed); return its path.
+
+    The file is written under a temporary name and renamed when complete (an interrupted
+    export leaves no partial file under its name), after every check and the whole build.
 
     Args:
         sc: The scenario.
@@ -123,14 +136,15 @@ def export_commonroad(
 
     Raises:
         MissingDependencyError: commonroad-io is not installed.
-        ExportError: ``dt`` is invalid, the ego is missing or static.
+        ExportError: ``dt`` is invalid (or gives too many states), the ego is missing or
+            static, or the id is not a safe file name.
         FormatError: The scenario's road is malformed.
     """
+    out = Path(out_dir)
+    path = output_path(out, sc.id, ".xml")
     scenario, problems = build_commonroad(sc, dt=dt, ego=ego)
     writer_module = require("commonroad.common.file_writer", "commonroad")
-    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{sc.id}.xml"
     cr_scenario = require("commonroad.scenario.scenario", "commonroad")
     writer = writer_module.CommonRoadFileWriter(
         scenario,
@@ -142,7 +156,9 @@ def export_commonroad(
         location=cr_scenario.Location(),
         decimal_precision=DECIMAL_PRECISION,
     )
-    writer.write_to_file(str(path), writer_module.OverwriteExistingFile.ALWAYS)
+    # Written under a temporary name and renamed when complete: no partial file under its name.
+    with atomic_path(path) as tmp:
+        writer.write_to_file(str(tmp), writer_module.OverwriteExistingFile.ALWAYS)
     return path
 
 

@@ -34,9 +34,10 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from tscenv.export import ExportError, require, road_spec
+from tscenv.export import ExportError, output_path, require, road_spec, sample_count
 from tscenv.export.nurbs import NurbsCurve, actor_nurbs
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario
+from tscenv.scenario.io import atomic_path
 from tscenv.scenario.state import actor_state
 from tscenv.spec.road import RoadSpec
 
@@ -79,6 +80,11 @@ def export_openscenario(
 ) -> OpenScenarioFiles:
     """Write ``<id>.xosc`` and ``<id>.xodr`` for ``sc`` into ``out_dir`` (created if needed).
 
+    Each file is written under a temporary name in ``out_dir`` and renamed when complete, so an
+    interrupted export leaves no partial file under a final name. Everything is checked (the
+    id is a safe file name, the polyline's sample count within ``MAX_EXPORT_SAMPLES``) and
+    built before the first byte is written.
+
     Args:
         sc: The scenario.
         out_dir: Output folder.
@@ -87,19 +93,28 @@ def export_openscenario(
 
     Raises:
         MissingDependencyError: scenariogeneration is not installed.
-        ExportError: An argument is invalid.
+        ExportError: An argument is invalid, the id is not a safe file name, or the polyline
+            would have too many samples.
         FormatError: The scenario's road is malformed.
     """
     if shape not in ("nurbs", "polyline"):
         raise ExportError(f"unknown trajectory shape {shape!r}; allowed: nurbs, polyline")
     if not (math.isfinite(dt) and dt > 0):
         raise ExportError(f"dt must be a positive number of seconds, got {dt!r}")
+    if shape == "polyline":
+        sample_count(sc.duration, dt)  # within MAX_EXPORT_SAMPLES, before any work
     road = road_spec(sc.road)
     out = Path(out_dir)
+    files = OpenScenarioFiles(
+        xosc=output_path(out, sc.id, ".xosc"), xodr=output_path(out, sc.id, ".xodr")
+    )
+    odr = build_opendrive(road, sc.id)
+    osc = build_scenario(sc, files.xodr.name, shape=shape, dt=dt)
     out.mkdir(parents=True, exist_ok=True)
-    files = OpenScenarioFiles(xosc=out / f"{sc.id}.xosc", xodr=out / f"{sc.id}.xodr")
-    build_opendrive(road, sc.id).write_xml(str(files.xodr))
-    build_scenario(sc, files.xodr.name, shape=shape, dt=dt).write_xml(str(files.xosc))
+    with atomic_path(files.xodr) as tmp:
+        odr.write_xml(str(tmp))
+    with atomic_path(files.xosc) as tmp:
+        osc.write_xml(str(tmp))
     return files
 
 
@@ -192,10 +207,13 @@ def sample_times(duration: float, dt: float) -> NDArray[np.float64]:
     """Return 0, dt, 2 dt, ... up to ``duration``, with ``duration`` itself as the last time [s].
 
     A last step shorter than dt / 1000 is dropped, so that rounding does not add a near-duplicate.
+
+    Raises:
+        ExportError: ``dt`` is invalid or gives more than ``MAX_EXPORT_SAMPLES`` times.
     """
-    count = math.floor(duration / dt * (1.0 + 1e-12))
+    count = sample_count(duration, dt) - 1
     times = np.arange(count + 1) * dt
-    times = times[times < duration - dt * 1e-3]
+    times = times[times < duration - min(dt, duration) * 1e-3]  # t = 0 always stays
     return np.append(times, duration)
 
 

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tscenv.errors import FormatError
+from tscenv.spec.limits import ACTOR_NAME, MAX_ID_LENGTH, MAX_NAME_LENGTH, SCENARIO_ID
 from tscenv.spec.vehicle import VehicleParams
 
 FORMAT = "tscenv.concrete/1"
@@ -232,6 +233,42 @@ class ConcreteScenario:
         for key in sorted(self.extra):
             data[key] = to_json_value(self.extra[key], key)
         return data
+
+
+def scenario_id_problem(text: str) -> str | None:
+    """Return why ``text`` is not a safe scenario id (``tscenv.spec.limits.SCENARIO_ID``), or None.
+
+    Ids become file names on export (``<id>.xosc``): letters, digits, ``_``, ``.`` and ``-``
+    only, not first ``.`` or ``-``, at most ``MAX_ID_LENGTH`` characters. The abstract
+    scenario's name obeys the same rule.
+    """
+    if not text:
+        return "must be a non-empty name"
+    if len(text) > MAX_ID_LENGTH:
+        return f"has {len(text)} characters; at most {MAX_ID_LENGTH} (MAX_ID_LENGTH)"
+    if not SCENARIO_ID.match(text):
+        return (
+            f"{_shown(text)} is not a safe name: letters, digits, '_', '.' and '-' only, not "
+            "starting with '.' or '-' (it becomes a file name on export)"
+        )
+    return None
+
+
+def actor_name_problem(text: str) -> str | None:
+    """Return why ``text`` is not an actor name (``tscenv.spec.limits.ACTOR_NAME``), or None."""
+    if len(text) > MAX_NAME_LENGTH:
+        return f"an actor name of {len(text)} characters; at most {MAX_NAME_LENGTH}"
+    if not ACTOR_NAME.match(text):
+        return (
+            f"actor name {_shown(text)} must be an identifier (letters, digits, '_', not first a "
+            "digit), as in the scenario language"
+        )
+    return None
+
+
+def _shown(text: str) -> str:
+    """``text`` for a message: repr (control characters escaped), cut when long."""
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
 
 
 def exact_steering_degrees(radians: float) -> float:

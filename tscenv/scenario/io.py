@@ -28,9 +28,22 @@ from tscenv.scenario.concrete import (
     ActorTrajectory,
     ConcreteScenario,
     SliceCurve,
+    actor_name_problem,
     exact_steering_degrees,
+    scenario_id_problem,
     to_json_value,
 )
+from tscenv.spec.limits import (
+    MAX_ACTORS,
+    MAX_DEGREE,
+    MAX_DURATION,
+    MAX_JSON_DEPTH,
+    MAX_MAGNITUDE,
+    MAX_SCENARIO_BYTES,
+    MAX_SLICES,
+    over_limit,
+)
+from tscenv.spec.road import RoadSpec
 from tscenv.spec.vehicle import VehicleParams
 
 PathLike: TypeAlias = "str | os.PathLike[str]"
@@ -50,22 +63,49 @@ def scenario_to_json_dict(sc: ConcreteScenario) -> dict[str, Any]:
 
 
 def scenario_from_json_dict(
-    data: Mapping[str, Any], *, source: str | None = None, line: int | None = None
+    data: Mapping[str, Any],
+    *,
+    source: str | None = None,
+    line: int | None = None,
+    require_actor: str | None = None,
 ) -> ConcreteScenario:
     """Build a scenario from its JSON object; unknown top-level fields go to ``extra``.
+
+    Besides the format, the limits of ``tscenv.spec.limits`` are checked: the id and the
+    actor names are safe names (``SCENARIO_ID``, ``ACTOR_NAME``: they become file and entity
+    names on export), the counts (actors, slices, degree), the duration, every number's
+    magnitude (``MAX_MAGNITUDE``) and the nesting (``MAX_JSON_DEPTH``) are bounded, and a
+    recorded road is a valid road.
 
     Args:
         data: The parsed JSON object.
         source: The file it came from, for messages.
         line: Its 1-based line in a library, for messages.
+        require_actor: A moving actor the reader needs (``ego`` for a replay); its absence is
+            a FormatError that says so.
 
     Raises:
         FormatError: A field is missing or wrong; the message names source, line and field.
     """
     try:
-        return _parse_scenario(data)
+        _check_depth(data)
+        sc = _parse_scenario(data)
     except _BadField as exc:
         raise FormatError(_where(source, line, exc.field, exc.message)) from None
+    if require_actor is not None:
+        actor = sc.actors.get(require_actor)
+        if actor is None or actor.static:
+            what = "has no actor" if actor is None else "has a static (parked)"
+            raise FormatError(
+                _where(
+                    source,
+                    line,
+                    "actors",
+                    f"scenario {sc.id!r} {what} {require_actor!r}: this reader needs a moving "
+                    f"actor named {require_actor!r} (its actors: {', '.join(sc.actors)})",
+                )
+            )
+    return sc
 
 
 def dumps_scenario(sc: ConcreteScenario) -> str:
@@ -75,19 +115,23 @@ def dumps_scenario(sc: ConcreteScenario) -> str:
     return "{" + ", ".join(parts) + "}"
 
 
-def loads_scenario(text: str, *, source: str | None = None) -> ConcreteScenario:
-    """Parse one scenario from JSON text.
+def loads_scenario(
+    text: str, *, source: str | None = None, require_actor: str | None = None
+) -> ConcreteScenario:
+    """Parse one scenario from JSON text (see :func:`scenario_from_json_dict`).
 
     Raises:
         FormatError: The text is not JSON or not a valid scenario.
     """
+    if len(text) > MAX_SCENARIO_BYTES:
+        raise FormatError(_where(source, None, None, _too_long(len(text))))
     try:
         data = _loads(text)
     except json.JSONDecodeError as exc:
         raise FormatError(_where(source, exc.lineno, None, f"invalid JSON: {exc.msg}")) from None
     except ValueError as exc:
         raise FormatError(_where(source, None, None, f"invalid JSON: {exc}")) from None
-    return scenario_from_json_dict(data, source=source)
+    return scenario_from_json_dict(data, source=source, require_actor=require_actor)
 
 
 def write_scenario(path: PathLike, sc: ConcreteScenario) -> None:
@@ -102,40 +146,74 @@ def write_library(path: PathLike, scenarios: Iterable[ConcreteScenario]) -> int:
     return len(lines)
 
 
-def read_scenario(path: PathLike) -> ConcreteScenario:
-    """Read one scenario from a ``.json`` file.
+def read_scenario(path: PathLike, *, require_actor: str | None = None) -> ConcreteScenario:
+    """Read one scenario from a ``.json`` file (at most ``MAX_SCENARIO_BYTES``).
+
+    Args:
+        path: The file.
+        require_actor: A moving actor the reader needs (:func:`scenario_from_json_dict`).
 
     Raises:
         FormatError: The file is not valid ``tscenv.concrete/1`` (message with file and line).
         OSError: The file cannot be read.
     """
-    raw = Path(path).read_bytes()
+    with open(path, "rb") as fh:
+        raw = fh.read(MAX_SCENARIO_BYTES + 1)
+    if len(raw) > MAX_SCENARIO_BYTES:
+        raise FormatError(_where(str(path), None, None, _too_long(len(raw))))
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise FormatError(_where(str(path), None, None, f"not UTF-8 text: {exc}")) from None
-    return loads_scenario(text, source=str(path))
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise FormatError(
+            _where(str(path), line, None, f"not UTF-8 text: byte {raw[exc.start]:#04x} is invalid")
+        ) from None
+    return loads_scenario(text, source=str(path), require_actor=require_actor)
 
 
 def iter_library(
-    path: PathLike, *, allow_truncated_tail: bool = False
+    path: PathLike, *, allow_truncated_tail: bool = False, require_actor: str | None = None
 ) -> Iterator[ConcreteScenario]:
     """Yield the scenarios of a JSON Lines library, one per non-blank line.
+
+    See :func:`iter_numbered` for the arguments and errors.
+    """
+    for _, sc in iter_numbered(
+        path, allow_truncated_tail=allow_truncated_tail, require_actor=require_actor
+    ):
+        yield sc
+
+
+def iter_numbered(
+    path: PathLike, *, allow_truncated_tail: bool = False, require_actor: str | None = None
+) -> Iterator[tuple[int, ConcreteScenario]]:
+    """Yield ``(line, scenario)`` of a JSON Lines library, or ``(1, scenario)`` of a ``.json``.
+
+    The line lets a consumer name where a scenario it cannot use came from (``lib.jsonl:7``).
 
     Args:
         path: The ``.jsonl`` file.
         allow_truncated_tail: Skip a last line that was cut off (no final newline and not valid
             JSON, as an interrupted ``append_to_library`` leaves it), with a
             ``TruncatedLibraryWarning``, instead of raising.
+        require_actor: A moving actor every scenario must have (:func:`scenario_from_json_dict`).
 
     Raises:
-        FormatError: A line is not a valid scenario (message with file, line and field), or the
-            last line is truncated and ``allow_truncated_tail`` is false.
+        FormatError: A line is not a valid scenario (message with file, line and field), is
+            longer than ``MAX_SCENARIO_BYTES``, or the last line is truncated and
+            ``allow_truncated_tail`` is false.
         OSError: The file cannot be read.
     """
     source = str(path)
+    if Path(path).suffix.lower() == ".json":
+        yield 1, read_scenario(path, require_actor=require_actor)
+        return
     with open(path, "rb") as fh:
-        for number, raw in enumerate(fh, start=1):
+        number = 0
+        while raw := fh.readline(MAX_SCENARIO_BYTES + 1):
+            number += 1
+            if len(raw) > MAX_SCENARIO_BYTES:
+                raise FormatError(_where(source, number, None, _too_long(len(raw), "line")))
             if not raw.strip():
                 continue
             try:
@@ -143,6 +221,8 @@ def iter_library(
             except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError included
                 if isinstance(exc, json.JSONDecodeError):
                     reason = f"{exc.msg} (column {exc.colno})"
+                elif isinstance(exc, UnicodeDecodeError):
+                    reason = f"not UTF-8 text: byte {raw[exc.start]:#04x} at column {exc.start + 1}"
                 else:
                     reason = str(exc)
                 if raw.endswith(b"\n"):
@@ -162,25 +242,36 @@ def iter_library(
                 warnings.warn(
                     _where(source, number, None, message + "; skipped"),
                     TruncatedLibraryWarning,
-                    stacklevel=2,
+                    stacklevel=3,
                 )
                 return
-            yield scenario_from_json_dict(data, source=source, line=number)
+            yield (
+                number,
+                scenario_from_json_dict(
+                    data, source=source, line=number, require_actor=require_actor
+                ),
+            )
 
 
 def iter_scenarios(
-    path: PathLike, *, allow_truncated_tail: bool = False
+    path: PathLike, *, allow_truncated_tail: bool = False, require_actor: str | None = None
 ) -> Iterator[ConcreteScenario]:
     """Yield the scenarios of a ``.json`` file (one scenario) or of a JSON Lines library."""
     if Path(path).suffix.lower() == ".json":
-        yield read_scenario(path)
+        yield read_scenario(path, require_actor=require_actor)
     else:
-        yield from iter_library(path, allow_truncated_tail=allow_truncated_tail)
+        yield from iter_library(
+            path, allow_truncated_tail=allow_truncated_tail, require_actor=require_actor
+        )
 
 
-def read_library(path: PathLike, *, allow_truncated_tail: bool = False) -> list[ConcreteScenario]:
+def read_library(
+    path: PathLike, *, allow_truncated_tail: bool = False, require_actor: str | None = None
+) -> list[ConcreteScenario]:
     """Read every scenario of a JSON Lines library (see ``iter_library``)."""
-    return list(iter_library(path, allow_truncated_tail=allow_truncated_tail))
+    return list(
+        iter_library(path, allow_truncated_tail=allow_truncated_tail, require_actor=require_actor)
+    )
 
 
 def append_to_library(fh: IO[str], sc: ConcreteScenario) -> None:
@@ -232,7 +323,9 @@ def _check(value: Any, path: str, kind: str) -> Any:
     except OverflowError:
         number = math.inf
     if not math.isfinite(number):
-        raise _BadField(path, f"must be a finite number, got {value!r}")
+        raise _BadField(path, f"must be a finite number, got {_describe(value)}")
+    if abs(number) > MAX_MAGNITUDE:
+        raise _BadField(path, over_limit(f"{number:g}", MAX_MAGNITUDE, "MAX_MAGNITUDE"))
     return number
 
 
@@ -240,9 +333,41 @@ def _describe(value: Any) -> str:
     if isinstance(value, (Mapping, list)):
         return "an object" if isinstance(value, Mapping) else "an array"
     try:
-        return json.dumps(value)
+        text = json.dumps(value)
     except (TypeError, ValueError):
-        return repr(value)
+        text = repr(value)
+    return text if len(text) <= 60 else text[:40] + f"... ({len(text)} characters)"
+
+
+def _check_name(value: Any, path: str, problem: Any) -> str:
+    """A string that ``problem`` (``scenario_id_problem``, ``actor_name_problem``) accepts."""
+    if not isinstance(value, str):
+        raise _BadField(path, f"must be a string, got {_describe(value)}")
+    reason = problem(value)
+    if reason:
+        raise _BadField(path, reason)
+    return value
+
+
+def _check_depth(data: Any) -> None:
+    """The JSON value nests at most ``MAX_JSON_DEPTH`` levels (iteratively: no recursion)."""
+    stack: list[tuple[Any, int]] = [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > MAX_JSON_DEPTH:
+            raise _BadField(
+                "<top level>", over_limit("the nesting", MAX_JSON_DEPTH, "MAX_JSON_DEPTH")
+            )
+        if isinstance(value, Mapping):
+            stack += [(v, depth + 1) for v in value.values() if isinstance(v, (Mapping, list))]
+        elif isinstance(value, list):
+            stack += [(v, depth + 1) for v in value if isinstance(v, (Mapping, list))]
+
+
+def _too_long(size: int, what: str = "scenario") -> str:
+    return over_limit(
+        f"a {what} of {size:,} bytes or more", MAX_SCENARIO_BYTES, "MAX_SCENARIO_BYTES", "bytes"
+    )
 
 
 def _parse_scenario(data: Any) -> ConcreteScenario:
@@ -259,7 +384,18 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
         ("slice_duration", duration, duration > 0, "positive"),
     ):
         if not ok:
-            raise _BadField(key, f"must be {rule}, got {value!r}")
+            raise _BadField(key, f"must be {rule}, got {_describe(value)}")
+    for key, value, most, name in (
+        ("degree", degree, MAX_DEGREE, "MAX_DEGREE"),
+        ("n_slices", n_slices, MAX_SLICES, "MAX_SLICES"),
+    ):
+        if value > most:
+            raise _BadField(key, over_limit(_describe(value), most, name))
+    if n_slices * duration > MAX_DURATION:
+        raise _BadField(
+            "slice_duration",
+            over_limit(f"{n_slices} slices of {duration:g} s", MAX_DURATION, "MAX_DURATION", "s"),
+        )
     scenes = _get(top, "scene_of_slice", "scene_of_slice", "an array", [])
     scenes = [_check(name, f"scene_of_slice[{i}]", "a string") for i, name in enumerate(scenes)]
     if scenes and len(scenes) != n_slices:
@@ -267,10 +403,31 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
     actors = _get(top, "actors", "actors", "an object")
     if not actors:
         raise _BadField("actors", "must name at least one actor")
+    scenario_id = _check_name(_get(top, "id", "id", "a string"), "id", scenario_id_problem)
+    abstract = _get(top, "abstract", "abstract", "a string")
+    _check_name(abstract, "abstract", scenario_id_problem)
+    if len(actors) > MAX_ACTORS:
+        raise _BadField("actors", over_limit(f"{len(actors)} actors", MAX_ACTORS, "MAX_ACTORS"))
+    for name in actors:
+        _check_name(name, f"actors.{name}", actor_name_problem)
+    road = _get(top, "road", "road", "an object", {})
+    if road:
+        try:
+            RoadSpec.from_json_dict(road)
+        except FormatError as exc:
+            message = str(exc).removeprefix("the scenario's road is malformed: ")
+            raise _BadField("road", message) from None
+        regions = _get(road, "regions", "road.regions", "an object", {})
+        for name, box in regions.items():
+            where = f"road.regions.{name}"
+            if len(_check(box, where, "an array")) != 4:
+                raise _BadField(where, "must be [xlo, xhi, ylo, yhi] in metres")
+            for value in box:
+                _check(value, where, "a number")
     try:
         return ConcreteScenario(
-            id=_get(top, "id", "id", "a string"),
-            abstract=_get(top, "abstract", "abstract", "a string"),
+            id=scenario_id,
+            abstract=abstract,
             degree=degree,
             slice_duration=duration,
             n_slices=n_slices,
@@ -283,7 +440,7 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
             scene_of_slice=tuple(scenes),
             class_key=_get(top, "class_key", "class_key", "a string", ""),
             features=_get(top, "features", "features", "an object", {}),
-            road=_get(top, "road", "road", "an object", {}),
+            road=road,
             extra={k: v for k, v in top.items() if k not in TOP_LEVEL_FIELDS},
         )
     except FormatError as exc:
@@ -364,7 +521,10 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def _loads(text: str) -> Any:
-    return json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_reject_constant)
+    try:
+        return json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_reject_constant)
+    except RecursionError:
+        raise ValueError(over_limit("the nesting", MAX_JSON_DEPTH, "MAX_JSON_DEPTH")) from None
 
 
 def _where(source: str | None, line: int | None, field: str | None, message: str) -> str:
@@ -386,12 +546,30 @@ def atomic_write(path: Path, text: str) -> None:
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_write`)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary file beside ``path`` for a writer that takes a file name.
+
+    When the block ends normally the temporary file is synced, given ``path``'s mode (or the
+    default one) and renamed to ``path``; when it raises (or the process is killed), ``path``
+    is untouched and no partial file carries its name. Writers of other libraries
+    (scenariogeneration, commonroad-io) write to the yielded path::
+
+        with atomic_path(out / "x.xosc") as tmp:
+            scenario.write_xml(str(tmp))
+    """
     directory = path.parent
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    # The temporary name keeps the extension last, for writers that choose a format by it.
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=directory)
+    os.close(fd)
+    tmp = Path(name)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
+        yield tmp
+        with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         mode = path.stat().st_mode & 0o777 if path.exists() else _default_mode()
         os.chmod(tmp, mode)
@@ -413,11 +591,13 @@ __all__ = [
     "PathLike",
     "TruncatedLibraryWarning",
     "append_to_library",
+    "atomic_path",
     "atomic_write",
     "atomic_write_bytes",
     "dumps_scenario",
     "exact_steering_degrees",
     "iter_library",
+    "iter_numbered",
     "loads_scenario",
     "read_library",
     "read_scenario",

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from tscenv.errors import SpecError
+from tscenv.spec.limits import MAX_DEGREE, over_limit
 
 AccBound = Literal["paper", "tight"]
 Continuity = Literal["C1", "C2"]
@@ -40,6 +41,10 @@ class EncodingConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
             raise SpecError(f"must be an integer >= 2, got {self.degree!r}", key="degree")
+        if self.degree > MAX_DEGREE:
+            raise SpecError(
+                over_limit(f"degree {self.degree}", MAX_DEGREE, "MAX_DEGREE"), key="degree"
+            )
         if self.acc_bound not in ("paper", "tight"):
             raise SpecError(f"must be 'paper' or 'tight', got {self.acc_bound!r}", key="acc_bound")
         if self.continuity not in ("C1", "C2"):

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from tscenv.errors import SpecError
+from tscenv.spec.limits import MAX_BINS, MAX_MAGNITUDE, over_limit
 from tscenv.spec.scene import Linear, parse_atom
 
 FeatureKind = Literal["scenes", "headings", "reverse", "lane", "lanes", "bins"]
@@ -94,11 +95,19 @@ def parse_range(text: str) -> tuple[float, float, float]:
         ) from None
     if not all(math.isfinite(v) for v in (lo, hi, step)) or step <= 0 or hi <= lo:
         raise SpecError(f"range {text!r} needs LO < HI and STEP > 0, e.g. 0:40:2")
+    if max(abs(lo), abs(hi)) > MAX_MAGNITUDE:
+        raise SpecError(
+            f"range {text!r}: " + over_limit("", MAX_MAGNITUDE, "MAX_MAGNITUDE").lstrip()
+        )
     count = (hi - lo) / step
+    if not math.isfinite(count) or count > MAX_BINS + 1:
+        raise SpecError(over_limit(f"range {text!r} with {count:.3g} bins", MAX_BINS, "MAX_BINS"))
     if abs(count - round(count)) > 1e-9 * max(1.0, count):
         raise SpecError(f"range {text!r}: HI - LO must be a multiple of STEP")
-    if round(count) > 10_000:
-        raise SpecError(f"range {text!r} has {round(count)} bins; at most 10000")
+    if round(count) > MAX_BINS:
+        raise SpecError(
+            over_limit(f"range {text!r} with {round(count)} bins", MAX_BINS, "MAX_BINS")
+        )
     return lo, hi, step
 
 
@@ -286,7 +295,21 @@ def _reach(expr: Linear, inputs: DefaultInputs) -> tuple[float, float]:
 
 
 def _bins(lo: float, hi: float, width: float) -> str:
-    """``LO:HI:WIDTH`` with LO and HI moved out to multiples of WIDTH (one bin at least)."""
-    first = math.floor(lo / width) * width
-    last = max(math.ceil(hi / width) * width, first + width)
-    return f"{first:g}:{last:g}:{width:g}"
+    """``LO:HI:WIDTH`` with LO and HI moved out to multiples of WIDTH (one bin at least).
+
+    A range of more than :data:`~tscenv.spec.limits.MAX_BINS` bins takes bins ten times as wide
+    (as often as needed), and one beyond ``MAX_MAGNITUDE`` is clipped to it.
+    """
+    lo, hi = max(lo, -MAX_MAGNITUDE), min(hi, MAX_MAGNITUDE)
+    while True:
+        first = math.floor(lo / width) * width
+        last = max(math.ceil(hi / width) * width, first + width)
+        if round((last - first) / width) <= MAX_BINS:
+            return f"{_num(first)}:{_num(last)}:{_num(width)}"
+        width *= 10.0
+
+
+def _num(value: float) -> str:
+    """``value`` as ``:g`` writes it, or with every digit where ``:g`` would round it."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)

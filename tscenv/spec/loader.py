@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import functools
 import math
+import os
 import re
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
@@ -22,6 +23,26 @@ import yaml
 from tscenv.errors import SpecError
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.coverage import Feature, parse_feature
+from tscenv.spec.limits import (
+    MAX_ACTORS,
+    MAX_BAYS,
+    MAX_DEGREE,
+    MAX_FEATURES,
+    MAX_FORMULA_ATOMS,
+    MAX_HEADING_INTERVALS,
+    MAX_LANES,
+    MAX_MAGNITUDE,
+    MAX_NAME_LENGTH,
+    MAX_QUANTITIES,
+    MAX_REGIONS,
+    MAX_SCENARIO_FILE_BYTES,
+    MAX_SCENES,
+    MAX_SLICES,
+    MAX_YAML_DEPTH,
+    MAX_YAML_VALUES,
+    SCENARIO_ID,
+    over_limit,
+)
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scenario import (
     ActorSpec,
@@ -51,10 +72,10 @@ _PLAIN_TAGS = {_YAML + t for t in ("map", "seq", "str", "int", "float", "bool", 
 _KEY_TAGS = {_YAML + t for t in ("str", "int", "float")}
 _MERGE_TAG = _YAML + "merge"
 
-MAX_VALUES = 100_000
-""" Most values a scenario may expand to through aliases (refuses "billion laughs" files) """
-MAX_DEPTH = 40
-""" Deepest nesting of mappings and lists a scenario may use """
+MAX_VALUES = MAX_YAML_VALUES
+""" Most values a scenario may expand to through aliases (``tscenv.spec.limits``) """
+MAX_DEPTH = MAX_YAML_DEPTH
+""" Deepest nesting of mappings and lists a scenario may use (``tscenv.spec.limits``) """
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _EXPONENT = re.compile(r"[-+]?\d+(\.\d*)?[eE][-+]?\d+\Z")
@@ -135,7 +156,14 @@ class _Reader:
             )
         return list(node.value)
 
-    def number(self, node: Node, *, positive: bool = False, minimum: float | None = None) -> float:
+    def number(
+        self,
+        node: Node,
+        *,
+        positive: bool = False,
+        minimum: float | None = None,
+        maximum: float = MAX_MAGNITUDE,
+    ) -> float:
         v = node.value
         if isinstance(v, str) and _EXPONENT.match(v.strip()):
             raise self.error(
@@ -153,26 +181,64 @@ class _Reader:
             raise self.error(node, f"is too large for a number: {str(v)[:20]}...") from None
         if not math.isfinite(value):
             raise self.error(node, f"must be a finite number, got {v!r}")
+        if abs(value) > maximum:
+            name = "MAX_MAGNITUDE" if maximum == MAX_MAGNITUDE else "its range"
+            raise self.error(node, over_limit(f"{value:g}", maximum, name))
         if positive and value <= 0:
             raise self.error(node, f"must be a positive number, got {v!r}")
         if minimum is not None and value < minimum:
             raise self.error(node, f"must be >= {minimum:g}, got {v!r}")
         return value
 
-    def integer(self, node: Node, *, minimum: int) -> int:
+    def integer(self, node: Node, *, minimum: int, maximum: tuple[int, str] | None = None) -> int:
+        """A whole number >= minimum and, with ``maximum`` (limit, its name), <= the limit."""
         v = node.value
-        if isinstance(v, float) and v.is_integer():
+        if isinstance(v, float) and math.isfinite(v) and v.is_integer():
+            if maximum is not None and v > maximum[0]:
+                raise self.error(node, over_limit(f"{v:g}", *maximum))
             raise self.error(node, f"must be a whole number, got {v!r}; write {int(v)}")
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.error(node, f"must be a whole number >= {minimum}, got {_kind(v)}")
         if v < minimum:
-            raise self.error(node, f"must be a whole number >= {minimum}, got {v}")
+            raise self.error(node, f"must be a whole number >= {minimum}, got {_short(v)}")
+        if maximum is not None and v > maximum[0]:
+            raise self.error(node, over_limit(_short(v), *maximum))
         return int(v)
 
     def string(self, node: Node) -> str:
         if not isinstance(node.value, str) or not node.value.strip():
             raise self.error(node, f"must be a non-empty string, got {_kind(node.value)}")
         return node.value.strip()
+
+    def name(self, node: Node, what: str) -> str:
+        """A user-chosen name (a scene's): a non-empty string of at most MAX_NAME_LENGTH."""
+        text = self.string(node)
+        if len(text) > MAX_NAME_LENGTH:
+            raise self.error(
+                node,
+                over_limit(
+                    f"a {what} of {len(text)} characters", MAX_NAME_LENGTH, "MAX_NAME_LENGTH"
+                ),
+            )
+        return text
+
+    def scenario_name(self, node: Node) -> str:
+        """The ``name:`` of a scenario: it starts every scenario id, so it must be a safe id."""
+        text = self.name(node, "scenario name")
+        if not SCENARIO_ID.match(text):
+            raise self.error(
+                node,
+                f"scenario name {text!r} may hold only letters, digits, '_', '.' and '-' (not "
+                "first): it starts every scenario id, which becomes a file name on export",
+            )
+        return text
+
+    def count(
+        self, node: Node, items: Collection[AnyValue], most: int, what: str, name: str
+    ) -> None:
+        """At most ``most`` items (the limit ``name`` of ``tscenv.spec.limits``)."""
+        if len(items) > most:
+            raise self.error(node, over_limit(f"{len(items)} {what}", most, name))
 
     def boolean(self, node: Node) -> bool:
         if not isinstance(node.value, bool):
@@ -216,12 +282,15 @@ class _Reader:
         kwargs: dict[str, AnyValue] = {"kind": kind}
         for key, value in m.items():
             if key in ("lanes", "bays"):
-                kwargs[key] = self.integer(value, minimum=1)
+                most = (MAX_LANES, "MAX_LANES") if key == "lanes" else (MAX_BAYS, "MAX_BAYS")
+                kwargs[key] = self.integer(value, minimum=1, maximum=most)
             elif key in ("x_start", "bays_start"):
                 kwargs[key] = self.number(value)
             elif key != "type":
                 kwargs[key] = self.number(value, positive=True)
-        return self.wrap(node, lambda: RoadSpec(**kwargs))
+        road = self.wrap(node, lambda: RoadSpec(**kwargs))
+        self.wrap(node, road.regions)  # a region made empty by rounding names the road
+        return road
 
     def time(self, node: Node) -> TimeSpec:
         m = self.mapping(node, {"slice_duration", "slices"}, {"slice_duration", "slices"})
@@ -229,13 +298,21 @@ class _Reader:
         slices = m["slices"]
         if isinstance(slices.value, dict):
             r = self.mapping(slices, {"min", "max"}, {"max"})
-            hi = self.integer(r["max"], minimum=1)
-            lo = self.integer(r["min"], minimum=1) if "min" in r else 1
+            hi = self.integer(r["max"], minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
+            lo = (
+                self.integer(r["min"], minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
+                if "min" in r
+                else 1
+            )
             if lo > hi:
                 raise self.error(slices, f"min ({lo}) must not exceed max ({hi}); swap them")
         else:
-            lo = hi = self.integer(slices, minimum=1)
-        return self.wrap(node, lambda: TimeSpec(slice_duration=delta, min_slices=lo, max_slices=hi))
+            lo = hi = self.integer(slices, minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
+        try:
+            return TimeSpec(slice_duration=delta, min_slices=lo, max_slices=hi)
+        except SpecError as exc:
+            where = m["slice_duration"] if exc.key == "time.slice_duration" else slices
+            raise self.error(where, exc.message) from None
 
     def params(self, node: Node) -> VehicleParams:
         allowed = {
@@ -250,6 +327,7 @@ class _Reader:
         items = self.sequence(node)
         if not items:
             raise self.error(node, "needs at least one interval [low, high] in degrees")
+        self.count(node, items, MAX_HEADING_INTERVALS, "heading intervals", "MAX_HEADING_INTERVALS")
         out = []
         for item in items:
             if not isinstance(item.value, list) or len(item.value) != 2:
@@ -269,6 +347,13 @@ class _Reader:
             raise self.error(
                 node,
                 f"actor name {name!r} must be an identifier (letters, digits, '_'), e.g. car_1",
+            )
+        if len(name) > MAX_NAME_LENGTH:
+            raise self.error(
+                node,
+                over_limit(
+                    f"an actor name of {len(name)} characters", MAX_NAME_LENGTH, "MAX_NAME_LENGTH"
+                ),
             )
         m = self.mapping(node, {"params", "heading_intervals_deg", "static", "initial", "reverse"})
         params = self.params(m["params"]) if "params" in m else VehicleParams()
@@ -399,7 +484,7 @@ class _Reader:
 
     def scene(self, node: Node) -> SceneSpec:
         m = self.mapping(node, {"name", "all", "any", "description"}, {"name"})
-        name = self.string(m["name"])
+        name = self.name(m["name"], "scene name")
         if "description" in m:
             self.string(m["description"])
         kinds = [k for k in ("all", "any") if k in m]
@@ -427,9 +512,9 @@ class _Reader:
     def quantity_defs(self, node: Node) -> dict[str, Linear]:
         """The ``quantities:`` section: name -> linear expression over the actors' attributes."""
         out: dict[str, Linear] = {}
-        for name, value in self.named(
-            node, "a linear expression, e.g. gap: other.rear - ego.front"
-        ).items():
+        items = self.named(node, "a linear expression, e.g. gap: other.rear - ego.front")
+        self.count(node, items, MAX_QUANTITIES, "quantities", "MAX_QUANTITIES")
+        for name, value in items.items():
             if name in self.actor_names:
                 raise self.error(value, f"quantity name {name!r} is an actor's; choose another")
             text = self.string(value)
@@ -465,7 +550,9 @@ class _Reader:
 
     def user_regions(self, node: Node, road: dict[str, Box]) -> dict[str, Box]:
         out = {}
-        for name, value in self.named(node, "a box [xlo, xhi, ylo, yhi] in metres").items():
+        items = self.named(node, "a box [xlo, xhi, ylo, yhi] in metres")
+        self.count(node, items, MAX_REGIONS, "regions", "MAX_REGIONS")
+        for name, value in items.items():
             if name in road:
                 raise self.error(
                     value, f"region {name!r} is already a region of the road; choose another name"
@@ -494,15 +581,40 @@ def load_scenario(path: str | Path) -> ScenarioSpec:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            if size > MAX_SCENARIO_FILE_BYTES:
+                raise SpecError(
+                    over_limit(
+                        f"a scenario file of {size:,} bytes",
+                        MAX_SCENARIO_FILE_BYTES,
+                        "MAX_SCENARIO_FILE_BYTES",
+                        "bytes",
+                    ),
+                    file=str(p),
+                )
+            raw = fh.read(MAX_SCENARIO_FILE_BYTES + 1)
     except OSError as exc:
         raise SpecError(f"cannot read the scenario: {exc.strerror or exc}", file=str(p)) from None
-    except UnicodeDecodeError as exc:
+    if len(raw) > MAX_SCENARIO_FILE_BYTES:  # a pipe or a file that grew while it was read
         raise SpecError(
-            f"the scenario is not UTF-8 text (bad byte at offset {exc.start}); save it as UTF-8",
+            over_limit(
+                "the scenario file", MAX_SCENARIO_FILE_BYTES, "MAX_SCENARIO_FILE_BYTES", "bytes"
+            ),
             file=str(p),
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise SpecError(
+            f"the scenario is not UTF-8 text (byte {raw[exc.start]:#04x} at column {column} "
+            "cannot be decoded); save it as UTF-8",
+            file=str(p),
+            line=line,
         ) from None
-    return parse_scenario(text, source=str(p), name=p.stem)
+    return parse_scenario(text, source=str(p), name=_stem_name(p.stem))
 
 
 def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario") -> ScenarioSpec:
@@ -526,7 +638,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         )
     if "actors" not in m and "vehicles" not in m:
         raise r.error(root, "missing key 'actors' (the vehicles and obstacles, by name)")
-    spec_name = r.string(m["name"]) if "name" in m else name
+    spec_name = r.scenario_name(m["name"]) if "name" in m else name
     if "description" in m:
         r.string(m["description"])
     road = r.road(m["road"])
@@ -539,6 +651,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         raise r.error(
             actors_node, "needs at least one actor, e.g. ego: {heading_intervals_deg: ...}"
         )
+    r.count(actors_node, actors_map, MAX_ACTORS, "actors", "MAX_ACTORS")
     actors = tuple(r.actor(n, v) for n, v in actors_map.items())
     if all(a.static is not None for a in actors):
         raise r.error(
@@ -553,7 +666,11 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             m["encoding"],
             {"degree", "acc_bound", "continuity", "steering_rate_max_deg", "turn_speed_min"},
         )
-        degree = r.integer(e["degree"], minimum=2) if "degree" in e else 2
+        degree = (
+            r.integer(e["degree"], minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))
+            if "degree" in e
+            else 2
+        )
         acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
         if acc not in ("paper", "tight"):
             raise r.error(e["acc_bound"], f"must be 'paper' or 'tight', got {acc!r}")
@@ -584,6 +701,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     scene_nodes = r.sequence(m["scenes"])
     if not scene_nodes:
         raise r.error(m["scenes"], "needs at least one scene, e.g. - {name: drive, all: [...]}")
+    r.count(m["scenes"], scene_nodes, MAX_SCENES, "scenes", "MAX_SCENES")
     scenes = tuple(r.scene(s) for s in scene_nodes)
     first: dict[str, int] = {}
     for node, scene in zip(scene_nodes, scenes, strict=True):
@@ -607,7 +725,14 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         )
     always = tuple(r.formula(f) for f in _items(r, m, "always"))
     constraints = tuple(r.constraint(c, time) for c in _items(r, m, "constraints"))
-    coverage = tuple(r.feature(c, time) for c in _items(r, m, "coverage"))
+    n_atoms = sum(len(atoms_of(f)) for f in (*(s.formula for s in scenes), *always))
+    n_atoms += len(constraints)
+    if n_atoms > MAX_FORMULA_ATOMS:
+        raise r.error(root, over_limit(f"{n_atoms} atoms", MAX_FORMULA_ATOMS, "MAX_FORMULA_ATOMS"))
+    coverage_nodes = _items(r, m, "coverage")
+    if coverage_nodes:
+        r.count(m["coverage"], coverage_nodes, MAX_FEATURES, "features", "MAX_FEATURES")
+    coverage = tuple(r.feature(c, time) for c in coverage_nodes)
     return r.wrap(
         root,
         lambda: ScenarioSpec(
@@ -633,12 +758,72 @@ def _items(r: _Reader, m: dict[str, Node], key: str) -> list[Node]:
     return r.sequence(m[key]) if key in m else []
 
 
+def _stem_name(stem: str) -> str:
+    """The scenario name a file name gives: its stem, with characters an id may not hold as _.
+
+    Scenario ids are ``<name>-<index>`` and become file names on export (``SCENARIO_ID``).
+    """
+    name = re.sub(r"[^A-Za-z0-9_.\-]", "_", stem).lstrip(".-")[:MAX_NAME_LENGTH]
+    return name or "scenario"
+
+
+def _char(character: int | str) -> str:
+    """A character for a message: its code point, as YAML names it (``#x0000``)."""
+    code = ord(character) if isinstance(character, str) else int(character)
+    return f"#x{code:04x}"
+
+
+def _short(value: int) -> str:
+    """An integer for a message, shortened when it has many digits."""
+    text = str(value)
+    return text if len(text) <= 30 else f"{text[:6]}... ({len(text)} digits)"
+
+
 # --------------------------------------------------------------------------- YAML to Node
+
+
+class _TooDeep(Exception):
+    def __init__(self, line: int) -> None:
+        self.line = line
+
+
+class _DepthLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing nesting beyond MAX_DEPTH (with its line) while composing.
+
+    The composer recurses once per level, so without this a deep file ends in a RecursionError
+    that names no line.
+    """
+
+    depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: AnyValue) -> yaml.Node | None:
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH + 1:
+                event = self.peek_event()  # type: ignore[no-untyped-call]
+                raise _TooDeep(event.start_mark.line + 1)
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
 
 
 def _compose(text: str, source: str) -> Node:
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_DepthLoader)
+    except _TooDeep as exc:
+        raise SpecError(
+            f"the YAML nests too deeply (a scenario nests at most {MAX_DEPTH} levels)",
+            file=source,
+            line=exc.line,
+        ) from None
+    except yaml.reader.ReaderError as exc:  # a character YAML does not allow (NUL, controls)
+        line = text.count("\n", 0, exc.position) + 1
+        raise SpecError(
+            f"not valid YAML: character {_char(exc.character)} is not allowed in a YAML file "
+            "(NUL and other control characters are not); remove it",
+            file=source,
+            line=line,
+        ) from None
     except yaml.YAMLError as exc:
         raise SpecError(_yaml_problem(exc), file=source, line=_line(exc, "problem_mark")) from None
     except RecursionError:

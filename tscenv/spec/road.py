@@ -8,11 +8,20 @@ drivable area is a union of boxes plus, for the crossing, the rounded corner fil
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from tscenv.errors import SpecError
+from tscenv.spec.limits import (
+    MAX_BAYS,
+    MAX_LANES,
+    MAX_MAGNITUDE,
+    MAX_ROAD_LENGTH,
+    MIN_ROAD_DIMENSION,
+    over_limit,
+)
 
 _JSON_FIELDS = (
     "lanes",
@@ -27,6 +36,9 @@ _JSON_FIELDS = (
     "bays_start",
 )
 """ The numeric fields of a road record """
+
+_DIMENSIONS = ("lane_width", "length", "corner_radius", "arm_length", "bay_length", "bay_width")
+""" The lengths of a road record, each in [MIN_ROAD_DIMENSION, MAX_ROAD_LENGTH] """
 
 RoadKind = Literal["straight", "crossing", "parking"]
 INF = math.inf
@@ -98,19 +110,38 @@ class RoadSpec:
             raise SpecError(
                 f"unknown road type {self.kind!r}; allowed: straight, crossing, parking", key="type"
             )
+        for name, most in (("lanes", MAX_LANES), ("bays", MAX_BAYS)):
+            value = getattr(self, name)
+            if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+                raise SpecError(f"must be a whole number, got {value!r}", key=name)
+            if int(value) > most:
+                raise SpecError(
+                    over_limit(f"{value} {name}", most, f"MAX_{name.upper()}"), key=name
+                )
         if self.lanes < 1:
             raise SpecError(f"needs at least one lane, got {self.lanes}", key="lanes")
-        for name in (
-            "lane_width",
-            "length",
-            "corner_radius",
-            "arm_length",
-            "bay_length",
-            "bay_width",
-        ):
+        for name in _DIMENSIONS:
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
+            if not (_is_number(value) and math.isfinite(value) and value > 0):
                 raise SpecError(f"must be a positive number, got {value!r}", key=name)
+            if value > MAX_ROAD_LENGTH:
+                raise SpecError(
+                    over_limit(f"{value:g} m", MAX_ROAD_LENGTH, "MAX_ROAD_LENGTH", "m"), key=name
+                )
+            if value < MIN_ROAD_DIMENSION:
+                raise SpecError(
+                    f"{value:g} m is below the least road dimension {MIN_ROAD_DIMENSION:g} m "
+                    "(MIN_ROAD_DIMENSION, see Limits in docs/scenario-language.md)",
+                    key=name,
+                )
+        for name in ("x_start", "bays_start"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value)):
+                raise SpecError(f"must be a finite number, got {value!r}", key=name)
+            if abs(value) > MAX_MAGNITUDE:
+                raise SpecError(
+                    over_limit(f"|{value:g}| m", MAX_MAGNITUDE, "MAX_MAGNITUDE", "m"), key=name
+                )
         if self.kind == "parking":
             if self.bays < 1:
                 raise SpecError(f"needs at least one bay, got {self.bays}", key="bays")
@@ -218,14 +249,32 @@ class RoadSpec:
 
         if not data:
             raise FormatError("the scenario records no road")
+        if "type" not in data:
+            raise FormatError("the scenario's road is malformed: field 'type' is missing")
+        kwargs: dict[str, Any] = {"kind": data["type"]}
+        for name in _JSON_FIELDS:
+            if name not in data:
+                continue
+            value = data[name]
+            whole = name in ("lanes", "bays")
+            if not _is_number(value) or (
+                whole and isinstance(value, float) and not value.is_integer()
+            ):
+                kind = "a whole number" if whole else "a number"
+                raise FormatError(
+                    f"the scenario's road is malformed: {name}: must be {kind}, got {value!r}"
+                )
+            if abs(value) > MAX_MAGNITUDE:  # int() of a huge float is a huge int
+                most = {"lanes": MAX_LANES, "bays": MAX_BAYS}.get(name, MAX_MAGNITUDE)
+                limit = f"MAX_{name.upper()}" if whole else "MAX_MAGNITUDE"
+                raise FormatError(
+                    f"the scenario's road is malformed: {name}: "
+                    + over_limit(f"{float(value):g}", most, limit)
+                )
+            kwargs[name] = int(value) if whole else float(value)
         try:
-            kwargs: dict[str, Any] = {"kind": data["type"]}
-            for name in _JSON_FIELDS:
-                if name in data:
-                    value = data[name]
-                    kwargs[name] = int(value) if name in ("lanes", "bays") else float(value)
             return cls(**kwargs)
-        except (KeyError, TypeError, ValueError, SpecError) as exc:
+        except SpecError as exc:
             raise FormatError(f"the scenario's road is malformed: {exc}") from None
 
     def to_json_dict(self) -> dict[str, Any]:
@@ -248,3 +297,7 @@ class RoadSpec:
             )
         data["regions"] = {name: box.to_json() for name, box in self.regions().items()}
         return data
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)

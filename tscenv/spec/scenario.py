@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from tscenv.errors import SpecError
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.coverage import DefaultInputs, Feature, default_features
+from tscenv.spec.limits import MAX_DURATION, MAX_SLICES, over_limit
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scene import (
     All,
@@ -91,6 +92,21 @@ class TimeSpec:
             raise SpecError(
                 f"need 1 <= min <= max, got min {self.min_slices}, max {self.max_slices}",
                 key="time.slices",
+            )
+        if self.max_slices > MAX_SLICES:
+            raise SpecError(
+                over_limit(f"{self.max_slices} slices", MAX_SLICES, "MAX_SLICES"),
+                key="time.slices",
+            )
+        if self.max_slices * self.slice_duration > MAX_DURATION:
+            raise SpecError(
+                over_limit(
+                    f"a scenario of {self.max_slices} slices of {self.slice_duration:g} s",
+                    MAX_DURATION,
+                    "MAX_DURATION",
+                    "s",
+                ),
+                key="time.slice_duration",
             )
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from tscenv.errors import SpecError
+from tscenv.spec.limits import MAX_MAGNITUDE, MAX_TERMS, over_limit
 
 ATTRIBUTES = ("x", "y", "front", "rear", "left", "right", "v")
 """ Attributes a linear atom may use """
@@ -337,6 +338,12 @@ def _parse_call(tokens: list[str], text: str) -> Atom:
             ) from None
         if not math.isfinite(value):
             raise SpecError(f"{name}: {params[i].rstrip('?')} must be finite in {text!r}")
+        if abs(value) > MAX_MAGNITUDE:
+            raise SpecError(
+                f"{name}: {params[i].rstrip('?')} "
+                + over_limit(f"{value:g}", MAX_MAGNITUDE, "MAX_MAGNITUDE")
+                + f" in {text!r}"
+            )
         return value
 
     if name in ("in_lane", "in_region"):
@@ -392,6 +399,7 @@ def _parse_linear(
     terms = left + tuple(Term(-t.coefficient, t.actor, t.attribute, t.time) for t in right)
     if not terms:
         raise SpecError(f"{text!r} mentions no actor attribute such as ego.x")
+    _check_size(list(terms), c_left - c_right, text)
     return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
 
 
@@ -433,11 +441,16 @@ def _parse_sum(
             factor = sign * coefficient
             terms += [Term(factor * t.coefficient, t.actor, t.attribute, time) for t in q.terms]
             constant += factor * q.constant
+            _check_size(terms, constant, text)
             sign, expect_term = 1.0, False
             continue
         if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
             at = " ".join(tokens[i:]) or "end"
-            known = f"; quantities: {', '.join(quantities)}" if quantities else ""
+            known = ""
+            if quantities:
+                close = difflib.get_close_matches(name, list(quantities), n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close and _NAME.match(name) else ""
+                known = f"{hint}; quantities: {', '.join(quantities)}"
             raise SpecError(f"expected actor.attribute (like ego.x) at {at!r} in {text!r}{known}")
         actor, attribute = tokens[i], tokens[i + 2]
         if attribute not in ATTRIBUTES:
@@ -447,10 +460,24 @@ def _parse_sum(
             )
         time, i = _time(tokens, i + 3, f"{actor}.{attribute}", text, timed)
         terms.append(Term(sign * coefficient, actor, attribute, time))
+        _check_size(terms, constant, text)
         sign, expect_term = 1.0, False
     if expect_term:
         raise SpecError(f"{text!r} ends with an operator")
+    _check_size(terms, constant, text)
     return tuple(terms), constant
+
+
+def _check_size(terms: list[Term], constant: float, text: str) -> None:
+    """At most MAX_TERMS terms, every coefficient and the constant at most MAX_MAGNITUDE."""
+    if len(terms) > MAX_TERMS:
+        raise SpecError(over_limit(f"{text!r} with {len(terms)} terms", MAX_TERMS, "MAX_TERMS"))
+    for value in (constant, *(t.coefficient for t in terms)):
+        if not abs(value) <= MAX_MAGNITUDE:
+            raise SpecError(
+                f"number {value:g} in {text!r} "
+                + over_limit("", MAX_MAGNITUDE, "MAX_MAGNITUDE").lstrip()
+            )
 
 
 def _time(tokens: list[str], i: int, what: str, text: str, timed: bool) -> tuple[float | None, int]:
@@ -483,6 +510,10 @@ def _finite(tok: str, text: str) -> float:
     value = float(tok)
     if not math.isfinite(value):
         raise SpecError(f"number {tok!r} in {text!r} is too large")
+    if abs(value) > MAX_MAGNITUDE:
+        raise SpecError(
+            f"number {tok!r} in {text!r} " + over_limit("", MAX_MAGNITUDE, "MAX_MAGNITUDE").lstrip()
+        )
     return value
 
 

@@ -8,12 +8,26 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from tscenv.errors import SpecError
+from tscenv.spec.limits import MAX_ACCELERATION, MAX_SPEED, MAX_VEHICLE_DIMENSION, over_limit
 
 GRAVITY = 9.80665
 """ Standard gravity [m/s^2] """
 
 KMH = 1.0 / 3.6
 """ One kilometre per hour [m/s] """
+
+
+_UPPER_BOUNDS = (
+    (
+        ("wheelbase", "front_overhang", "rear_overhang", "width"),
+        MAX_VEHICLE_DIMENSION,
+        "m",
+        "MAX_VEHICLE_DIMENSION",
+    ),
+    (("v_max", "v_max_reverse"), MAX_SPEED, "m/s", "MAX_SPEED"),
+    (("a_max", "a_min", "a_lat_max"), MAX_ACCELERATION, "m/s^2", "MAX_ACCELERATION"),
+)
+""" Upper bounds on the magnitudes of the parameters (``tscenv.spec.limits``) """
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -71,6 +85,11 @@ class VehicleParams:
         _require_finite("a_lat_max", self.a_lat_max)
         if self.a_lat_max <= 0:
             raise SpecError(f"must be positive, got {self.a_lat_max!r}", key="a_lat_max")
+        for names, most, unit, limit in _UPPER_BOUNDS:
+            for name in names:
+                value = abs(getattr(self, name))
+                if value > most:
+                    raise SpecError(over_limit(f"{value:g} {unit}", most, limit, unit), key=name)
 
     @property
     def length(self) -> float:
@@ -97,6 +116,14 @@ class VehicleParams:
     def from_json_dict(cls, data: Mapping[str, Any]) -> VehicleParams:
         """Build from a ``params`` object; unknown keys raise ``SpecError``."""
         values = dict(data)
+        for key, value in values.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise SpecError(f"must be a number, got {value!r}", key=key)
+            try:
+                if not math.isfinite(float(value)):
+                    raise SpecError(f"must be a finite number, got {value!r}", key=key)
+            except OverflowError:
+                raise SpecError("is too large for a number", key=key) from None
         if "max_steering_deg" in values:
             values["max_steering"] = math.radians(float(values.pop("max_steering_deg")))
         allowed = {f for f in cls.__dataclass_fields__}
@@ -106,12 +133,7 @@ class VehicleParams:
                 f"unknown vehicle parameter(s) {unknown}; allowed: "
                 f"{sorted((allowed - {'max_steering'}) | {'max_steering_deg'})}"
             )
-        try:
-            return cls(**{key: float(value) for key, value in values.items()})
-        except (TypeError, ValueError) as exc:
-            if isinstance(exc, SpecError):
-                raise
-            raise SpecError(f"vehicle parameters must be numbers: {exc}") from None
+        return cls(**{key: float(value) for key, value in values.items()})
 
 
 @dataclass(frozen=True, slots=True)
