@@ -204,8 +204,16 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         library = config["library"]
         if isinstance(library, (list, tuple)):
             scenarios = list(library)
+            for sc in scenarios:
+                ego = sc.actors.get("ego")
+                if ego is None or ego.static:
+                    raise SpecError(
+                        f"scenario {sc.id!r} has no moving actor named 'ego' (its actors: "
+                        f"{', '.join(sc.actors)}): the agent drives the ego",
+                        key="library",
+                    )
         elif library is not None:
-            scenarios = read_library(library)
+            scenarios = read_library(library, require_actor="ego")
         else:
             name = str(config["scenario"])
             if name not in bundled_names():
