@@ -6,8 +6,9 @@ Exit status of every sub-command:
 code  meaning
 ====  =================================================================================
 0     success
-1     a check failed: the verifier or the scene monitor (``solve``, ``verify``), a replay
-      that did not realise its scenario (``replay``), a benchmark (``bench``)
+1     a check failed: the verifier or the scene monitor (``solve``, ``verify``, models
+      ``sample`` dropped), a replay that did not realise its scenario (``replay``), a
+      benchmark (``bench``)
 2     bad input (a spec, library, argument or config; the message names file, line and
       key where there are ones), a missing optional package, or an unsatisfiable scenario
       (the message names a minimised unsat core)
@@ -225,8 +226,18 @@ def _sample(args: argparse.Namespace) -> int:
         f"in {stats.seconds:.1f} s ({rate:.1f}/s), each verified and monitored"
     )
     if stats.rejected:
-        print(f"warning: {stats.rejected} models failed the verifier or monitor and were dropped")
-    if stats.complete:
+        # A dropped model is a soundness bug (the encoding let through what the verifier or
+        # the monitor refuses); its class was blocked with it, so other scenarios of that
+        # class may exist: the enumeration is not known to be complete.
+        found_all = "the solver found no further class, but " if stats.complete else ""
+        print(
+            f"error: {stats.rejected} {_plural(stats.rejected, 'model')} failed the verifier or "
+            f"the scene monitor and {_plural(stats.rejected, 'was', 'were')} dropped; "
+            f"{found_all}completeness is not established (their classes were blocked without "
+            "a scenario in the library)",
+            file=sys.stderr,
+        )
+    if stats.proved_complete:
         print(f"all {total} classes enumerated (complete): no further class exists at this N")
     elif stats.stopped_by == "timeout" and stats.seconds < args.timeout:
         # z3 answers a Ctrl-C during a check with "unknown", which the enumeration records as
@@ -236,7 +247,12 @@ def _sample(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     elif stats.stopped_by == "timeout":
         print("stopped: the solver timed out; the classes found are not known to be all")
-    return 0
+    return EXIT_CHECK_FAILED if stats.rejected else EXIT_OK
+
+
+def _plural(count: int, one: str, many: str | None = None) -> str:
+    """``one`` for a count of 1, else ``many`` (``one + 's'`` if None)."""
+    return one if count == 1 else (many if many is not None else one + "s")
 
 
 def _stats(args: argparse.Namespace) -> int:
@@ -511,7 +527,12 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(handler=_plot)
 
     sample = sub.add_parser(
-        "sample", help="enumerate distinct concrete scenarios (all-SMT) into a JSONL library"
+        "sample",
+        help="enumerate distinct concrete scenarios (all-SMT) into a JSONL library",
+        epilog="Exit status: 0 ok; 1 some models failed the verifier or the scene monitor and "
+        "were dropped (their number is printed; the library holds only verified scenarios, "
+        "but completeness is not established); 2 bad input or unsatisfiable; 3 the first "
+        "check timed out; 130 interrupted.",
     )
     sample.add_argument("scenario", help="abstract scenario YAML file")
     sample.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")

@@ -56,7 +56,8 @@ class EnumerationStats:
     not_recentred: int = 0
     """ Models ``recenter`` could not move (emitted as found) """
     complete: bool = False
-    """ The solver proved that no further class exists """
+    """ The solver found no further class (the classes of ``rejected`` models are blocked too,
+    so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
     """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
     stopped_by: str = ""
@@ -65,6 +66,15 @@ class EnumerationStats:
     """ Wall time so far [s] """
     times: list[float] = field(default_factory=list)
     """ Time since the start at which each scenario was found [s] """
+
+    @property
+    def proved_complete(self) -> bool:
+        """Every class has been emitted: the solver proved none is left and none was dropped.
+
+        A dropped model's class is blocked with it; another trajectory of that class may
+        exist, so a run that dropped models has not established completeness.
+        """
+        return self.complete and self.rejected == 0
 
 
 class Enumerator:
@@ -195,6 +205,7 @@ class Enumerator:
         pending: deque[tuple[ConcreteScenario, Future[bool] | None]] = deque()
         depth = 2 * verify_workers if pool is not None else 1
         exhausted = False
+        finished = False
         try:
             while self.stats.found < n:
                 # Keep the verifiers busy: look for the next models while the oldest is checked.
@@ -228,12 +239,16 @@ class Enumerator:
                 yield dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
             if self.stats.found >= n and not self.stats.stopped_by:
                 self.stats.stopped_by = "count"
+            finished = True
         finally:
             for _, job in pending:
                 if job is not None:
                     job.cancel()
             if pool is not None:
-                pool.shutdown(wait=False, cancel_futures=True)
+                # A normal end waits for the workers: a pool left running at interpreter exit
+                # may have its wake-up pipe closed under it ("Exception ignored ... Bad file
+                # descriptor"). An interrupt or an error does not wait.
+                pool.shutdown(wait=finished, cancel_futures=True)
         self.stats.seconds = time.perf_counter() - start
 
     def _next(
