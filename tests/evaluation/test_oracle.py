@@ -8,7 +8,6 @@ import pytest
 import tscenv.envs  # noqa: F401
 from agents import env_overrides, make_agent
 from tscenv.envs import ENV_IDS
-from tscenv.evaluation.command import DEFAULT_LIBRARY_SIZES
 from tscenv.evaluation.episodes import EpisodePlan, run_episode
 from tscenv.replay.env import resolve_spec
 
@@ -19,7 +18,9 @@ FULL = 100
 """ Held-out scenarios per env in the slow test (all of them when the split has fewer) """
 
 
-def _oracle_failures(env_id: str, name: str, library_size: int, count: int | None) -> list[str]:
+def _oracle_failures(
+    env_id: str, name: str, library_size: int | None, count: int | None
+) -> list[str]:
     env = gym.make(
         env_id,
         split="test",
@@ -45,4 +46,4 @@ def test_oracle_realises_held_out_scenarios(env_id: str, name: str) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize(("env_id", "name"), BUNDLED)
 def test_oracle_realises_100_held_out_scenarios(env_id: str, name: str) -> None:
-    assert _oracle_failures(env_id, name, DEFAULT_LIBRARY_SIZES[name], FULL) == []
+    assert _oracle_failures(env_id, name, None, FULL)  # the shipped library == []

@@ -111,11 +111,12 @@ def test_resume_after_a_cut_off_line_completes_without_duplicates(
     sample_library(small, path, 6, config=SolverConfig(seed=0))  # type: ignore[arg-type]
     data = path.read_bytes()
     path.write_bytes(data[: len(data) - 40])  # an interrupted write of the 6th line
-    stats = sample_library(small, path, 12, config=SolverConfig(seed=0), resume=True)  # type: ignore[arg-type]
+    stats = sample_library(small, path, 100, config=SolverConfig(seed=0), resume=True)  # type: ignore[arg-type]
     scenarios = read_library(path)
-    assert len(scenarios) == 12 and stats.resumed == 5 and stats.found == 7
-    assert len({sc.class_key for sc in scenarios}) == 12
-    assert len({sc.id for sc in scenarios}) == 12
+    assert stats.complete and stats.resumed == 5 and stats.found == SMALL_CLASSES - 5
+    assert len(scenarios) == SMALL_CLASSES
+    assert len({sc.class_key for sc in scenarios}) == SMALL_CLASSES
+    assert len({sc.id for sc in scenarios}) == SMALL_CLASSES
 
 
 def test_killed_sampling_run_leaves_a_readable_prefix_that_resume_completes(

@@ -38,8 +38,9 @@ def test_recentred_models_lie_inside_their_bins() -> None:
     assert len(raw) == len(moved) == 5
     assert [sc.class_key for sc in moved] == [sc.class_key for sc in raw]
     edges = [10.0, 20.0, 30.0, 40.0, 50.0]
-    # Solver models are vertices: they sit on bin edges.
-    assert sum(min(abs(_x0(sc) - e) for e in edges) < 1e-6 for sc in raw) >= 3
+    # Solver models are vertices: they sit on bin edges (within the key margin, 1e-5).
+    margin = raw[0].extra["key_margin"]
+    assert sum(min(abs(_x0(sc) - e) for e in edges) <= 2 * margin for sc in raw) >= 3
     for sc in moved:
         assert verify_scenario(sc).ok and monitor_scenario(spec, sc).ok
         if "=>=50" not in sc.class_key:

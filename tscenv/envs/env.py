@@ -76,7 +76,8 @@ class TSCEnv(ReplayEnv):
     default library of a bundled scenario: the shipped one (``library_size`` None: all of it; see
     ``tscenv.envs.library``), or one enumerated on first use for another size or ``library_seed``.
     ``split`` ``"train"`` or ``"test"`` keeps the scenarios of disjoint behaviours
-    (``tscenv.scenario.behaviour.split_of``: no test scenario moves as a training one does); None
+    (``tscenv.scenario.behaviour.split_library``: no test scenario moves as a training one does,
+    and a library of two behaviours or more has both splits non-empty); None
     keeps all. ``reset(options={"scenario_index": k})`` selects scenario k of the (split) library,
     otherwise the reset's random generator picks one.
 

@@ -35,13 +35,6 @@ from tscenv.spec.limits import MAX_CONFIG_FILE_BYTES, over_limit
 EXIT_OK = 0
 """ The evaluation ran """
 
-DEFAULT_LIBRARY_SIZES = {"overtake": 500, "left_turn": 500, "right_turn": 500, "parking": 300}
-""" Default library size per bundled scenario (about 20 % of it is the test split); parking
-has 328 classes under the default libraries' features """
-
-FALLBACK_LIBRARY_SIZE = 100
-""" Library size of a bundled scenario missing from DEFAULT_LIBRARY_SIZES """
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv evaluate`` to ``parser``.
@@ -88,9 +81,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--library-size",
         type=positive_int,
         default=None,
-        help="size of the default library of a bundled scenario (default: "
-        + ", ".join(f"{k} {v}" for k, v in DEFAULT_LIBRARY_SIZES.items())
-        + "; enumerated once, then cached)",
+        help="size of the default library of a bundled scenario (default: the whole shipped "
+        "library, see docs/replay.md; another size is enumerated once, then cached)",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
@@ -113,9 +105,8 @@ def env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         if not Path(args.library).is_file():
             raise SpecError(f"no such library file: {args.library}", key="--library")
         kwargs["library"] = str(args.library)
-    else:
-        size = args.library_size or DEFAULT_LIBRARY_SIZES.get(str(scenario), FALLBACK_LIBRARY_SIZE)
-        kwargs["config"] = {"library_size": size}
+    elif args.library_size is not None:
+        kwargs["config"] = {"library_size": args.library_size}
     return kwargs
 
 
@@ -251,7 +242,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 __all__ = [
-    "DEFAULT_LIBRARY_SIZES",
     "EXIT_OK",
     "add_arguments",
     "env_kwargs",

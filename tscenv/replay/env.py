@@ -20,7 +20,7 @@ from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.reactive import ReactiveVehicle
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
-from tscenv.scenario.behaviour import scenario_behaviour, split_of
+from tscenv.scenario.behaviour import scenario_behaviour, split_library
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library
 from tscenv.scenario.state import actor_state
@@ -231,13 +231,13 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
             if split not in ("train", "test"):
                 raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
             quantities = resolve_spec(config["scenario"]).quantities
-            scenarios = [
-                sc for sc in scenarios if split_of(scenario_behaviour(sc, quantities)) == split
-            ]
+            splits = split_library([scenario_behaviour(sc, quantities) for sc in scenarios])
+            scenarios = [sc for sc, s in zip(scenarios, splits, strict=True) if s == split]
         if not scenarios:
             raise SpecError(
                 f"no scenarios in the library{f' for split {split!r}' if split else ''}; "
-                "use a larger library",
+                "a held-out split needs a library of at least two behaviours: raise "
+                "library_size or sample more (`tscenv sample -n N`)",
                 key="library",
             )
         return scenarios

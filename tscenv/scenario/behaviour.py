@@ -183,14 +183,34 @@ def scenario_behaviour(
     return behaviour(tracks, RoadSpec.from_json_dict(sc.road), quantities)
 
 
+def _bucket(b: Behaviour) -> int:
+    return int.from_bytes(hashlib.sha256(b.key.encode()).digest()[:8], "big") % 1000
+
+
 def split_of(b: Behaviour) -> Split:
     """Return ``train`` or ``test`` for a behaviour: a stable hash of its key.
 
     Scenarios with the same behaviour always land in the same split, so that no test scenario
     moves as a training one does (about :data:`TRAIN_FRACTION` of the behaviours train).
     """
-    bucket = int.from_bytes(hashlib.sha256(b.key.encode()).digest()[:8], "big") % 1000
-    return "train" if bucket < TRAIN_FRACTION * 1000 else "test"
+    return "train" if _bucket(b) < TRAIN_FRACTION * 1000 else "test"
+
+
+def split_library(behaviours: Sequence[Behaviour]) -> list[Split]:
+    """Return the split of each behaviour of a library, both splits non-empty where possible.
+
+    Each behaviour takes :func:`split_of`; a library of at least two behaviours whose hashes all
+    fall on one side moves the behaviour with the highest (for ``test``) or lowest (for ``train``)
+    hash to the other side, so a small library still has a held-out split. Scenarios of one
+    behaviour always share a split.
+    """
+    splits = [split_of(b) for b in behaviours]
+    keys = {b.key: _bucket(b) for b in behaviours}
+    if len(keys) >= 2 and len(set(splits)) == 1:
+        lone = "test" if splits[0] == "train" else "train"
+        pick = (max if lone == "test" else min)(keys, key=lambda k: (keys[k], k))
+        splits = [lone if b.key == pick else s for b, s in zip(behaviours, splits, strict=True)]
+    return splits
 
 
 def distinct(behaviours: Sequence[Behaviour]) -> int:
@@ -213,5 +233,6 @@ __all__ = [
     "behaviour",
     "distinct",
     "scenario_behaviour",
+    "split_library",
     "split_of",
 ]

@@ -161,8 +161,10 @@ def recenter(
         handle = opt.maximize(objective)
         if opt.check() != z3.sat:
             continue
-        upper = opt.upper(handle)
-        if not z3.is_rational_value(upper):
+        # A whole optimum comes back as an integer numeral (of sort Int), a negative one as
+        # the term -(c): simplified, either is a value; an epsilon or oo term is not.
+        upper = z3.simplify(opt.upper(handle))
+        if not (z3.is_rational_value(upper) or z3.is_int_value(upper)):
             continue  # unbounded or strict optimum (epsilon): not a vertex we can use
         m = opt.model()
         points.append([_value(m, x) for x in xs])

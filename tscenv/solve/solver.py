@@ -131,6 +131,8 @@ def unsat_core(encoding: Encoding, config: SolverConfig) -> list[str]:
     solver.set("core.minimize", True)
     trackers = {}
     for name, constraints in encoding.groups.items():
+        if not constraints:  # an empty group cannot conflict (and z3.And([]) has no context)
+            continue
         tracker = z3.Bool(f"group:{name}", encoding.ctx)
         trackers[str(tracker)] = name
         solver.add(z3.Implies(tracker, z3.And(constraints)))
