@@ -55,7 +55,8 @@ class ScenarioEncoding(Encoding):
             n_slices=n_slices, slice_duration=spec.time.slice_duration, config=spec.encoding
         )
         self.spec = spec
-        self.canonical = canonical
+        self.canonical = False
+        """ Whether the canonical labels and split are in (:meth:`add_canonical`) """
         self.margin = Fraction(repr(spec.encoding.key_margin))
         self.static: dict[str, StaticActor] = {}
         everyone: dict[str, AnyActor] = {}
@@ -86,9 +87,25 @@ class ScenarioEncoding(Encoding):
         self._always()
         self._sequence()
         if canonical:
-            for name, actor in self.actors.items():
-                self.add(f"labels:{name}", actor.canonical(self.margin))
-            self._canonical_split()
+            self.add_canonical()
+
+    CANONICAL_GROUPS = ("labels:", "scene split")
+    """ Prefixes of the groups :meth:`add_canonical` adds (they fix the class key only) """
+
+    def add_canonical(self) -> list[z3.BoolRef]:
+        """Add the canonical labels and scene split (if not there yet); return what was added.
+
+        An encoding made with ``canonical=False`` (for an unsat core or a proof) becomes the
+        canonical one, so that a solver can prove on the first and extend it incrementally.
+        """
+        if self.canonical:
+            return []
+        before = {name: len(group) for name, group in self.groups.items()}
+        for name, actor in self.actors.items():
+            self.add(f"labels:{name}", actor.canonical(self.margin))
+        self._canonical_split()
+        self.canonical = True
+        return [c for name, group in self.groups.items() for c in group[before.get(name, 0) :]]
 
     # ------------------------------------------------------------------------------------
 

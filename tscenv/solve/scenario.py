@@ -11,10 +11,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.errors import SpecError, UnsatisfiableError
+from tscenv.errors import SolverTimeout, SpecError, UnsatisfiableError
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.solve.extract import ModelValues, actor_trajectory, smoothness_record
-from tscenv.solve.solver import check
+from tscenv.solve.solver import check, unsat_core
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.scenario import ScenarioSpec
 
@@ -35,6 +35,10 @@ class SolveResult:
     """ Variables of the SAT encoding """
     assertions: int
     """ Top-level assertions of the SAT encoding """
+    canonical: bool = True
+    """ The heading labels and the scene split are the canonical ones (a function of the
+    motion, as ``tscenv verify`` recomputes them); false only when every scenario at this N
+    lies within ``key_margin`` of a label boundary, or the canonical check timed out """
 
 
 def slice_range(spec: ScenarioSpec, slices: int | None = None) -> range:
@@ -61,33 +65,52 @@ def solve_scenario(
 ) -> SolveResult:
     """Find one concrete scenario of ``spec``, adding slices until SAT.
 
+    Every N is decided on the encoding without the canonical labels (``canonical=False``),
+    which excludes no trajectory: its UNSAT answers are proofs, and its unsat cores hold only
+    the scenario's own constraints. At the first SAT N the canonical labels and scene split
+    are added on the same solver, so the scenario's labels are those ``tscenv verify``
+    recomputes.
+
     Raises:
         UnsatisfiableError: No N in the range admits a scenario; ``core`` names the scene atoms
             and constraints of a minimised unsat core at the largest N.
-        SolverTimeout: z3 gave up at some N (never reported as unsatisfiable).
+        SolverTimeout: z3 gave up at some N (never reported as unsatisfiable), or was
+            interrupted (``reason``), also while minimising the core.
     """
     config = config or SolverConfig()
     tried: list[int] = []
     start = time.perf_counter()
-    last: UnsatisfiableError | None = None
-    candidates = slice_range(spec, slices)
-    for n in candidates:
+    enc: ScenarioEncoding | None = None
+    for n in slice_range(spec, slices):
         tried.append(n)
-        enc = ScenarioEncoding(spec, n)
+        enc = ScenarioEncoding(spec, n, canonical=False)
         try:
-            result = check(enc, config, core=n == candidates[-1])
-        except UnsatisfiableError as exc:
-            last = exc
+            result = check(enc, config, core=False, refine=enc.add_canonical)
+        except UnsatisfiableError:
             continue
         sc = concrete_from_model(enc, result.model, seed=config.seed)
         n_vars, n_asserts = enc.size()
-        return SolveResult(sc, time.perf_counter() - start, tuple(tried), n_vars, n_asserts)
-    assert last is not None
-    core = ", ".join(last.core) or "(no core)"
+        return SolveResult(
+            sc,
+            time.perf_counter() - start,
+            tuple(tried),
+            n_vars,
+            n_asserts,
+            canonical=result.refined,
+        )
+    assert enc is not None
+    core = unsat_core(enc, config)  # at the largest N, still without the canonical labels
+    if core.interrupted:
+        raise SolverTimeout(
+            f"{spec.name} is unsatisfiable with up to {tried[-1]} slices (proved); the core "
+            "minimisation was interrupted",
+            n_slices=tried[-1],
+            reason=core.reason,
+        )
     raise UnsatisfiableError(
         f"{spec.name} is unsatisfiable with up to {tried[-1]} slices "
-        f"(tried N = {tried[0]}..{tried[-1]}); a minimal conflicting set: {core}",
-        core=last.core,
+        f"(tried N = {tried[0]}..{tried[-1]}); a minimal conflicting set: {core.describe()}",
+        core=core.names,
         n_slices=tried[-1],
     )
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import z3
@@ -19,7 +20,43 @@ class CheckResult:
     model: z3.ModelRef
     """ The model (valid only while its encoding's context lives) """
     seconds: float
-    """ Wall-clock time of the check [s] """
+    """ Wall-clock time of the check (and of the refining one) [s] """
+    refined: bool = True
+    """ The model satisfies the ``refine`` constraints of :func:`check` too (True without) """
+
+
+@dataclass(frozen=True, slots=True)
+class Core:
+    """A minimised unsat core, or why there is none."""
+
+    names: tuple[str, ...]
+    """ The constraint groups of the core, sorted (empty when ``reason`` is set) """
+    reason: str = ""
+    """ Why no core was found: z3's ``reason_unknown()`` of the minimisation ("" if found) """
+
+    @property
+    def interrupted(self) -> bool:
+        """The minimisation was stopped by Ctrl-C (not out of time)."""
+        return is_interrupt(self.reason)
+
+    def describe(self) -> str:
+        """The core as a message reads it, or what became of its minimisation."""
+        if self.names:
+            return ", ".join(self.names)
+        if self.interrupted:
+            return "not known (the core minimisation was interrupted)"
+        if self.reason:
+            return f"not known (the core minimisation gave up: {self.reason})"
+        return "not computed"
+
+
+INTERRUPT_REASONS = ("interrupted from keyboard", "canceled", "interrupted")
+""" What z3 gives as ``reason_unknown()`` when a check was stopped by Ctrl-C """
+
+
+def is_interrupt(reason: str) -> bool:
+    """Whether z3's ``reason_unknown()`` says the check was interrupted, not out of time."""
+    return reason.strip().lower() in INTERRUPT_REASONS
 
 
 def make_solver(encoding: Encoding, config: SolverConfig) -> z3.Solver:
@@ -93,40 +130,76 @@ def rlimit_count(solver: z3.Solver) -> int:
         return 0
 
 
-def check(encoding: Encoding, config: SolverConfig, *, core: bool = True) -> CheckResult:
+def check(
+    encoding: Encoding,
+    config: SolverConfig,
+    *,
+    core: bool = True,
+    refine: Callable[[], Sequence[z3.BoolRef]] | None = None,
+) -> CheckResult:
     """Check ``encoding`` and return a model.
 
+    With ``refine``, a SAT answer is followed by a second check, on the same solver, with the
+    constraints ``refine()`` returns added (labels that only name the model, such as the
+    canonical ones of ``ScenarioEncoding.add_canonical``): its model if that is SAT, else the
+    first model with ``refined`` false. An UNSAT answer and its core are the encoding's own,
+    with nothing of ``refine`` in them.
+
     Raises:
-        UnsatisfiableError: The constraints are contradictory; ``core`` names the groups of a
-            minimised unsat core when ``core`` is true.
-        SolverTimeout: z3 answered unknown (timeout or incompleteness); never read as unsat.
+        UnsatisfiableError: The constraints are contradictory; the message names the groups of a
+            minimised unsat core when ``core`` is true (or says why none is known).
+        SolverTimeout: z3 answered unknown (timeout, incompleteness or Ctrl-C: ``reason``);
+            never read as unsat. Also when the core minimisation was interrupted.
     """
     solver = make_solver(encoding, config)
     for constraint in encoding.assertions():
         solver.add(constraint)
+    if refine is not None:
+        solver.push()  # incremental from the first check on: the refining check reuses it
     start = time.perf_counter()
     answer = solver.check()
     seconds = time.perf_counter() - start
     if answer == z3.sat:
-        return CheckResult(model=solver.model(), seconds=seconds)
+        model = solver.model()
+        if refine is None:
+            return CheckResult(model=model, seconds=seconds)
+        solver.add(*refine())
+        refined = solver.check() == z3.sat
+        return CheckResult(
+            model=solver.model() if refined else model,
+            seconds=time.perf_counter() - start,
+            refined=refined,
+        )
     if answer == z3.unknown:
+        reason = solver.reason_unknown()
         raise SolverTimeout(
-            f"z3 gave up after {seconds:.1f} s ({solver.reason_unknown()}); this is not a proof "
+            f"z3 gave up after {seconds:.1f} s ({reason}); this is not a proof "
             "of infeasibility: raise --timeout or simplify the scenario",
             n_slices=encoding.n_slices,
-            reason=solver.reason_unknown(),
+            reason=reason,
         )
-    names = unsat_core(encoding, config) if core else []
-    listed = ", ".join(names) if names else "(core not computed)"
+    found = unsat_core(encoding, config) if core else Core(())
+    if found.interrupted:
+        raise SolverTimeout(
+            f"no concrete scenario exists with {encoding.n_slices} slices (proved); the core "
+            "minimisation was interrupted",
+            n_slices=encoding.n_slices,
+            reason=found.reason,
+        )
     raise UnsatisfiableError(
-        f"no concrete scenario exists with {encoding.n_slices} slices; conflicting: {listed}",
-        core=names,
+        f"no concrete scenario exists with {encoding.n_slices} slices; conflicting: "
+        f"{found.describe()}",
+        core=found.names,
         n_slices=encoding.n_slices,
     )
 
 
-def unsat_core(encoding: Encoding, config: SolverConfig) -> list[str]:
-    """Return the names of a minimised set of constraint groups that is unsatisfiable."""
+def unsat_core(encoding: Encoding, config: SolverConfig) -> Core:
+    """Return a minimised set of constraint groups that is unsatisfiable.
+
+    The minimisation has the timeout of ``config``; when it times out or is interrupted the
+    core is empty and ``reason`` says why.
+    """
     solver = make_solver(encoding, config)
     solver.set("core.minimize", True)
     trackers = {}
@@ -137,6 +210,8 @@ def unsat_core(encoding: Encoding, config: SolverConfig) -> list[str]:
         trackers[str(tracker)] = name
         solver.add(z3.Implies(tracker, z3.And(constraints)))
     answer = solver.check(*[z3.Bool(t, encoding.ctx) for t in trackers])
-    if answer != z3.unsat:
-        return []
-    return sorted(trackers[str(t)] for t in solver.unsat_core())
+    if answer == z3.unknown:
+        return Core((), reason=solver.reason_unknown() or "unknown")
+    if answer == z3.sat:  # not unsatisfiable after all: a bug of the caller
+        return Core((), reason="the groups are satisfiable together")
+    return Core(tuple(sorted(trackers[str(t)] for t in solver.unsat_core())))

@@ -101,27 +101,32 @@ class CellResult:
     core: tuple[str, ...] = ()
     """ UNSAT: the groups of a minimised unsat core (``cell`` names the cell's bounds) """
     reason: str = ""
-    """ UNKNOWN: why the solver gave up """
+    """ UNKNOWN: why the solver gave up; UNSAT without a core: why its minimisation gave up """
     witness: str | None = None
     """ SAT: the verified witness, one ``tscenv.concrete/1`` JSON line """
 
 
-_WORKER_CACHE: dict[tuple[str, int], tuple[ScenarioEncoding, z3.Solver]] = {}
-""" Per worker process: one encoding and incremental solver per (spec, N), reused by every cell """
+_WORKER_CACHE: dict[tuple[str, int], tuple[ScenarioEncoding, z3.Solver, z3.BoolRef]] = {}
+""" Per worker process: one encoding and incremental solver per (spec, N), reused by every cell,
+with the literal that switches the canonical labels on """
 
 
 def _solver_for(
     spec: ScenarioSpec, n: int, config: SolverConfig
-) -> tuple[ScenarioEncoding, z3.Solver]:
+) -> tuple[ScenarioEncoding, z3.Solver, z3.BoolRef]:
     key = (f"{spec!r}|{config.seed}|{config.timeout}", n)
     cached = _WORKER_CACHE.get(key)
     if cached is None:
         if len(_WORKER_CACHE) > 8:
             _WORKER_CACHE.clear()
-        enc = ScenarioEncoding(spec, n)
+        enc = ScenarioEncoding(spec, n, canonical=False)
         solver = make_solver(enc, config)
         solver.add(*enc.assertions())
-        cached = _WORKER_CACHE[key] = (enc, solver)
+        # The canonical labels under a literal: assumed false to decide a cell, true for its
+        # witness (asserting them for each witness anew costs more than the check).
+        labels = z3.Bool("canonical labels", enc.ctx)
+        solver.add(z3.Implies(labels, z3.And(enc.add_canonical())))
+        cached = _WORKER_CACHE[key] = (enc, solver, labels)
     return cached
 
 
@@ -144,7 +149,13 @@ def decide_cell(
     """Decide one cell (runs in a worker, on the worker's own z3 contexts).
 
     Each N of the spec's range is tried on a cached incremental solver, the cell's bounds
-    pushed and popped; only an UNSAT cell pays for a fresh solver that minimises its core.
+    pushed and popped. The cell is decided on the encoding without the canonical labels
+    (``canonical=False``, which excludes no trajectory), so UNSAT is a proof and its core holds
+    only the scenario's constraints and ``cell``; a SAT cell's witness is then looked for with
+    the canonical labels and split added (its labels are those ``tscenv verify`` recomputes;
+    the first model if there is no such witness). Only an UNSAT cell pays for a fresh solver
+    that minimises its core; a minimisation that times out leaves the core empty with
+    ``reason`` saying so.
     """
     from tscenv.verify import verify_scenario
     from tscenv.verify.monitor import monitor_scenario
@@ -153,11 +164,11 @@ def decide_cell(
     start = time.perf_counter()
     candidates = slice_range(spec)
     for n in candidates:
-        enc, solver = _solver_for(spec, n, config)
+        enc, solver, labels = _solver_for(spec, n, config)
         solver.push()
         try:
             solver.add(*_cell_constraints(enc, axes, bounds))
-            answer = solver.check()
+            answer = solver.check(z3.Not(labels))
             if answer == z3.unknown:
                 return CellResult(
                     index,
@@ -169,7 +180,10 @@ def decide_cell(
                 )
             if answer == z3.unsat:
                 continue
-            sc = concrete_from_model(enc, solver.model(), seed=config.seed, index=0)
+            model = solver.model()
+            if solver.check(labels) == z3.sat:
+                model = solver.model()
+            sc = concrete_from_model(enc, model, seed=config.seed, index=0)
         finally:
             solver.pop()
         if not (verify_scenario(sc).ok and monitor_scenario(spec, sc).ok):
@@ -180,11 +194,17 @@ def decide_cell(
         return CellResult(
             index, bounds, "SAT", time.perf_counter() - start, n, witness=dumps_scenario(sc)
         )
-    enc = ScenarioEncoding(spec, candidates[-1])
+    enc = ScenarioEncoding(spec, candidates[-1], canonical=False)
     enc.add("cell", _cell_constraints(enc, axes, bounds))
-    core = tuple(unsat_core(enc, config))
+    core = unsat_core(enc, config)
     return CellResult(
-        index, bounds, "UNSAT", time.perf_counter() - start, candidates[-1], core=core
+        index,
+        bounds,
+        "UNSAT",
+        time.perf_counter() - start,
+        candidates[-1],
+        core=core.names,
+        reason="" if core.names else f"core {core.describe()}",
     )
 
 
