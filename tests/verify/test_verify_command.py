@@ -10,6 +10,7 @@ import pytest
 
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.scenario.io import dumps_scenario, write_library, write_scenario
+from tscenv.spec.road import RoadSpec
 from tscenv.spec.vehicle import VehicleParams
 from tscenv.verify import verify_library
 from tscenv.verify.command import add_arguments, run
@@ -30,6 +31,7 @@ def make(index: int, speed: float = 20.0) -> ConcreteScenario:
         n_slices=2,
         index=index,
         actors={"ego": ActorTrajectory(params=VehicleParams(), slices=slices)},
+        road=RoadSpec().to_json_dict(),
     )
 
 

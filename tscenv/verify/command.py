@@ -5,10 +5,16 @@ class key is checked (``tscenv.verify.keys``): without ``--spec`` its heading la
 directions, and that no two scenarios repeat one motion; with ``--spec`` also the scene split,
 every feature value and the class key itself, recomputed from the trajectory, and that the
 recomputed keys are pairwise distinct (with the spec's features, or those ``--feature`` names,
-as ``tscenv sample --feature`` made the library with).
+as ``tscenv sample --feature`` made the library with). Its record is checked too
+(``tscenv.verify.records``): an input without a scenario, a repeated id or line, a missing or
+inconsistent road, a number that is not finite, no moving ``ego`` fail the library; with
+``--spec`` the trajectories are checked against the spec's vehicle limits and heading intervals
+(plus the encoding's documented slack), and every difference between the record and the spec
+(actors, parameters, intervals, road, encoding) is named (``tscenv.verify.conformance``).
 
-Exit status: 0 when every scenario passes, 1 when any check fails, 2 when an input cannot be read
-(the message names the file and line; readable inputs are still verified and reported).
+Exit status: 0 when there is a scenario and every one passes, 1 when any check fails (an empty
+input included), 2 when an input cannot be read (the message names the file and line; readable
+inputs are still verified and reported).
 """
 
 from __future__ import annotations
@@ -26,12 +32,13 @@ from tscenv.errors import TscenvError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import TruncatedLibraryWarning
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify.checker import load_scenarios, verify_scenario, with_key_checks
+from tscenv.verify.checker import load_numbered, verify_scenario, with_key_checks
 from tscenv.verify.config import VerifyConfig
-from tscenv.verify.report import LibraryReport, VerifyReport
+from tscenv.verify.records import empty_input, with_record_checks
+from tscenv.verify.report import LibraryReport, RecordFailure, VerifyReport
 
 EXIT_OK = 0
-""" Every scenario passed """
+""" There was a scenario, and every one passed """
 EXIT_VIOLATION = 1
 """ At least one check failed """
 EXIT_UNREADABLE = 2
@@ -134,11 +141,12 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     monitor_failed = 0
     reports: list[VerifyReport] = []
     everything: list[ConcreteScenario] = []
+    empty: list[RecordFailure] = []
     for path in args.files:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", TruncatedLibraryWarning)
-                scenarios = load_scenarios(
+                numbered = load_numbered(
                     path, allow_truncated_tail=getattr(args, "allow_truncated_tail", False)
                 )
         except TscenvError as exc:
@@ -151,12 +159,19 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
             continue
         for warning in caught:
             print(f"tscenv verify: warning: {warning.message}", file=err)
-        reports += [verify_scenario(sc, config, source=str(path)) for sc in scenarios]
+        if not numbered:
+            empty.append(empty_input(str(path)))
+        scenarios = [sc for _, sc in numbered]
+        reports += [
+            verify_scenario(sc, config, source=str(path), line=line, spec=spec)
+            for line, sc in numbered
+        ]
         everything += scenarios
         if spec is not None:
             monitor_failed += _monitor(spec, scenarios, config.samples_per_slice, out, err)
-    # The input files are one library: its class keys are checked across all of them.
-    library = LibraryReport(reports=tuple(with_key_checks(reports, everything, spec)))
+    # The input files are one library: its class keys and ids are checked across all of them.
+    reports = with_record_checks(with_key_checks(reports, everything, spec), everything, spec)
+    library = LibraryReport(reports=tuple(reports), failures=tuple(empty))
     print(library.summary(max_violations=args.max_violations), file=out)
     if spec is not None:
         print(

@@ -3,7 +3,8 @@
 Checked at every sample (paper Definition 2, with the limits of the actor's ``VehicleParams``):
 speed against ``v_max`` (``v_max_reverse`` on reverse slices); the heading, the direction of the
 velocity (+ pi on reverse slices), inside the slice's heading interval, reported as ``direction``
-when the motion would fit the opposite reverse flag; |curvature| <= tan(max_steering) / L;
+when the motion would fit the opposite reverse flag (and, with a spec, inside the spec's interval
+plus the encoding's slack: :func:`check_spec_headings`); |curvature| <= tan(max_steering) / L;
 lateral acceleration |k| v^2 <= a_lat_max; d(speed)/dt in [a_min, a_max]. At every boundary: C0
 and C1 continuity, no change of the reverse flag while moving, and no change of heading while
 standing still (the model cannot turn on the spot). A static actor must not move at all.
@@ -66,11 +67,7 @@ def _check_samples(samples: ActorSamples, config: VerifyConfig, out: ActorCheck)
     v_limit = np.where(rev, p.v_max_reverse, p.v_max)
     _record(out, samples, "speed", speed, v_limit, vtol, np.ones(shape, dtype=bool), rtol)
 
-    lo, hi = samples.interval[:, :1], samples.interval[:, 1:]
-    centre, eta = np.broadcast_to((lo + hi) / 2, shape), np.broadcast_to((hi - lo) / 2, shape)
-    heading_tol = config.heading_tol + vtol / v
-    dev = np.abs(wrap_angle(samples.motion_heading() - centre))
-    flipped = np.abs(wrap_angle(samples.motion_heading() + math.pi - centre))
+    dev, flipped, eta, heading_tol = _heading_deviation(samples, samples.interval, config)
     fits_flipped = flipped - heading_tol <= eta * (1 + rtol)
     _record(out, samples, "heading", dev, eta, heading_tol, moving & ~fits_flipped, rtol)
     _record(out, samples, "direction", dev, eta, heading_tol, moving & fits_flipped, rtol)
@@ -101,6 +98,47 @@ def _check_samples(samples: ActorSamples, config: VerifyConfig, out: ActorCheck)
     out.max_ratio["acceleration"] = max(
         out.max_ratio.pop("acceleration", 0.0), out.max_ratio.pop("braking", 0.0)
     )
+
+
+def check_spec_headings(
+    samples: ActorSamples, interval: FloatArray, config: VerifyConfig
+) -> list[Violation]:
+    """The heading of motion inside the given interval of its slice, wherever the actor moves.
+
+    For the spec's heading intervals, widened by the encoding's slack
+    (``tscenv.verify.conformance``); reported as ``heading_spec``, with the same tolerance as the
+    check against the recorded intervals.
+
+    Args:
+        samples: The actor's samples.
+        interval: Per slice, the interval [lo, hi] the heading must lie in, (N, 2) [rad].
+        config: Tolerances.
+    """
+    dev, _, eta, tol = _heading_deviation(samples, interval, config)
+    out = ActorCheck()
+    moving = samples.speed > config.min_speed
+    _record(out, samples, "heading_spec", dev, eta, tol, moving, config.rel_tol)
+    return out.violations
+
+
+def _heading_deviation(
+    samples: ActorSamples, interval: FloatArray, config: VerifyConfig
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Per sample: |heading - centre|, |heading + pi - centre|, eta, and the heading's tolerance.
+
+    ``interval`` holds one [lo, hi] per slice, (N, 2) [rad]; the tolerance is ``heading_tol +
+    dv / |v|`` (``VerifyConfig``), meaningful where the actor moves.
+    """
+    _, dv, _ = config.noise(samples.points, samples.duration)
+    speed = samples.speed
+    v = np.where(speed > config.min_speed, speed, 1.0)  # a safe divisor, as in _check_samples
+    lo, hi = interval[:, :1], interval[:, 1:]
+    centre = np.broadcast_to((lo + hi) / 2, speed.shape)
+    eta = np.broadcast_to((hi - lo) / 2, speed.shape)
+    heading = samples.motion_heading()
+    dev = np.abs(wrap_angle(heading - centre))
+    flipped = np.abs(wrap_angle(heading + math.pi - centre))
+    return dev, flipped, eta, config.heading_tol + dv[:, None] / v
 
 
 def _record(

@@ -26,6 +26,9 @@ RATIO_LABELS = {
 }
 """ How the summary names each margin ratio """
 
+LIBRARY_SCOPE = "library"
+""" The ``scope`` of a record failure that concerns the library as a whole, not one scenario """
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Violation:
@@ -37,8 +40,10 @@ class Violation:
     ``curvature``, ``lateral_acceleration``, ``acceleration`` (d(speed)/dt against a_max when
     speeding up, a_min when braking), ``continuity_c0`` [m], ``continuity_c1`` [m/s],
     ``direction_flip`` (reverse flag changed at boundary speed ``value``), ``standstill_turn``
-    (heading changed while stopped [rad]), ``static_motion`` [m] and ``overlap`` (penetration
-    depth of two bodies [m], the second actor in ``other``). Angles are in radians.
+    (heading changed while stopped [rad]), ``static_motion`` [m], ``overlap`` (penetration
+    depth of two bodies [m], the second actor in ``other``) and, with a spec, ``heading_spec``
+    (|heading - centre| of the spec's interval against its deviation plus the encoding's slack,
+    ``tscenv.verify.conformance``). Angles are in radians.
     """
 
     actor: str
@@ -92,6 +97,32 @@ class KeyFailure:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class RecordFailure:
+    """A failed check of what a library records beside its trajectories (``tscenv.verify.records``).
+
+    Checks: ``empty`` (an input holds no scenario), ``duplicate_id`` and ``duplicate_record``
+    (the scenario repeats the id, or the whole record, of the one at ``other``), ``road`` (no
+    road, or a record that is not the road it describes), ``number`` (a number that is not
+    finite), ``ego`` (no moving actor ``ego``), ``encoding`` (an invalid encoding field), and,
+    with a spec (``tscenv.verify.conformance``), ``spec_actors``, ``spec_params``,
+    ``spec_headings``, ``spec_road`` and ``spec_encoding`` (the record differs from the spec).
+    """
+
+    check: str
+    """ What was checked (class doc) """
+    message: str
+    """ What was found and how to fix it, for a person """
+    actor: str = ""
+    """ The actor concerned, if one """
+    other: str = ""
+    """ Where the record a duplicate repeats is (``lib.jsonl:3``, or its id) """
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return the failure as a JSON object."""
+        return asdict(self)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class VerifyReport:
     """The result of verifying one concrete scenario."""
 
@@ -110,23 +141,34 @@ class VerifyReport:
     """ Number of actors checked """
     source: str = ""
     """ Where the scenario was read from, if from a file """
+    line: int | None = None
+    """ Its 1-based line in ``source`` (a library's line; 1 for a ``.json``), if from a file """
     key_check: KeyCheck = ""
     """ Which class-key checks ran (:data:`KeyCheck`) """
     class_key: str | None = None
     """ The class key recomputed from the trajectory (``key_check == "full"``), if it could be """
     key_failures: tuple[KeyFailure, ...] = ()
     """ Every failed class-key check """
+    record_failures: tuple[RecordFailure, ...] = ()
+    """ Every failed check of the scenario's record (road, numbers, ids, the spec's actors) """
 
     @property
     def ok(self) -> bool:
         """Whether every check passed."""
-        return not self.violations and not self.key_failures
+        return not self.violations and not self.key_failures and not self.record_failures
+
+    @property
+    def place(self) -> str:
+        """Where the scenario was read from, ``lib.jsonl:3`` (empty if not from a file)."""
+        if not self.source:
+            return ""
+        return self.source if self.line is None else f"{self.source}:{self.line}"
 
     def summary(self, max_violations: int = 20) -> str:
         """Return a human-readable summary: verdict, margins and the first violations."""
-        problems = len(self.violations) + len(self.key_failures)
+        problems = len(self.violations) + len(self.key_failures) + len(self.record_failures)
         verdict = "OK" if self.ok else f"FAILED ({problems} violations)"
-        where = f" [{self.source}]" if self.source else ""
+        where = f" [{self.place}]" if self.place else ""
         lines = [
             f"scenario {self.scenario_id}{where}: {verdict}; {self.n_actors} actors x "
             f"{self.n_samples} samples"
@@ -141,6 +183,9 @@ class VerifyReport:
         if self.key_failures:
             rows = [(self.scenario_id, f) for f in self.key_failures]
             lines.append(format_key_failures(rows, max_violations))
+        if self.record_failures:
+            records = [(self.scenario_id, f) for f in self.record_failures]
+            lines.append(format_record_failures(records, max_violations))
         return "\n".join(lines)
 
     def to_json_dict(self) -> dict[str, Any]:
@@ -148,6 +193,7 @@ class VerifyReport:
         return {
             "scenario_id": self.scenario_id,
             "source": self.source,
+            "line": self.line,
             "ok": self.ok,
             "n_actors": self.n_actors,
             "n_samples": self.n_samples,
@@ -157,6 +203,7 @@ class VerifyReport:
             "key_check": self.key_check,
             "class_key": self.class_key,
             "key_failures": [f.to_json_dict() for f in self.key_failures],
+            "record_failures": [f.to_json_dict() for f in self.record_failures],
         }
 
 
@@ -166,6 +213,8 @@ class LibraryReport:
 
     reports: tuple[VerifyReport, ...] = ()
     """ One report per scenario, in input order """
+    failures: tuple[RecordFailure, ...] = ()
+    """ Failed checks of the library as a whole (an input without a scenario) """
 
     @property
     def n_checked(self) -> int:
@@ -184,8 +233,8 @@ class LibraryReport:
 
     @property
     def ok(self) -> bool:
-        """Whether every scenario passed."""
-        return all(r.ok for r in self.reports)
+        """Whether there is a scenario, every one passed and the library has no failure."""
+        return bool(self.reports) and not self.failures and all(r.ok for r in self.reports)
 
     @property
     def failed(self) -> tuple[VerifyReport, ...]:
@@ -223,6 +272,12 @@ class LibraryReport:
         failures = [(r.scenario_id, f) for r in self.reports for f in r.key_failures]
         if failures:
             lines.append(format_key_failures(failures, max_violations))
+        records = [(LIBRARY_SCOPE, f) for f in self.failures]
+        records += [(r.scenario_id, f) for r in self.reports for f in r.record_failures]
+        if not self.reports and not self.failures:
+            lines.append("no scenario was checked: the library is empty or could not be read")
+        if records:
+            lines.append(format_record_failures(records, max_violations))
         return "\n".join(lines)
 
     def _key_verdicts(self) -> list[str]:
@@ -246,6 +301,8 @@ class LibraryReport:
             "max_ratio": {k: _finite_or_none(v) for k, v in self.max_ratio.items()},
             "min_gap": self.min_gap,
             "key_failures": sum(len(r.key_failures) for r in self.reports),
+            "record_failures": sum(len(r.record_failures) for r in self.reports),
+            "library_failures": [f.to_json_dict() for f in self.failures],
             "reports": [r.to_json_dict() for r in self.reports],
         }
 
@@ -300,6 +357,18 @@ def format_key_failures(rows: Sequence[tuple[str, KeyFailure]], max_rows: int) -
     hidden = len(rows) - max(max_rows, 0)
     if hidden > 0:
         text.append(f"  ... and {hidden} more class key failures")
+    return "\n".join(text)
+
+
+def format_record_failures(rows: Sequence[tuple[str, RecordFailure]], max_rows: int) -> str:
+    """Return the first ``max_rows`` record failures, one per line, by scenario id (or scope)."""
+    text = ["record failures:"]
+    for scope, f in rows[: max(max_rows, 0)]:
+        place = f" ({f.actor})" if f.actor else ""
+        text.append(f"  {scope}: {f.check}{place}: {f.message}")
+    hidden = len(rows) - max(max_rows, 0)
+    if hidden > 0:
+        text.append(f"  ... and {hidden} more record failures")
     return "\n".join(text)
 
 
