@@ -1,7 +1,8 @@
 """Driving agents evaluated on tscenv environments: baselines and trained policies.
 
-``make_agent(name_or_path, env, seed)`` returns ``random``, ``idle``, ``idm``, ``oracle`` or a
-saved stable-baselines3 model; all follow SB3's ``predict`` protocol (:class:`Policy`).
+``make_agent(name_or_path, env, seed)`` returns ``random``, ``idle``, ``idm``, ``overtaker``,
+``oracle`` or a saved stable-baselines3 model; all follow SB3's ``predict`` protocol
+(:class:`Policy`).
 """
 
 from agents.baselines import AgentError, IdleAgent, IDMAgent, RandomAgent

@@ -1,9 +1,10 @@
 """Agents by name or model file: ``make_agent("idm", env)``, ``make_agent("run/model.zip", env)``.
 
-Names: ``random``, ``idle``, ``idm`` (:mod:`agents.baselines`) and ``oracle``
-(:class:`tscenv.replay.oracle.OracleAgent`, which needs ``ContinuousAction``). Anything else is
-read as the path of a stable-baselines3 model saved by :mod:`agents.train` (or by SB3 itself),
-exactly as given: ``evil`` never means ``evil.zip``.
+Names: ``random``, ``idle``, ``idm`` (:mod:`agents.baselines`), ``overtaker``
+(:class:`agents.overtaker.OvertakerAgent`, a scripted overtaking driver on a straight road) and
+``oracle`` (:class:`tscenv.replay.oracle.OracleAgent`, which needs ``ContinuousAction``).
+Anything else is read as the path of a stable-baselines3 model saved by :mod:`agents.train` (or
+by SB3 itself), exactly as given: ``evil`` never means ``evil.zip``.
 
 Loading a model runs :mod:`pickle` (SB3's ``load`` unpickles parts of the zip): a crafted file
 can execute any code. Load only model files you made or trust; every load issues an
@@ -27,12 +28,13 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import AgentError, IdleAgent, IDMAgent, RandomAgent
+from agents.overtaker import OvertakerAgent
 from agents.policy import Policy
 from tscenv.replay.oracle import OracleAgent
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.vehicle import VehicleParams
 
-BASELINES = ("random", "idle", "idm", "oracle")
+BASELINES = ("random", "idle", "idm", "overtaker", "oracle")
 """ Names of the scripted agents """
 
 ALGOS = ("ppo", "dqn", "a2c", "sac", "td3")
@@ -225,9 +227,10 @@ def env_overrides(name_or_path: str | Path, spec: ScenarioSpec) -> dict[str, Any
     """Return the env kwargs an agent needs (``gym.make(id, **overrides)``).
 
     ``oracle`` needs ``ContinuousAction`` with the ego's limits (``idm`` works in either action
-    space, so it gets none); a trained model needs the observation and action config it was
-    trained with, read from its ``meta.json`` (``env_config``, as the training env resolved
-    them, else its ``env_kwargs``, at the top level or under ``config``; none without one).
+    space and ``overtaker`` drives the default ``DiscreteMetaAction``, so they get none); a
+    trained model needs the observation and action config it was trained with, read from its
+    ``meta.json`` (``env_config``, as the training env resolved them, else its ``env_kwargs``,
+    at the top level or under ``config``; none without one).
 
     Raises:
         AgentError: Unknown name and no such model file.
@@ -323,7 +326,7 @@ def make_agent(name_or_path: str | Path, env: Any, seed: int = 0) -> Policy:
     """Return the agent ``name_or_path`` for ``env`` (made with :func:`env_overrides`).
 
     Args:
-        name_or_path: ``random``, ``idle``, ``idm``, ``oracle`` or a model file.
+        name_or_path: ``random``, ``idle``, ``idm``, ``overtaker``, ``oracle`` or a model file.
         env: The environment the agent will drive (wrappers allowed).
         seed: Seed of the agent's own randomness (``random``).
 
@@ -337,9 +340,24 @@ def make_agent(name_or_path: str | Path, env: Any, seed: int = 0) -> Policy:
         "random": lambda: RandomAgent(env, seed),
         "idle": lambda: IdleAgent(env),
         "idm": lambda: IDMAgent(env),
+        "overtaker": lambda: _overtaker(env),
         "oracle": lambda: _oracle(env),
     }
     return factories[str(name_or_path)]()
+
+
+def _overtaker(env: Any) -> Policy:
+    from highway_env.envs.common.action import DiscreteMetaAction
+
+    base = env.unwrapped
+    if not isinstance(base.action_type, DiscreteMetaAction):
+        raise AgentError("the overtaker needs DiscreteMetaAction (the env's default action)")
+    if base.spec_.road.kind != "straight":
+        raise AgentError(
+            f"the overtaker drives on a straight road; {base.spec_.name!r} has a "
+            f"{base.spec_.road.kind} road"
+        )
+    return OvertakerAgent(env)
 
 
 def _oracle(env: Any) -> Policy:

@@ -207,7 +207,7 @@ def split_library(behaviours: Sequence[Behaviour]) -> list[Split]:
     splits = [split_of(b) for b in behaviours]
     keys = {b.key: _bucket(b) for b in behaviours}
     if len(keys) >= 2 and len(set(splits)) == 1:
-        lone = "test" if splits[0] == "train" else "train"
+        lone: Split = "test" if splits[0] == "train" else "train"
         pick = (max if lone == "test" else min)(keys, key=lambda k: (keys[k], k))
         splits = [lone if b.key == pick else s for b, s in zip(behaviours, splits, strict=True)]
     return splits
