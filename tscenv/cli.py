@@ -39,7 +39,15 @@ from tscenv.arguments import (
     slice_count,
     worker_count,
 )
-from tscenv.errors import FormatError, SolverTimeout, SpecError, TscenvError, UnsatisfiableError
+from tscenv.errors import (
+    INTERRUPT_REASONS,
+    FormatError,
+    SolverTimeout,
+    SpecError,
+    TscenvError,
+    UnsatisfiableError,
+    is_interrupt,
+)
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -64,17 +72,9 @@ EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
 """ The output's reader went away (128 + SIGPIPE) """
 
-INTERRUPTED_REASONS = ("interrupted from keyboard", "canceled", "interrupted")
-""" What z3 gives as ``reason_unknown()`` when a check was stopped by Ctrl-C """
-
 
 class Interrupted(KeyboardInterrupt):
     """A solver check that z3 reports as interrupted: the command stops as for Ctrl-C."""
-
-
-def is_interrupted(reason: str) -> bool:
-    """Whether z3's ``reason_unknown()`` says the check was interrupted, not out of time."""
-    return reason.strip().lower() in INTERRUPTED_REASONS
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -306,7 +306,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
     def on_cell(result: CellResult) -> None:
         # z3 turns Ctrl-C into an UNKNOWN cell: stop as interrupted, and count no such cell.
-        if result.verdict == "UNKNOWN" and is_interrupted(result.reason):
+        if result.verdict == "UNKNOWN" and is_interrupt(result.reason):
             raise Interrupted
         if bar is not None:
             bar.update(1)
@@ -718,7 +718,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"tscenv: unsatisfiable: {_readable(text)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except SolverTimeout as exc:
-        if is_interrupted(exc.reason) or any(r in str(exc) for r in INTERRUPTED_REASONS[:2]):
+        if is_interrupt(exc.reason) or any(r in str(exc) for r in INTERRUPT_REASONS[:2]):
             print("tscenv: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         _error("solver timeout", exc)

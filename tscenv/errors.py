@@ -46,6 +46,10 @@ class FormatError(TscenvError, ValueError):
     """A concrete-scenario file is not valid ``tscenv.concrete/1``."""
 
 
+class BusyError(TscenvError):
+    """A file is being written by another process (its lock is held)."""
+
+
 class UnsatisfiableError(TscenvError):
     """The solver proved that no concrete scenario exists.
 
@@ -68,3 +72,12 @@ class SolverTimeout(TscenvError):
         self.n_slices = n_slices
         self.reason = reason
         super().__init__(message)
+
+
+INTERRUPT_REASONS = ("interrupted from keyboard", "canceled", "interrupted")
+""" What z3 gives as ``reason_unknown()`` when a check was stopped by Ctrl-C """
+
+
+def is_interrupt(reason: str) -> bool:
+    """Whether z3's ``reason_unknown()`` says the check was interrupted, not out of time."""
+    return reason.strip().lower() in INTERRUPT_REASONS

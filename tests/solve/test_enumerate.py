@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -117,6 +118,35 @@ def test_resume_after_a_cut_off_line_completes_without_duplicates(
     assert len(scenarios) == SMALL_CLASSES
     assert len({sc.class_key for sc in scenarios}) == SMALL_CLASSES
     assert len({sc.id for sc in scenarios}) == SMALL_CLASSES
+
+
+def test_a_second_writer_of_a_library_fails_while_the_first_runs_and_not_after(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "lib.jsonl"
+    spec = str(bundled_scenario("overtake"))
+    cmd = [sys.executable, "-m", "tscenv", "sample", spec, "-o", str(path), "-q", "-n", "1000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (path.exists() and path.read_bytes()):
+            time.sleep(0.05)
+        assert path.read_bytes(), "the first writer wrote nothing in 120 s"
+        for extra in ([], ["--resume"]):
+            rc = main(["sample", spec, "-o", str(path), "-q", "-n", "3", *extra])
+            err = capsys.readouterr().err
+            assert rc == 2, err
+            assert "another tscenv process is writing this library" in err
+        assert proc.poll() is None  # the first writer was not disturbed
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    # The lock died with its process: the library can be resumed.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a cut-off last line
+        before = len(read_library(path, allow_truncated_tail=True))
+    assert main(["sample", spec, "-o", str(path), "-q", "-n", str(before + 1), "--resume"]) == 0
+    assert len(read_library(path)) == before + 1
 
 
 def test_killed_sampling_run_leaves_a_readable_prefix_that_resume_completes(

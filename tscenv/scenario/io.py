@@ -21,7 +21,7 @@ from typing import IO, Any, TypeAlias
 
 import numpy as np
 
-from tscenv.errors import FormatError, SpecError
+from tscenv.errors import BusyError, FormatError, SpecError
 from tscenv.scenario.concrete import (
     FORMAT,
     TOP_LEVEL_FIELDS,
@@ -272,6 +272,39 @@ def read_library(
     return list(
         iter_library(path, allow_truncated_tail=allow_truncated_tail, require_actor=require_actor)
     )
+
+
+@contextlib.contextmanager
+def library_lock(path: PathLike) -> Iterator[Path]:
+    """Hold the exclusive write lock of library ``path`` (``flock`` on ``<path>.lock``).
+
+    One writer per library: a second ``tscenv sample`` on the same file fails at once instead of
+    interleaving its lines with the first's. The lock dies with its process (a killed run leaves
+    no stale lock); the empty ``.lock`` file stays beside the library and may be deleted when no
+    tscenv process writes it. Yields the lock file's path.
+
+    Raises:
+        BusyError: Another process holds the lock.
+    """
+    lock = Path(os.fspath(path) + ".lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            import fcntl
+        except ImportError:  # not POSIX: no lock (documented in docs/cli.md)
+            yield lock
+            return
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise BusyError(
+                f"{path}: another tscenv process is writing this library (it holds {lock}); "
+                "wait for it to end, or write to another file"
+            ) from None
+        yield lock
+    finally:
+        os.close(fd)
 
 
 def append_to_library(fh: IO[str], sc: ConcreteScenario) -> None:

@@ -442,7 +442,26 @@ def sample_library(
     Raises:
         FormatError: ``resume`` and the existing library is not valid or was made with other
             features or another N.
+        BusyError: Another process is writing ``path`` (:func:`tscenv.scenario.io.library_lock`).
     """
+    from tscenv.scenario.io import library_lock
+
+    with library_lock(path):
+        return _sample_locked(spec, path, n, features, config, slices, resume, progress, recenter)
+
+
+def _sample_locked(
+    spec: ScenarioSpec,
+    path: Path,
+    n: int,
+    features: tuple[Feature, ...] | None,
+    config: SolverConfig | None,
+    slices: int | None,
+    resume: bool,
+    progress: bool,
+    recenter: bool,
+) -> EnumerationStats:
+    """:func:`sample_library` while holding the library's lock."""
     import warnings
 
     from tscenv.scenario.io import TruncatedLibraryWarning, append_to_library, iter_library

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import z3
 
 from tscenv.encoding.problem import Encoding
-from tscenv.errors import SolverTimeout, UnsatisfiableError
+from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.spec.config import SolverConfig
 
 
@@ -48,15 +48,6 @@ class Core:
         if self.reason:
             return f"not known (the core minimisation gave up: {self.reason})"
         return "not computed"
-
-
-INTERRUPT_REASONS = ("interrupted from keyboard", "canceled", "interrupted")
-""" What z3 gives as ``reason_unknown()`` when a check was stopped by Ctrl-C """
-
-
-def is_interrupt(reason: str) -> bool:
-    """Whether z3's ``reason_unknown()`` says the check was interrupted, not out of time."""
-    return reason.strip().lower() in INTERRUPT_REASONS
 
 
 def make_solver(encoding: Encoding, config: SolverConfig) -> z3.Solver:
