@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+import re
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -109,9 +110,75 @@ def solve_scenario(
         )
     raise UnsatisfiableError(
         f"{spec.name} is unsatisfiable with up to {tried[-1]} slices "
-        f"(tried N = {tried[0]}..{tried[-1]}); a minimal conflicting set: {core.describe()}",
+        f"(tried N = {tried[0]}..{tried[-1]}); a minimal conflicting set: {core.describe()}"
+        + _turn_speed_hint(spec, core.names),
         core=core.names,
         n_slices=tried[-1],
+    )
+
+
+def turn_speed_floor(spec: ScenarioSpec, actor: str, lo: float, hi: float) -> float:
+    """The least speed [m/s] of ``actor`` on a slice in the curved interval [lo, hi] [rad].
+
+    Phi_valid keeps the curvature within tan(delta_max) / L by a least along-axis velocity
+    control point ``2 (n - 1) L tan(eta) / tan(delta_max)`` per slice (eta = (hi - lo) / 2,
+    DESIGN.md): divided by the slice duration, a speed that grows with the degree n.
+    """
+    p = spec.actor(actor).params
+    eta = (hi - lo) / 2
+    n = spec.encoding.degree
+    return (
+        2 * (n - 1) * p.wheelbase * math.tan(eta) / math.tan(p.max_steering)
+    ) / spec.time.slice_duration
+
+
+_SPEED_ATOM = re.compile(r"speed\(\s*(\w+)\s*,\s*([^,()]+),\s*([^,()]+)\)")
+
+
+def _speed_caps(core: Sequence[str], actor: str) -> list[float]:
+    """The upper bounds of the ``speed(actor, lo, hi)`` atoms named in ``core``."""
+    caps = []
+    for name in core:
+        for found in _SPEED_ATOM.finditer(name):
+            if found.group(1) == actor:
+                try:
+                    caps.append(float(found.group(3)))
+                except ValueError:
+                    continue  # a bound given as a quantity: not a number to compare
+    return caps
+
+
+def _turn_speed_hint(spec: ScenarioSpec, core: Sequence[str]) -> str:
+    """Name the speed floor of curved slices when it may be what conflicts.
+
+    That is: the core holds an actor's dynamics and no speed bound of that actor in the core
+    lies above every floor of its curved intervals.
+    """
+    parts = []
+    for name in core:
+        if not name.startswith("dynamics:"):
+            continue
+        actor = name.split(":", 1)[1]
+        try:
+            curved = [iv for iv in spec.actor(actor).intervals if iv.hi > iv.lo]
+        except KeyError:
+            continue
+        floors = [turn_speed_floor(spec, actor, iv.lo, iv.hi) for iv in curved]
+        caps = _speed_caps(core, actor)
+        if not floors or (caps and min(caps) >= max(floors)):
+            continue  # the core's speed bounds all leave room above every floor
+        listed = ", ".join(
+            f"{floor:.3g} m/s in [{math.degrees(iv.lo):g}, {math.degrees(iv.hi):g}] deg"
+            for floor, iv in zip(floors, curved, strict=True)
+        )
+        parts.append(f"{actor}: {listed}")
+    if not parts:
+        return ""
+    return (
+        f". Note: a curved slice has a speed floor that grows with the degree "
+        f"(degree {spec.encoding.degree}, slices of {spec.time.slice_duration:g} s): "
+        + "; ".join(parts)
+        + "; a lower degree, longer slices or narrower intervals lower it"
     )
 
 

@@ -232,6 +232,23 @@ class ScenarioSpec:
                         file=self.source,
                     )
 
+        if not self.collisions:
+            self._check_static_bodies()
+
+    def _check_static_bodies(self) -> None:
+        """Refuse two static obstacles whose bodies overlap (the encoding never relates them)."""
+        static = [a for a in self.actors if a.static is not None]
+        for i, a in enumerate(static):
+            for b in static[i + 1 :]:
+                depth = _penetration(_corners(a), _corners(b))
+                if depth > 1e-9 * (1.0 + _reach(a) + _reach(b)):
+                    raise SpecError(
+                        f"static obstacles {a.name!r} and {b.name!r} overlap by {depth:.3g} m; "
+                        "move one of them apart (or set collisions: true)",
+                        file=self.source,
+                        key=f"actors.{b.name}.static",
+                    )
+
     def all_regions(self) -> dict[str, Box]:
         """Return the road's regions and the user-defined ones."""
         return {**self.road.regions(), **self.regions}
@@ -247,3 +264,36 @@ class ScenarioSpec:
     def moving(self) -> tuple[ActorSpec, ...]:
         """The actors that move (not static obstacles)."""
         return tuple(a for a in self.actors if a.static is None)
+
+
+def _corners(actor: ActorSpec) -> list[tuple[float, float]]:
+    """The corners of a static actor's body in the road frame (``tscenv.geometry.body``)."""
+    assert actor.static is not None
+    p, pose = actor.params, actor.static
+    c, s = math.cos(pose.heading), math.sin(pose.heading)
+    front, rear, half = p.wheelbase + p.front_overhang, -p.rear_overhang, p.width / 2
+    local = [(front, half), (rear, half), (rear, -half), (front, -half)]
+    return [(pose.x + u * c - v * s, pose.y + u * s + v * c) for u, v in local]
+
+
+def _reach(actor: ActorSpec) -> float:
+    """The largest coordinate magnitude of a static actor's corners (scales the tolerance)."""
+    return max(max(abs(x), abs(y)) for x, y in _corners(actor))
+
+
+def _penetration(a: list[tuple[float, float]], b: list[tuple[float, float]]) -> float:
+    """How deep two convex polygons overlap (<= 0 when they are apart or touch).
+
+    The smallest overlap of their projections on the edge normals of either (separating axes).
+    """
+    depth = math.inf
+    for poly in (a, b):
+        for (x0, y0), (x1, y1) in zip(poly, poly[1:] + poly[:1], strict=True):
+            nx, ny = y0 - y1, x1 - x0
+            norm = math.hypot(nx, ny)
+            if norm == 0.0:
+                continue
+            pa = [(x * nx + y * ny) / norm for x, y in a]
+            pb = [(x * nx + y * ny) / norm for x, y in b]
+            depth = min(depth, min(max(pa), max(pb)) - max(min(pa), min(pb)))
+    return depth
