@@ -177,7 +177,6 @@ def _fail_with(monkeypatch: pytest.MonkeyPatch, exc: BaseException) -> None:
     [
         (SolverTimeout("z3 gave up", reason="interrupted from keyboard"), 130, "interrupted"),
         (SolverTimeout("z3 gave up", reason="canceled"), 130, "interrupted"),
-        (SolverTimeout("z3 gave up after 1.0 s (interrupted from keyboard)"), 130, "interrupted"),
         (KeyboardInterrupt(), 130, "interrupted"),
         (SolverTimeout("z3 gave up after 60 s (timeout)", reason="timeout"), 3, "solver timeout"),
         (

@@ -40,7 +40,6 @@ from tscenv.arguments import (
     worker_count,
 )
 from tscenv.errors import (
-    INTERRUPT_REASONS,
     FormatError,
     SolverTimeout,
     SpecError,
@@ -718,7 +717,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"tscenv: unsatisfiable: {_readable(text)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except SolverTimeout as exc:
-        if is_interrupt(exc.reason) or any(r in str(exc) for r in INTERRUPT_REASONS[:2]):
+        if is_interrupt(exc.reason):
             print("tscenv: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         _error("solver timeout", exc)

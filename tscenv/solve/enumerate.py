@@ -32,7 +32,7 @@ from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
-from tscenv.solve.solver import QuickChecker, make_solver, rlimit_count
+from tscenv.solve.solver import QuickChecker, give_up_reason, make_solver, rlimit_count
 from tscenv.solve.steering import CHECK_BUDGET, Group, Steering
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
@@ -141,6 +141,7 @@ class Enumerator:
             # Incremental from the first check on: without a push, z3 may pick its
             # non-incremental solver for the first check and re-solve from scratch later.
             solver.push()
+            start = time.perf_counter()
             answer = solver.check()
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
@@ -151,9 +152,11 @@ class Enumerator:
                 self.stats.n_slices = n
                 return enc, proj, solver
             if answer == z3.unknown:
+                reason = give_up_reason(solver, time.perf_counter() - start, self.config)
                 raise SolverTimeout(
-                    f"z3 gave up on {self.spec.name} with N = {n} ({solver.reason_unknown()})",
+                    f"z3 gave up on {self.spec.name} with N = {n} ({reason})",
                     n_slices=n,
+                    reason=reason,
                 )
             last = UnsatisfiableError(f"{self.spec.name} has no scenario with N = {n}", n_slices=n)
         assert last is not None

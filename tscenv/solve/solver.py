@@ -50,6 +50,19 @@ class Core:
         return "not computed"
 
 
+def give_up_reason(solver: z3.Solver, seconds: float, config: SolverConfig) -> str:
+    """Why ``solver`` answered unknown after a check of ``seconds``: z3's reason, disambiguated.
+
+    An incremental z3 solver says ``canceled`` both when its timeout fires and when Ctrl-C
+    stops it, and z3 swallows the SIGINT. A check that ran for (nearly) its whole timeout timed
+    out, so it reads ``timeout``; a shorter canceled check was interrupted.
+    """
+    reason = solver.reason_unknown() or "unknown"
+    if reason.strip().lower() == "canceled" and seconds >= 0.95 * config.timeout:
+        return "timeout"
+    return reason
+
+
 def make_solver(encoding: Encoding, config: SolverConfig) -> z3.Solver:
     """Return a solver over ``encoding.ctx`` with the seed and timeout of ``config``."""
     solver = z3.Solver(ctx=encoding.ctx)
@@ -162,7 +175,7 @@ def check(
             refined=refined,
         )
     if answer == z3.unknown:
-        reason = solver.reason_unknown()
+        reason = give_up_reason(solver, seconds, config)
         raise SolverTimeout(
             f"z3 gave up after {seconds:.1f} s ({reason}); this is not a proof "
             "of infeasibility: raise --timeout or simplify the scenario",
@@ -200,9 +213,10 @@ def unsat_core(encoding: Encoding, config: SolverConfig) -> Core:
         tracker = z3.Bool(f"group:{name}", encoding.ctx)
         trackers[str(tracker)] = name
         solver.add(z3.Implies(tracker, z3.And(constraints)))
+    start = time.perf_counter()
     answer = solver.check(*[z3.Bool(t, encoding.ctx) for t in trackers])
     if answer == z3.unknown:
-        return Core((), reason=solver.reason_unknown() or "unknown")
+        return Core((), reason=give_up_reason(solver, time.perf_counter() - start, config))
     if answer == z3.sat:  # not unsatisfiable after all: a bug of the caller
         return Core((), reason="the groups are satisfiable together")
     return Core(tuple(sorted(trackers[str(t)] for t in solver.unsat_core())))

@@ -32,7 +32,7 @@ from tscenv.errors import SpecError
 from tscenv.parallel import ray_map
 from tscenv.scenario.io import dumps_scenario
 from tscenv.solve.scenario import concrete_from_model, slice_range
-from tscenv.solve.solver import make_solver, unsat_core
+from tscenv.solve.solver import give_up_reason, make_solver, unsat_core
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import parse_expression, parse_range, range_edges
 from tscenv.spec.scenario import ScenarioSpec
@@ -168,6 +168,7 @@ def decide_cell(
         solver.push()
         try:
             solver.add(*_cell_constraints(enc, axes, bounds))
+            checked = time.perf_counter()
             answer = solver.check(z3.Not(labels))
             if answer == z3.unknown:
                 return CellResult(
@@ -176,7 +177,7 @@ def decide_cell(
                     "UNKNOWN",
                     time.perf_counter() - start,
                     n,
-                    reason=solver.reason_unknown(),
+                    reason=give_up_reason(solver, time.perf_counter() - checked, config),
                 )
             if answer == z3.unsat:
                 continue
