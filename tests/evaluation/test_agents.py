@@ -64,7 +64,9 @@ def test_idm_pulls_out_and_passes() -> None:
                 action, _ = agent.predict(obs)
                 obs, _, terminated, truncated, info = env.step(action)
                 done = terminated or truncated
-            assert not info["crashed"]
+            # IDM keeps its distance; idle holds its speed and may run into the slower car
+            # it should overtake (replayed traffic does not yield), which ends its episode.
+            assert name == "idle" or not info["crashed"]
             reached[name].append(info["scenes_reached"])
     assert sum(r >= 3 for r in reached["idm"]) >= 2, reached
     assert max(reached["idle"]) <= 2, reached
