@@ -2,7 +2,7 @@
 
 Names: ``random``, ``idle``, ``idm`` (:mod:`agents.baselines`), ``overtaker``
 (:class:`agents.overtaker.OvertakerAgent`, a scripted overtaking driver on a straight road) and
-``oracle`` (:class:`tscenv.replay.oracle.OracleAgent`, which needs ``ContinuousAction``).
+``oracle`` (:class:`agents.oracle.OracleAgent`, which needs ``ContinuousAction``).
 Anything else is read as the path of a stable-baselines3 model saved by :mod:`agents.train` (or
 by SB3 itself), exactly as given: ``evil`` never means ``evil.zip``.
 
@@ -28,9 +28,9 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import AgentError, IdleAgent, IDMAgent, RandomAgent
+from agents.oracle import OracleAgent
 from agents.overtaker import OvertakerAgent
 from agents.policy import Policy
-from tscenv.replay.oracle import OracleAgent
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.vehicle import VehicleParams
 

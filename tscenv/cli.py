@@ -357,20 +357,15 @@ def _check_agent(agent: str, scenario: str) -> None:
     """
     import warnings
 
-    from agents.registry import (
-        UntrustedModelWarning,
-        env_overrides,
-        is_model,
-        model_warning,
-        require_rl,
-    )
+    from tscenv.evaluation.policy import agent_registry
     from tscenv.replay.env import resolve_spec
 
-    env_overrides(agent, resolve_spec(scenario))  # unknown name or no such file
-    if is_model(agent):
-        require_rl()
-        print(f"tscenv: warning: {model_warning(agent)}", file=sys.stderr)
-        warnings.simplefilter("ignore", UntrustedModelWarning)  # said once, here
+    agents = agent_registry()
+    agents.env_overrides(agent, resolve_spec(scenario))  # unknown name or no such file
+    if agents.is_model(agent):
+        agents.require_rl()
+        print(f"tscenv: warning: {agents.model_warning(agent)}", file=sys.stderr)
+        warnings.simplefilter("ignore", agents.UntrustedModelWarning)  # said once, here
 
 
 def project_root() -> Path | None:

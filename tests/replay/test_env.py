@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import tscenv.envs
+from agents.oracle import OracleAgent
 from tscenv.data import bundled_scenario
 from tscenv.envs.env import TSCEnv
 from tscenv.envs.library import default_library
-from tscenv.replay.oracle import OracleAgent
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.loader import load_scenario

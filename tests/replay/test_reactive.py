@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 import tscenv.envs  # noqa: F401  (registers the ids)
-from tscenv.replay.oracle import OracleAgent
+from agents.oracle import OracleAgent
 
 SCENARIOS = 12
 

@@ -157,38 +157,32 @@ def merge_env_kwargs(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[
 
 def run(args: argparse.Namespace) -> int:
     """Run ``tscenv evaluate``; return the exit status (bad input raises TscenvError: 2)."""
-    from agents.registry import (
-        UntrustedModelWarning,
-        check_model_spaces,
-        env_overrides,
-        is_model,
-        model_warning,
-        require_rl,
-    )
     from tscenv.evaluation.episodes import Backend, make_env, plan_episodes, run_episodes
     from tscenv.evaluation.metrics import summarize
+    from tscenv.evaluation.policy import agent_registry
     from tscenv.evaluation.report import write_report
     from tscenv.replay.env import resolve_spec
 
+    agents = agent_registry()
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     kwargs = env_kwargs(args)
     spec = resolve_spec(kwargs["scenario"])
-    kwargs.update(env_overrides(args.agent, spec))
+    kwargs.update(agents.env_overrides(args.agent, spec))
     if getattr(args, "env_config", None) is not None:
         kwargs = merge_env_kwargs(kwargs, read_env_config(args.env_config))
-    model = is_model(args.agent)
+    model = agents.is_model(args.agent)
     if model:
-        require_rl()
+        agents.require_rl()
     env = make_env(args.env, kwargs)
     try:
         n_scenarios = len(env.unwrapped.scenarios)
         if model:  # before any episode, and before anything is unpickled
-            check_model_spaces(args.agent, env)
+            agents.check_model_spaces(args.agent, env)
     finally:
         env.close()
     if model:
-        print(f"tscenv: warning: {model_warning(args.agent)}", file=sys.stderr)
-        warnings.simplefilter("ignore", UntrustedModelWarning)  # said once, here
+        print(f"tscenv: warning: {agents.model_warning(args.agent)}", file=sys.stderr)
+        warnings.simplefilter("ignore", agents.UntrustedModelWarning)  # said once, here
     plans = plan_episodes(n_scenarios, args.episodes, args.seed)
     bar = None
     if not args.quiet:

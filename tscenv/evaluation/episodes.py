@@ -203,14 +203,17 @@ def run_job(
     job: EvaluationJob, on_episode: Callable[[EpisodeResult], None] | None = None
 ) -> list[EpisodeResult]:
     """Play a job's episodes in one env (a worker's unit of work)."""
-    from agents.registry import BASELINES, make_agent
+    from tscenv.evaluation.policy import agent_registry
 
+    agents = agent_registry()
     env = make_env(job.env_id, job.env_kwargs)
     try:
-        shared = None if job.agent in BASELINES else make_agent(job.agent, env)
+        shared = None if job.agent in agents.BASELINES else agents.make_agent(job.agent, env)
         out = []
         for plan in job.plans:
-            agent = shared if shared is not None else make_agent(job.agent, env, seed=plan.seed)
+            agent = (
+                shared if shared is not None else agents.make_agent(job.agent, env, seed=plan.seed)
+            )
             out.append(run_episode(env, agent, plan))
             if on_episode:
                 on_episode(out[-1])

@@ -29,17 +29,17 @@ def cell_success_rates(
     Args:
         results: The sweep's cells.
         scenario: The abstract scenario (bundled name or YAML path) the witnesses belong to.
-        agent: A baseline name or a model path (``agents.registry.make_agent``).
+        agent: A baseline name or a model path (:func:`tscenv.evaluation.policy.agent_registry`).
         episodes: Episodes per cell.
         seed: Seed of the first episode's reset (episode k uses ``seed + k``).
     """
-    from agents.registry import env_overrides
     from tscenv.evaluation.episodes import EpisodePlan, run_episodes
+    from tscenv.evaluation.policy import agent_registry
     from tscenv.replay.env import resolve_spec
 
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     spec = resolve_spec(scenario)
-    overrides = env_overrides(agent, spec)
+    overrides = agent_registry().env_overrides(agent, spec)
     rates: dict[tuple[int, ...], float] = {}
     for r in results:
         if r.verdict != "SAT" or r.witness is None:
