@@ -87,6 +87,12 @@ def test_two_axes_and_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert verdicts[("0.0", "200.0")] == verdicts[("20.0", "200.0")] == "UNSAT"
     assert verdicts[("0.0", "0.0")] == verdicts[("20.0", "0.0")] == "SAT"
     assert "2 SAT" in capsys.readouterr().out
+    # Another grid into the same folder: only its own witnesses are left there.
+    grid = ("--grid", "ego.v@0=0:40:10")
+    assert main(["sweep", str(path), *grid, "-o", str(out), "-q", "--workers", "1"]) == 0
+    named = {Path(row["witness"]).name for row in _rows(out / "cells.csv") if row["witness"]}
+    assert named == {"cell_0.json", "cell_1.json", "cell_2.json"}
+    assert {p.name for p in (out / "witnesses").iterdir()} == named
 
 
 @pytest.mark.parametrize(

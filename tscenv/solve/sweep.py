@@ -291,12 +291,14 @@ def write_sweep(
     witnesses = out / "witnesses"
     witnesses.mkdir(exist_ok=True)
     rows = []
+    written = set()
     for r in results:
         name = "_".join(str(k) for k in r.index)
         path = ""
         if r.witness is not None:
             target = witnesses / f"cell_{name}.json"
             _atomic_write(target, r.witness + "\n")
+            written.add(target.name)
             path = str(target.relative_to(out))
         row: dict[str, Any] = {}
         for axis, (lo, hi) in zip(axes, r.bounds, strict=True):
@@ -319,6 +321,11 @@ def write_sweep(
         writer.writeheader()
         writer.writerows(rows)
     os.replace(tmp, out / "cells.csv")
+    # An earlier sweep into this folder (another grid, or a cell now UNSAT) may have left
+    # witnesses that this one's cells.csv does not name: they are not this sweep's.
+    for stale in witnesses.glob("cell_*.json"):
+        if stale.name not in written:
+            stale.unlink()
     counts = {v: sum(r.verdict == v for r in results) for v in ("SAT", "UNSAT", "UNKNOWN")}
     summary: dict[str, Any] = {
         "scenario": spec.name,
