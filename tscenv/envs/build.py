@@ -59,9 +59,11 @@ def build(names: Sequence[str]) -> dict[str, dict[str, object]]:
             "z3": z3.get_version_string(),
             "python": platform.python_version(),
         }
+        # The manifest after each library: an interrupted build leaves every file it wrote
+        # described (a library written without its manifest entry would fail its digest).
+        folder = shipped_path("manifest").parent
+        atomic_write(folder / "manifest.json", json.dumps(entries, indent=1, sort_keys=True) + "\n")
         print(f"{name}: {len(scenarios)} scenarios -> {path}", file=sys.stderr)
-    folder = shipped_path("manifest").parent
-    atomic_write(folder / "manifest.json", json.dumps(entries, indent=1, sort_keys=True) + "\n")
     return entries
 
 
