@@ -25,6 +25,7 @@ the work that needs it starts.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import re
 import sys
@@ -277,6 +278,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
+    from tscenv.solve.sweep_journal import SweepJournal, journal_header
     from tscenv.spec.config import SolverConfig
     from tscenv.spec.limits import MAX_GRID_CELLS, over_limit
     from tscenv.spec.loader import load_scenario
@@ -297,6 +299,14 @@ def _sweep(args: argparse.Namespace) -> int:
             )
     if args.agent is not None:  # before the sweep: an unknown agent or a missing extra
         _check_agent(args.agent, args.scenario)
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise FormatError(f"-o {out}: not a folder; give a folder for the sweep's files")
+    digest = hashlib.sha256(Path(args.scenario).read_bytes()).hexdigest()
+    header = journal_header(digest, [a.text for a in axes], args.seed, args.timeout)
+    journal = SweepJournal(out, header, resume=args.resume)
+    if args.resume:
+        print(f"resuming: {len(journal.decided)} cells decided before", file=sys.stderr)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -307,6 +317,7 @@ def _sweep(args: argparse.Namespace) -> int:
         # z3 turns Ctrl-C into an UNKNOWN cell: stop as interrupted, and count no such cell.
         if result.verdict == "UNKNOWN" and is_interrupt(result.reason):
             raise Interrupted
+        journal.record(result)
         if bar is not None:
             bar.update(1)
 
@@ -319,7 +330,11 @@ def _sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             address=args.address,
             on_cell=on_cell,
+            decided=journal.decided,
         )
+    except BaseException:
+        journal.close(remove=False)  # kept for --resume
+        raise
     finally:
         if bar is not None:
             bar.close()
@@ -333,7 +348,8 @@ def _sweep(args: argparse.Namespace) -> int:
     label = args.agent or ""
     if label.endswith(".zip"):  # a model: name it by its run folder (runs/ppo_overtake/model.zip)
         label = Path(label).parent.name or Path(label).stem
-    summary = write_sweep(results, axes, spec, Path(args.output), rates=rates, agent=label)
+    summary = write_sweep(results, axes, spec, out, rates=rates, agent=label)
+    journal.close(remove=True)
     print(
         f"{spec.name}: {summary['cells']} cells: {summary['SAT']} SAT (verified witness), "
         f"{summary['UNSAT']} UNSAT (proved), {summary['UNKNOWN']} UNKNOWN (solver gave up)"
@@ -434,6 +450,12 @@ def _verify(args: argparse.Namespace) -> int:
 
 def _evaluate(args: argparse.Namespace) -> int:
     from tscenv.evaluation.command import run
+
+    return run(args)
+
+
+def _falsify(args: argparse.Namespace) -> int:
+    from tscenv.evaluation.falsify_command import run
 
     return run(args)
 
@@ -580,6 +602,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="grid axis, repeatable: other.v@0=10:30:2, 'other.rear@0 - ego.front@0=10:60:5'",
     )
     sweep.add_argument("-o", "--output", required=True, help="output folder")
+    sweep.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the cells that a killed or interrupted sweep into -o decided (its "
+        "cells.journal.jsonl) and decide the rest; the same witnesses as one uninterrupted run",
+    )
     sweep.add_argument("--backend", choices=("process", "ray"), default="process")
     sweep.add_argument(
         "--workers", type=worker_count, default=os.cpu_count() or 1, help="parallel workers"
@@ -655,6 +683,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_evaluate_arguments(evaluate)
     evaluate.set_defaults(handler=_evaluate)
+
+    falsify = sub.add_parser(
+        "falsify",
+        help="search a scenario for concrete scenarios an agent fails, within a time budget",
+        epilog="Exit status: 0 the search ran (failures found or not); 2 bad input or "
+        "unsatisfiable; 3 the first check timed out; 130 interrupted (what was found so far is "
+        "written first).",
+    )
+    from tscenv.evaluation.falsify_command import add_arguments as add_falsify_arguments
+
+    add_falsify_arguments(falsify)
+    falsify.set_defaults(handler=_falsify)
 
     export = sub.add_parser(
         "export", help="write concrete scenarios as OpenSCENARIO/OpenDRIVE or CommonRoad files"

@@ -116,3 +116,62 @@ def test_witnesses_do_not_depend_on_the_workers(spec: object) -> None:
     two = run_sweep(spec, axes, config=config, workers=2)  # type: ignore[arg-type]
     assert [r.verdict for r in one] == [r.verdict for r in two]
     assert [r.witness for r in one] == [r.witness for r in two]
+
+
+def test_a_killed_sweep_resumes_from_its_journal(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import tscenv.solve.sweep as sweep_module
+
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL, encoding="utf-8")
+    grid = ("--grid", "ego.v@0=0:40:4")  # 10 cells: chunks of 8 and 2
+    once, twice = tmp_path / "once", tmp_path / "twice"
+    assert main(["sweep", str(path), *grid, "-o", str(once), "-q", "--workers", "1"]) == 0
+    decide = sweep_module.decide_cell
+    calls = []
+    dies_at = [10]
+
+    def dies_on_the_tenth(*args: object, **kwargs: object) -> object:
+        calls.append(1)
+        if len(calls) in dies_at:
+            raise KeyboardInterrupt  # as a Ctrl-C or a kill would stop it, mid-chunk
+        return decide(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(sweep_module, "decide_cell", dies_on_the_tenth)
+    assert main(["sweep", str(path), *grid, "-o", str(twice), "-q", "--workers", "1"]) == 130
+    journal = twice / "cells.journal.jsonl"
+    # The header and the first chunk: results arrive a chunk at a time, the cut one never.
+    assert len(journal.read_text().splitlines()) == 1 + 8
+    assert not (twice / "cells.csv").exists()
+    calls.clear()
+    dies_at.clear()
+    capsys.readouterr()
+    argv = ["sweep", str(path), *grid, "-o", str(twice), "-q", "--workers", "1", "--resume"]
+    assert main(argv) == 0
+    assert "resuming: 8 cells decided before" in capsys.readouterr().err
+    assert len(calls) == 2  # the whole first chunk kept; the cut one decided again, whole
+    assert not journal.exists()
+
+    def table(folder: Path) -> list[dict[str, str]]:
+        return [
+            {k: v for k, v in row.items() if k != "seconds"} for row in _rows(folder / "cells.csv")
+        ]
+
+    assert table(twice) == table(once)
+    for row in table(once):
+        if row["witness"]:
+            assert (twice / row["witness"]).read_bytes() == (once / row["witness"]).read_bytes()
+
+
+def test_a_journal_of_another_sweep_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL, encoding="utf-8")
+    out = tmp_path / "sweep"
+    out.mkdir()
+    (out / "cells.journal.jsonl").write_text('{"format": "tscenv.sweep-journal/1"}\n')
+    argv = ["sweep", str(path), "--grid", "ego.v@0=0:40:10", "-o", str(out), "-q", "--resume"]
+    assert main(argv) == 2
+    assert "belongs to another sweep" in capsys.readouterr().err

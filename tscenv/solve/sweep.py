@@ -17,7 +17,7 @@ import itertools
 import json
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from fractions import Fraction
@@ -104,6 +104,41 @@ class CellResult:
     """ UNKNOWN: why the solver gave up; UNSAT without a core: why its minimisation gave up """
     witness: str | None = None
     """ SAT: the verified witness, one ``tscenv.concrete/1`` JSON line """
+
+    def to_json(self) -> dict[str, Any]:
+        """The result as a JSON object (a line of a sweep's journal)."""
+        return {
+            "index": list(self.index),
+            "bounds": [list(b) for b in self.bounds],
+            "verdict": self.verdict,
+            "seconds": self.seconds,
+            "n_slices": self.n_slices,
+            "core": list(self.core),
+            "reason": self.reason,
+            "witness": self.witness,
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> CellResult:
+        """The result a journal line holds (``to_json``'s inverse).
+
+        Raises:
+            KeyError, TypeError, ValueError: The object is not a cell result.
+        """
+        verdict = data["verdict"]
+        if verdict not in ("SAT", "UNSAT", "UNKNOWN"):
+            raise ValueError(f"unknown verdict {verdict!r}")
+        n = data["n_slices"]
+        return cls(
+            tuple(int(k) for k in data["index"]),
+            tuple((float(lo), float(hi)) for lo, hi in data["bounds"]),
+            verdict,
+            float(data["seconds"]),
+            None if n is None else int(n),
+            tuple(str(c) for c in data["core"]),
+            str(data["reason"]),
+            None if data["witness"] is None else str(data["witness"]),
+        )
 
 
 _WORKER_CACHE: dict[tuple[str, int], tuple[ScenarioEncoding, z3.Solver, z3.BoolRef]] = {}
@@ -226,6 +261,16 @@ def _decide(args: Chunk) -> list[CellResult]:
         _WORKER_CACHE.clear()
 
 
+def _grid_bounds(axes: Sequence[Axis], index: tuple[int, ...]) -> tuple[tuple[float, float], ...]:
+    """The bounds of cell ``index`` of the grid (empty when it is not a cell of it)."""
+    bins = [a.bins() for a in axes]
+    if len(index) != len(axes):
+        return ()
+    if not all(0 <= k < len(b) for k, b in zip(index, bins, strict=True)):
+        return ()
+    return tuple(b[k] for b, k in zip(bins, index, strict=True))
+
+
 def run_sweep(
     spec: ScenarioSpec,
     axes: Sequence[Axis],
@@ -235,6 +280,7 @@ def run_sweep(
     workers: int = 1,
     address: str | None = None,
     on_cell: Callable[[CellResult], None] | None = None,
+    decided: Mapping[tuple[int, ...], CellResult] | None = None,
 ) -> list[CellResult]:
     """Decide every cell of the grid; return the results in grid order.
 
@@ -246,6 +292,9 @@ def run_sweep(
         workers: Parallel workers (process pool size, or Ray CPUs of a local instance).
         address: Ray cluster address (``auto`` or ``ray://host:port``); None: a local instance.
         on_cell: Called with each result as it arrives (progress).
+        decided: Results of an earlier, interrupted run of the same sweep (its journal). A
+            chunk whose every cell is among them is not decided again; a chunk decided in part
+            is decided again whole, so every witness is the one an uninterrupted run finds.
 
     Raises:
         TscenvError: Ray was asked for but is not installed.
@@ -253,11 +302,11 @@ def run_sweep(
     config = config or SolverConfig()
     axes = tuple(axes)
     cells = list(itertools.product(*(range(len(a.bins())) for a in axes)))
-    jobs: list[Chunk] = [
-        (spec, axes, tuple(cells[k : k + CELLS_PER_CHUNK]), config)
-        for k in range(0, len(cells), CELLS_PER_CHUNK)
-    ]
-    results: dict[tuple[int, ...], CellResult] = {}
+    chunks = [tuple(cells[k : k + CELLS_PER_CHUNK]) for k in range(0, len(cells), CELLS_PER_CHUNK)]
+    # A journal's cell counts only where it is this grid's cell (its bounds too).
+    kept = {i: r for i, r in (decided or {}).items() if r.bounds == _grid_bounds(axes, i)}
+    results = {i: kept[i] for c in chunks if all(i in kept for i in c) for i in c}
+    jobs: list[Chunk] = [(spec, axes, c, config) for c in chunks if c[0] not in results]
 
     def done(batch: list[CellResult]) -> None:
         for r in batch:
