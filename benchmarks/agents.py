@@ -5,7 +5,8 @@ Run: ``python -m benchmarks.agents [--quick] [--episodes 200] [--algos ppo dqn]
 
 Trains ``configs/agents/ppo_overtake.yaml`` (and ``dqn_overtake.yaml`` with ``--algos ppo dqn``)
 unless ``--model`` names a trained one, then runs ``tscenv evaluate`` for ``oracle``, each model,
-``idm``, ``idle`` and ``random`` on the test split of ``TSCOvertake-v0`` with one seed. Writes
+``overtaker``, ``idm``, ``idle`` and ``random`` on the test split of ``TSCOvertake-v0`` with one
+seed. Writes
 ``benchmarks/results/agents.json`` (one row per agent: success, collision and off-road rates with
 95 % Wilson intervals, mean scenes realised, mean return; training time and env steps per
 second) and each agent's evaluation folder (``episodes.csv``, ``summary.json``, ``report.md``)
@@ -35,13 +36,14 @@ CONFIGS = Path(__file__).parents[1] / "configs" / "agents"
 ENV = "TSCOvertake-v0"
 """ Environment of the benchmark """
 
-BASELINES = ("idm", "idle", "random")
+BASELINES = ("overtaker", "idm", "idle", "random")
 """ Scripted agents evaluated after the oracle and the models """
 
 LABELS = {
     "oracle": "oracle (follows its plan)",
     "ppo": "PPO, `configs/agents/ppo_overtake.yaml`",
     "dqn": "DQN, `configs/agents/dqn_overtake.yaml`",
+    "overtaker": "overtaker (scripted: pull out, pass, cut back)",
     "idm": "IDM/MOBIL",
     "idle": "idle",
     "random": "random",
