@@ -217,7 +217,6 @@ class TrajectoryVehicle(Vehicle):  # type: ignore[misc]
         """ End of the planned trajectory [s] """
         self.time = 0.0
         """ Time since the start of the scenario [s] """
-        self._ticks = 0
         self._ref = _reference(traj, slice_duration, dt / self.gains.substeps)
         start = actor_state(traj, slice_duration, 0.0)
         self.body = RearAxleBody(
@@ -277,7 +276,6 @@ class TrajectoryVehicle(Vehicle):  # type: ignore[misc]
         steering = min(max(steering, -p.max_steering), p.max_steering)
         body.advance(steering, accel, h)
         self.time += h
-        self._ticks += 1
         self._record(self._reference_at(self.time))
 
     def _reference_at(self, t: float) -> tuple[float, float, float, float, float, float, float]:

@@ -321,9 +321,3 @@ def to_json_value(value: Any, path: str) -> Any:
     if isinstance(value, (list, tuple)):
         return [to_json_value(item, f"{path}[{i}]") for i, item in enumerate(value)]
     raise FormatError(f"field {path!r}: a {type(value).__name__} cannot be written as JSON")
-
-
-def _actor_to_json(name: str, actor: ActorTrajectory) -> dict[str, Any]:
-    data = actor.to_json_dict()
-    data["params"]["max_steering_deg"] = exact_steering_degrees(actor.params.max_steering)
-    return {key: to_json_value(value, f"actors.{name}.{key}") for key, value in data.items()}

@@ -90,7 +90,12 @@ class ModelValues:
         return Fraction(num, den)
 
     def float_of(self, term: z3.ExprRef) -> float:
-        """Return the value of an arithmetic term as the nearest float (see :func:`model_float`)."""
+        """Return the value of an arithmetic term as the nearest float.
+
+        Python's int / int division rounds correctly, subnormals and huge numerators included;
+        z3's own ``Z3_get_numeral_double`` does not (it overflows to inf for large numerators
+        and denominators, which hypothesis found).
+        """
         num, den = self.rational(term)
         return float(num / den)
 
@@ -117,32 +122,6 @@ class ModelValues:
     def bools_of(self, terms: Sequence[z3.ExprRef]) -> list[bool]:
         """Return the truth values of ``terms``."""
         return [self.bool_of(t) for t in terms]
-
-
-def model_value(model: z3.ModelRef, term: z3.ExprRef) -> Fraction:
-    """Return the exact rational value of an arithmetic term (unconstrained terms give 0)."""
-    value = model.eval(term, model_completion=True)
-    if not z3.is_rational_value(value):
-        raise TypeError(f"{term} has no rational value in the model: {value}")
-    return Fraction(value.numerator_as_long(), value.denominator_as_long())
-
-
-def model_float(model: z3.ModelRef, term: z3.ExprRef) -> float:
-    """Return the value of an arithmetic term as the nearest float.
-
-    Python's int / int division rounds correctly, subnormals and huge numerators included;
-    z3's own ``Z3_get_numeral_double`` does not (it overflows to inf for large numerators and
-    denominators, which hypothesis found).
-    """
-    value = model.eval(term, model_completion=True)
-    if not z3.is_rational_value(value):
-        raise TypeError(f"{term} has no rational value in the model: {value}")
-    return float(value.numerator_as_long() / value.denominator_as_long())
-
-
-def model_bool(model: z3.ModelRef, term: z3.BoolRef) -> bool:
-    """Return the truth value of a Boolean term (unconstrained terms give False)."""
-    return bool(z3.is_true(model.eval(term, model_completion=True)))
 
 
 def actor_trajectory(

@@ -41,7 +41,6 @@ _DIMENSIONS = ("lane_width", "length", "corner_radius", "arm_length", "bay_lengt
 """ The lengths of a road record, each in [MIN_ROAD_DIMENSION, MAX_ROAD_LENGTH] """
 
 RoadKind = Literal["straight", "crossing", "parking"]
-INF = math.inf
 
 
 @dataclass(frozen=True, slots=True)
