@@ -219,7 +219,10 @@ def test_an_interrupted_sweep_stops_at_130_without_filling_its_bar(
     err = capsys.readouterr().err
     assert "interrupted" in err
     assert "100%" not in err
-    assert not (tmp_path / "sw").exists()
+    # No outputs, only the journal of the one cell decided before the interrupt (--resume).
+    assert [p.name for p in (tmp_path / "sw").iterdir()] == ["cells.journal.jsonl"]
+    lines = (tmp_path / "sw" / "cells.journal.jsonl").read_text().splitlines()
+    assert len(lines) == 2 and '"verdict": "SAT"' in lines[1]
 
 
 # ---------------------------------------------------------------- replay and bench

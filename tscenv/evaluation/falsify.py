@@ -16,7 +16,10 @@ step. Every scenario is verified and monitored by the enumerator before it is pl
 failure is a real scenario the agent fails, never a solver artefact. An episode fails when the
 ego crashes, leaves the road, breaks an ``always`` formula, or does not realise the scenes in
 order (``EpisodeOutcome.mode``). Every choice depends only on the seed and on what happened
-before, so a run is deterministic up to where its time budget (or ``max_evaluations``) stops it.
+before, so a run is deterministic up to where its time budget (or ``max_evaluations``) stops it;
+both are checked before every episode, a neighbourhood's included. Ctrl-C ends a run early with
+what it found (``stopped_by`` is ``interrupted``), also when z3 swallowed the signal and
+answered a check with "unknown".
 """
 
 from __future__ import annotations
@@ -25,13 +28,17 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
+from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
+
+if TYPE_CHECKING:
+    from tscenv.solve.enumerate import Enumerator
 
 FailureMode = Literal["collision", "offroad", "always", "scene"]
 AgentFactory = Callable[[Any, int], Any]
@@ -86,6 +93,8 @@ class FalsifyReport:
     """ Neighbourhoods the solver proved to hold no further scenario: feature text -> range """
     seconds: float = 0.0
     stopped_by: str = ""
+    """ ``budget``, ``max_evaluations``, ``complete`` (no scenario left to explore),
+    ``timeout`` (the explore enumeration's solver gave up) or ``interrupted`` (Ctrl-C) """
 
     @property
     def failures(self) -> list[EpisodeOutcome]:
@@ -148,6 +157,9 @@ class Falsifier:
         config: Budget, seed, turns.
         play: Plays one scenario and returns the episode's last ``info``; the default makes a
             ``TSC-v0`` environment on the scenario (:func:`play_scenario`).
+        env_overrides: ``gym.make`` keywords the agent needs (e.g. the oracle's
+            ``ContinuousAction``: the agent registry's ``env_overrides``), for the default
+            ``play``.
     """
 
     def __init__(
@@ -156,11 +168,14 @@ class Falsifier:
         make_agent: AgentFactory,
         config: FalsifyConfig | None = None,
         play: Callable[[ConcreteScenario], Mapping[str, Any]] | None = None,
+        *,
+        env_overrides: Mapping[str, Any] | None = None,
     ) -> None:
         self.spec = spec
         self.config = config or FalsifyConfig()
         self.features = spec.features()
         self.make_agent = make_agent
+        self.env_overrides = dict(env_overrides or {})
         self.play = play or self._play
         self.report = FalsifyReport()
         self._seen: list[Mapping[str, Any]] = []
@@ -170,52 +185,120 @@ class Falsifier:
         self._unblocked: list[Mapping[str, Any]] = []
         """ Records of neighbourhood scenarios the explore enumeration has not blocked yet """
         self._count = 0
+        self._should_stop: Callable[[], bool] | None = None
+        """ The ``should_stop`` of the current :meth:`run` """
 
-    def run(self, on_outcome: Callable[[EpisodeOutcome], None] | None = None) -> FalsifyReport:
-        """Search until the budget (or ``max_evaluations``) is spent; return the report."""
+    def run(
+        self,
+        on_outcome: Callable[[EpisodeOutcome], None] | None = None,
+        *,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> FalsifyReport:
+        """Search until the budget (or ``max_evaluations``) is spent; return the report.
+
+        Ctrl-C ends the search: the report holds the episodes played so far and ``stopped_by``
+        is ``interrupted``.
+
+        Args:
+            on_outcome: Called after every episode (for progress output).
+            should_stop: Asked before every episode; True ends the search as Ctrl-C does (a
+                command's SIGINT handler sets it: a KeyboardInterrupt raised where Python
+                ignores it, in a ``__del__``, would be lost).
+
+        Raises:
+            UnsatisfiableError: The scenario has no concrete scenario at all.
+            SolverTimeout: The explore enumeration's first check timed out.
+        """
+        start = time.perf_counter()
+        self._should_stop = should_stop
+        try:
+            self.report.stopped_by = self._loop(start, on_outcome)
+        except KeyboardInterrupt:
+            self.report.stopped_by = "interrupted"
+        except SolverTimeout as exc:
+            if not is_interrupt(exc.reason):
+                raise
+            self.report.stopped_by = "interrupted"
+        finally:
+            self.report.seconds = time.perf_counter() - start
+        return self.report
+
+    def _loop(self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None) -> str:
+        """Alternate explore and exploit steps (module doc); return why the search stopped."""
         from tscenv.solve.enumerate import Enumerator
         from tscenv.spec.config import SolverConfig
 
-        start = time.perf_counter()
         cfg = self.config
         explore = Enumerator(self.spec, features=self.features, config=SolverConfig(seed=cfg.seed))
         explored = explore.run(10**9, verify_workers=0)
         step = 0
-        report = self.report
         while True:
-            if time.perf_counter() - start >= cfg.budget:
-                report.stopped_by = "budget"
-                break
-            if cfg.max_evaluations is not None and len(report.outcomes) >= cfg.max_evaluations:
-                report.stopped_by = "max_evaluations"
-                break
+            stop = self._stop(start)
+            if stop:
+                return stop
             exploit = bool(self._waiting) and step % cfg.explore_every != 0
             step += 1
             if exploit:
                 for near in self._search(self._waiting.pop(0)):
                     self._record(near, "exploit", on_outcome)
+                    if self._stop(start):
+                        break  # the neighbourhood is left unfinished: not proved empty
                 continue
             if self._unblocked:  # classes the neighbourhoods found: not again
                 explore.block(self._unblocked)
                 self._unblocked.clear()
+            asked = time.perf_counter()
             sc = next(explored, None)
             if sc is None:
-                report.stopped_by = "complete" if explore.stats.complete else "timeout"
-                break
+                if _interrupted(explore, time.perf_counter() - asked):
+                    raise KeyboardInterrupt
+                return "complete" if explore.stats.complete else "timeout"
             self._record(sc, "explore", on_outcome)
-        report.seconds = time.perf_counter() - start
-        return report
+
+    def _stop(self, start: float) -> str:
+        """Why the search must stop now (``interrupted``, ``budget``, ...), or ``""``."""
+        cfg = self.config
+        if self._should_stop is not None and self._should_stop():
+            return "interrupted"
+        if time.perf_counter() - start >= cfg.budget:
+            return "budget"
+        if cfg.max_evaluations is not None and len(self.report.outcomes) >= cfg.max_evaluations:
+            return "max_evaluations"
+        return ""
 
     def _search(self, failure: ConcreteScenario) -> Iterator[ConcreteScenario]:
-        """The scenarios of a failure's neighbourhood not seen yet (module doc)."""
+        """The scenarios of a failure's neighbourhood not seen yet (module doc).
+
+        A neighbourhood on which z3 gives up is left (neither searched nor proved empty).
+        """
         from tscenv.solve.enumerate import Enumerator
         from tscenv.spec.config import SolverConfig
 
         near, box = neighbourhood(self.spec, failure, self.features)
         seed = self.config.seed * 1_000_003 + self._count
-        enumerator = Enumerator(near, features=self.features, config=SolverConfig(seed=seed))
-        enumerator.block(self._seen)
-        yield from enumerator.run(self.config.neighbourhood, verify_workers=0)
+        enumerator = Enumerator(
+            near,
+            features=self.features,
+            config=SolverConfig(seed=seed),
+            slices=failure.n_slices,  # the failure's N: its records block the same literals
+        )
+        try:
+            enumerator.block(self._seen)
+        except SolverTimeout as exc:
+            if is_interrupt(exc.reason):
+                raise
+            return
+        except UnsatisfiableError:  # the failure itself lies in the box: only by rounding
+            return
+        found = enumerator.run(self.config.neighbourhood, verify_workers=0)
+        while True:
+            asked = time.perf_counter()
+            sc = next(found, None)
+            if sc is None:
+                break
+            yield sc
+        if _interrupted(enumerator, time.perf_counter() - asked):
+            raise KeyboardInterrupt
         if enumerator.stats.complete:
             self.report.exhausted.append(box)
 
@@ -248,8 +331,24 @@ class Falsifier:
 
     def _play(self, sc: ConcreteScenario) -> Mapping[str, Any]:
         return play_scenario(
-            self.spec, sc, self.make_agent, seed=self.config.seed, traffic=self.config.traffic
+            self.spec,
+            sc,
+            self.make_agent,
+            seed=self.config.seed,
+            traffic=self.config.traffic,
+            env_overrides=self.env_overrides,
         )
+
+
+def _interrupted(enumerator: Enumerator, seconds: float) -> bool:
+    """Whether an enumeration that just ended did so because z3 swallowed a Ctrl-C.
+
+    z3 answers a check stopped by SIGINT with "unknown", which the enumeration records as a
+    timeout; a call shorter than one check's timeout cannot have timed out (as
+    ``tscenv.solve.solver.give_up_reason`` reads it).
+    """
+    timeout = enumerator.config.timeout
+    return enumerator.stats.stopped_by == "timeout" and seconds < 0.95 * timeout
 
 
 def play_scenario(
@@ -259,14 +358,25 @@ def play_scenario(
     *,
     seed: int = 0,
     traffic: str = "replay",
+    env_overrides: Mapping[str, Any] | None = None,
 ) -> Mapping[str, Any]:
-    """Play ``sc`` once with the agent ``make_agent`` makes; return the last ``info``."""
+    """Play ``sc`` once with the agent ``make_agent`` makes; return the last ``info``.
+
+    Args:
+        spec: The abstract scenario ``sc`` is of (its scenes judge the episode).
+        sc: The concrete scenario to play.
+        make_agent: Makes the agent under test for the env.
+        seed: The env's reset seed and the agent's seed.
+        traffic: The environment's traffic: ``replay`` or ``reactive``.
+        env_overrides: Further ``gym.make`` keywords, e.g. the action space an agent needs.
+    """
     import numpy as np
 
     from tscenv.evaluation.episodes import make_env
 
     scenario = spec.source if spec.source else spec.name
-    env = make_env("TSC-v0", {"scenario": scenario, "library": [sc], "traffic": traffic})
+    kwargs = {**(env_overrides or {}), "scenario": scenario, "library": [sc], "traffic": traffic}
+    env = make_env("TSC-v0", kwargs)
     try:
         agent = make_agent(env, seed)
         obs, info = env.reset(seed=seed, options={"scenario_index": 0})

@@ -1,0 +1,271 @@
+"""Falsification: the search on fake episodes, the command line end to end, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import signal
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tscenv.cli import main
+from tscenv.data import bundled_scenario
+from tscenv.errors import TscenvError
+from tscenv.evaluation.falsify import (
+    Falsifier,
+    FalsifyConfig,
+    FalsifyReport,
+    binned,
+    neighbourhood,
+    play_scenario,
+)
+from tscenv.evaluation.policy import agent_registry
+from tscenv.replay.env import resolve_spec
+from tscenv.scenario.behaviour import scenario_behaviour
+from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import read_library
+from tscenv.spec.scenario import ScenarioSpec
+
+SPEED = "other.v@0 in 8:26:2"
+""" The overtaken car's initial speed, a binned feature of the bundled overtaking [m/s] """
+FAILING = (12.0, 18.0)
+""" The fake agent crashes when the overtaken car starts in [12, 18) m/s (bins 12, 14, 16) """
+EVALUATIONS = 12
+""" Episodes of a fake run """
+
+
+def fake_play(sc: ConcreteScenario) -> Mapping[str, Any]:
+    """An episode's last ``info`` for a fake agent that fails on slow overtaken cars."""
+    lo = sc.features[SPEED][0]
+    crashed = lo is not None and FAILING[0] <= float(lo) < FAILING[1]
+    return {"success": not crashed, "crashed": crashed, "time": 12.0}
+
+
+def no_agent(env: Any, seed: int) -> Any:
+    raise AssertionError("a fake run makes no agent")
+
+
+@pytest.fixture(scope="module")
+def spec() -> ScenarioSpec:
+    return resolve_spec("overtake")
+
+
+def fake_run(
+    spec: ScenarioSpec, play: Callable[[ConcreteScenario], Mapping[str, Any]] = fake_play
+) -> FalsifyReport:
+    config = FalsifyConfig(budget=600.0, seed=0, max_evaluations=EVALUATIONS)
+    return Falsifier(spec, no_agent, config, play=play).run()
+
+
+@pytest.fixture(scope="module")
+def report(spec: ScenarioSpec) -> FalsifyReport:
+    return fake_run(spec)
+
+
+def trace(report: FalsifyReport) -> list[tuple[str, Any, str | None, str]]:
+    return [(o.scenario.id, o.scenario.features, o.mode, o.phase) for o in report.outcomes]
+
+
+# ---------------------------------------------------------------- the search
+
+
+def test_a_run_stops_at_max_evaluations_exactly(report: FalsifyReport) -> None:
+    # A neighbourhood is enumerated a scenario at a time: the limit holds inside it too.
+    assert len(report.outcomes) == EVALUATIONS
+    assert report.stopped_by == "max_evaluations"
+    assert [o.scenario.index for o in report.outcomes] == list(range(EVALUATIONS))
+
+
+def test_exploit_steps_stay_in_the_neighbourhood_of_a_failure(
+    spec: ScenarioSpec, report: FalsifyReport
+) -> None:
+    exploit = [o for o in report.outcomes if o.phase == "exploit"]
+    assert report.failures and exploit  # else the check below says nothing
+    features = binned(spec, spec.features())
+    for k, o in enumerate(report.outcomes):
+        if o.phase != "exploit":
+            continue
+        earlier = [f.scenario for f in report.outcomes[:k] if f.mode is not None]
+        boxes = [neighbourhood(spec, f, features)[1] for f in earlier]
+        # The box is closed: a value on its upper edge lies in the next bin up.
+        inside = [
+            box
+            for box in boxes
+            if all(
+                o.scenario.features[text][0] is not None
+                and o.scenario.features[text][1] is not None
+                and o.scenario.features[text][0] <= hi
+                and o.scenario.features[text][1] >= lo
+                for text, (lo, hi) in box.items()
+            )
+        ]
+        assert inside, (o.scenario.id, {f.text: o.scenario.features[f.text] for f in features})
+    # Near failures, the fake agent fails more often than on the explored scenarios.
+    explored = [o for o in report.outcomes if o.phase == "explore"]
+    rate = sum(o.mode is not None for o in exploit) / len(exploit)
+    assert rate >= sum(o.mode is not None for o in explored) / len(explored)
+    assert all(o.mode == "collision" for o in report.failures)
+
+
+def test_without_failures_every_step_explores(spec: ScenarioSpec) -> None:
+    run = fake_run(spec, play=lambda sc: {"success": True})
+    assert len(run.outcomes) == EVALUATIONS
+    assert {o.phase for o in run.outcomes} == {"explore"}
+    assert run.failures == [] and run.distinct_failures(spec.quantities) == 0
+    keys = {o.scenario.class_key for o in run.outcomes}
+    assert len(keys) == EVALUATIONS  # the enumeration never repeats a class
+
+
+def test_one_seed_one_run(spec: ScenarioSpec, report: FalsifyReport) -> None:
+    again = fake_run(spec)
+    assert trace(again) == trace(report)
+    assert again.exhausted == report.exhausted
+
+
+def test_ctrl_c_keeps_what_was_found(spec: ScenarioSpec) -> None:
+    calls: list[ConcreteScenario] = []
+
+    def play(sc: ConcreteScenario) -> Mapping[str, Any]:
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        calls.append(sc)
+        return fake_play(sc)
+
+    run = fake_run(spec, play=play)
+    assert run.stopped_by == "interrupted"
+    assert [o.scenario.id for o in run.outcomes] == [sc.id for sc in calls]
+    assert run.seconds > 0
+
+
+def test_an_agents_env_overrides_reach_the_env(spec: ScenarioSpec, report: FalsifyReport) -> None:
+    agents = agent_registry()
+    sc = report.outcomes[0].scenario
+
+    def oracle(env: Any, seed: int) -> Any:
+        return agents.make_agent("oracle", env, seed=seed)
+
+    with pytest.raises(TscenvError, match="ContinuousAction"):
+        play_scenario(spec, sc, oracle)
+    info = play_scenario(spec, sc, oracle, env_overrides=agents.env_overrides("oracle", spec))
+    assert info["success"] and not info["crashed"]  # the oracle drives the plan
+
+
+# ---------------------------------------------------------------- the command line
+
+
+def _falsify(out: Path, *extra: str, agent: str = "overtaker", scenario: str = "overtake") -> int:
+    return main(["falsify", scenario, "--agent", agent, "--budget", "300", "-o", str(out), *extra])
+
+
+def test_found_failures_are_verified_and_fail_again(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert _falsify(out, "--max-evaluations", "6", "-q") == 0
+    printed = capsys.readouterr()
+    assert {p.name for p in out.iterdir()} == {
+        "failures.jsonl",
+        "summary.json",
+        "failures.png",
+        "report.md",
+    }
+    summary = json.loads((out / "summary.json").read_text())
+    failures = read_library(out / "failures.jsonl")
+    assert summary["evaluated"] == 6 and summary["stopped_by"] == "max_evaluations"
+    assert failures and summary["failures"] == len(failures)
+    spec = resolve_spec("overtake")
+    behaviours = {scenario_behaviour(sc, spec.quantities).key for sc in failures}
+    assert summary["distinct_failure_behaviours"] == len(behaviours)
+    modes = [sc.extra["failure"]["mode"] for sc in failures]
+    assert sorted(summary["failure_modes"]) == sorted(set(modes))
+    assert "6 scenarios played" in printed.out and "failures.png" in printed.out
+    assert (out / "failures.png").read_bytes().startswith(b"\x89PNG")
+    assert "failures.jsonl" in (out / "report.md").read_text()
+
+    library = str(out / "failures.jsonl")
+    assert main(["verify", library, "--spec", str(bundled_scenario("overtake"))]) == 0
+    assert "0 failed" in capsys.readouterr().out
+
+    replay = tmp_path / "replay"
+    argv = ["evaluate", "--env", "TSCOvertake-v0", "--library", library, "--split", "all"]
+    argv += ["--agent", "overtaker", "--episodes", str(len(failures)), "-o", str(replay), "-q"]
+    assert main(argv) == 0
+    with (replay / "episodes.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert sorted(r["scenario_id"] for r in rows) == sorted(sc.id for sc in failures)
+    assert [r["success"] for r in rows] == ["False"] * len(failures)
+
+
+@pytest.mark.parametrize("how", ["sigint", "keyboard-interrupt"])
+def test_an_interrupted_run_writes_what_it_found(
+    how: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # A real SIGINT asks the search to stop after the episode it arrives in; a
+    # KeyboardInterrupt (a second Ctrl-C) stops it at once, that episode unrecorded.
+    played: list[ConcreteScenario] = []
+
+    def play(_spec: ScenarioSpec, sc: ConcreteScenario, *_a: Any, **_k: Any) -> Mapping[str, Any]:
+        if len(played) == 2:
+            if how == "keyboard-interrupt":
+                raise KeyboardInterrupt
+            signal.raise_signal(signal.SIGINT)
+        played.append(sc)
+        return {"success": False, "violation": "always: a made-up violation", "time": 3.0}
+
+    monkeypatch.setattr("tscenv.evaluation.falsify.play_scenario", play)
+    out = tmp_path / "run"
+    before = signal.getsignal(signal.SIGINT)
+    assert _falsify(out, "-q") == 130
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is put back
+    assert "interrupted" in capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopped_by"] == "interrupted" and summary["evaluated"] == len(played)
+    assert len(played) == (3 if how == "sigint" else 2)
+    failures = read_library(out / "failures.jsonl")
+    assert [sc.id for sc in failures] == [sc.id for sc in played]
+    assert {sc.extra["failure"]["mode"] for sc in failures} == {"always"}
+    assert (out / "failures.png").is_file() and (out / "report.md").is_file()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging folder left
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--agent", "nope"], "unknown agent 'nope'"),
+        (["--agent", "{tmp}/missing/model.zip"], "no such model file"),
+        (["--scenario", "{tmp}/missing.yaml"], "no such scenario"),
+        (["--scenario", "left_turn"], "straight road"),
+        (["--output", "{tmp}/file.txt"], "is a file"),
+    ],
+)
+def test_bad_input_exits_2_before_any_work(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file.txt").write_text("not a folder\n")
+    given = dict(zip(argv[::2], (a.format(tmp=tmp_path) for a in argv[1::2]), strict=True))
+    out = Path(given.get("--output", str(tmp_path / "run")))
+    code = _falsify(
+        out,
+        "-q",
+        agent=given.get("--agent", "overtaker"),
+        scenario=given.get("--scenario", "overtake"),
+    )
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()  # nothing was started
+
+
+@pytest.mark.parametrize("budget", ["0", "-5", "inf", "soon"])
+def test_a_budget_must_be_a_positive_number(
+    budget: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["falsify", "overtake", "--agent", "idle", "--budget", budget, "-o", str(tmp_path)]
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert "--budget" in capsys.readouterr().err
