@@ -88,13 +88,15 @@ def test_same_seed_same_rollout(libraries: dict[str, list[ConcreteScenario]]) ->
         assert repr(sa[4]) == repr(sb[4])
 
 
-def test_splits_hold_disjoint_behaviours() -> None:
-    # Held-out means unseen motion: no test scenario moves as some training scenario does.
-    spec = load_scenario(bundled_scenario("overtake"))
-    lib = default_library("overtake", 60)
-    train = TSCEnv(config={"library_size": 60, "split": "train"}).scenarios
-    test = TSCEnv(config={"library_size": 60, "split": "test"}).scenarios
-    assert train and test
+@pytest.mark.parametrize("name", ["overtake", "left_turn", "right_turn", "parking"])
+def test_splits_hold_disjoint_behaviours(name: str) -> None:
+    # Held-out means unseen motion: no test scenario of a whole shipped library moves as some
+    # training scenario does, and about a fifth of it is held out.
+    spec = load_scenario(bundled_scenario(name))
+    lib = default_library(name)
+    train = TSCEnv(config={"scenario": name, "split": "train"}).scenarios
+    test = TSCEnv(config={"scenario": name, "split": "test"}).scenarios
+    assert 0.1 * len(lib) <= len(test) <= 0.3 * len(lib)
     assert {sc.id for sc in train} | {sc.id for sc in test} == {sc.id for sc in lib}
     seen = {scenario_behaviour(sc, spec.quantities).key for sc in train}
     assert not any(scenario_behaviour(sc, spec.quantities).key in seen for sc in test)
