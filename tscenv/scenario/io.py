@@ -391,10 +391,20 @@ def _check_depth(data: Any) -> None:
             raise _BadField(
                 "<top level>", over_limit("the nesting", MAX_JSON_DEPTH, "MAX_JSON_DEPTH")
             )
-        if isinstance(value, Mapping):
-            stack += [(v, depth + 1) for v in value.values() if isinstance(v, (Mapping, list))]
+        if type(value) is list:
+            children: Iterable[Any] = value
+        elif type(value) is dict or isinstance(value, Mapping):
+            children = value.values()
         elif isinstance(value, list):
-            stack += [(v, depth + 1) for v in value if isinstance(v, (Mapping, list))]
+            children = value
+        else:
+            continue
+        # Numbers, text and null are most of a library: skip them by their exact type.
+        stack += [(v, depth + 1) for v in children if type(v) not in _JSON_LEAVES]
+
+
+_JSON_LEAVES = frozenset({float, int, str, bool, type(None)})
+""" The types of JSON's scalar values, as ``json.loads`` gives them """
 
 
 def _too_long(size: int, what: str = "scenario") -> str:
