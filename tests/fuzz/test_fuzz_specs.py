@@ -79,6 +79,6 @@ def test_spec_mutants_that_check_also_solve_cleanly(
 
 @pytest.mark.slow
 def test_many_spec_mutants(tmp_path: Path) -> None:
-    tally = fuzz_specs(400, tmp_path, seed=1, solve_every=10)
+    tally = fuzz_specs(500, tmp_path, seed=1, solve_every=10)  # the issue-13 target: 500
     assert tally.failures == []
-    assert tally.runs["check"] == 400
+    assert tally.runs["check"] == 500
