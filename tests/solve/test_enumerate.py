@@ -194,3 +194,30 @@ def test_recentred_models_keep_their_class_and_leave_the_boundary(overtake_sampl
         assert after.actors["ego"].slices[5].points.tolist() != (
             before.actors["ego"].slices[5].points.tolist()
         )
+
+
+def test_a_first_check_past_its_budget_is_made_in_steps(
+    small: object, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A tiny budget sends the first check down the stepped path (constraints, then the canonical
+    # labels, then the feature definitions): the same classes, all verified, still complete and
+    # still one library per seed.
+    from tscenv.solve import enumerate as enumerate_module
+
+    monkeypatch.setattr(enumerate_module, "FIRST_CHECK_RLIMIT", 1)
+    runs = []
+    for _ in range(2):
+        enumerator = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
+        runs.append(list(enumerator.run(100, verify_workers=0)))
+        assert enumerator.stats.stepped_first_checks == 1
+        assert enumerator.stats.proved_complete
+    stepped = runs[0]
+    assert len({sc.class_key for sc in stepped}) == len(stepped) == SMALL_CLASSES
+    assert all(verify_scenario(sc).ok and monitor_scenario(small, sc).ok for sc in stepped)  # type: ignore[arg-type]
+    assert [sc.features for sc in runs[1]] == [sc.features for sc in stepped]
+    monkeypatch.undo()  # the default budget: one plain first check
+    plain = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
+    assert {sc.class_key for sc in plain.run(100, verify_workers=0)} == {
+        sc.class_key for sc in stepped
+    }
+    assert plain.stats.stepped_first_checks == 0

@@ -40,6 +40,14 @@ from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
 
+FIRST_CHECK_RLIMIT = 20_000_000
+""" Work budget of an enumeration's first check [z3 resource units]. The first check carries the
+canonical labels and the feature definitions; on some scenarios that makes it far slower than
+``solve``'s (the bundled left turn: 13.5 M units, 29 s on the loaded 2-core machine, against 5 s
+in steps). Past the budget it is made again in steps (:meth:`Enumerator._open_in_steps`). The
+bundled scenarios' first checks take 1.3 M to 13.5 M units, so their libraries are those of a
+single check; the count is deterministic, so a seed still gives one library. """
+
 
 @dataclass
 class EnumerationStats:
@@ -59,7 +67,9 @@ class EnumerationStats:
     """ The solver found no further class (the classes of ``rejected`` models are blocked too,
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
-    """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
+    """ Checks that exceeded their work budget (``tscenv.solve.steering``, the first check) """
+    stepped_first_checks: int = 0
+    """ First checks past :data:`FIRST_CHECK_RLIMIT`, made again in steps """
     stopped_by: str = ""
     """ ``count``, ``complete``, ``timeout`` or ``interrupted`` """
     seconds: float = 0.0
@@ -142,7 +152,9 @@ class Enumerator:
             # non-incremental solver for the first check and re-solve from scratch later.
             solver.push()
             start = time.perf_counter()
-            answer = solver.check()
+            answer = self._check(solver, budget=FIRST_CHECK_RLIMIT)
+            if answer == z3.unknown and self._over_budget:
+                enc, proj, solver, answer, start = self._open_in_steps(n)
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
                 self._steering = Steering(proj)
@@ -165,6 +177,34 @@ class Enumerator:
             "run `tscenv solve` on it for an unsat core",
             n_slices=last.n_slices,
         )
+
+    def _open_in_steps(
+        self, n: int
+    ) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver, z3.CheckSatResult, float]:
+        """The first check of a hard scenario, as ``solve`` makes it, then the labels.
+
+        The scenario's constraints alone first (the canonical labels exclude no trajectory, so
+        an UNSAT here is the scenario's), then the canonical labels and split, then the feature
+        definitions, each check starting from the last one's state. Returns the encoding, its
+        feature encoding, the solver, the last answer and when that check started.
+        """
+        self.stats.stepped_first_checks += 1
+        enc = ScenarioEncoding(self.spec, n, canonical=False)
+        solver = make_solver(enc, self.config)
+        solver.add(*enc.assertions())
+        solver.push()
+        start = time.perf_counter()
+        answer = solver.check()
+        if answer == z3.sat:
+            solver.add(*enc.add_canonical())
+            start = time.perf_counter()
+            answer = solver.check()
+        proj = FeatureEncoding(enc, self.features)
+        if answer == z3.sat:
+            solver.add(*proj.definitions)
+            start = time.perf_counter()
+            answer = solver.check()
+        return enc, proj, solver, answer, start
 
     def block(self, records: Iterable[Mapping[str, Any]]) -> int:
         """Block the classes of existing scenarios (their ``features`` records); return count."""
