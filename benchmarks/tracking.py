@@ -58,7 +58,8 @@ def run(n: int) -> dict[str, Any]:
     start = time.perf_counter()
     for name in NAMES:
         per: dict[str, list[dict[str, Any]]] = {"ego": [], "traffic": []}
-        for sc in default_library(name, n, 0):
+        # The first n of the shipped library (all of it where the scenario has fewer classes).
+        for sc in default_library(name)[:n]:
             for actor, errors in replay_errors(sc).items():
                 per["ego" if actor == "ego" else "traffic"].append(errors)
         for role, records in per.items():
