@@ -124,3 +124,23 @@ def test_unreadable_model_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[
     argv = ["evaluate", "--env", "TSCLeftTurn-v0", "--agent", str(model), "--episodes", "1"]
     assert main([*argv, "--library-size", str(SMALL_LIBRARY), "-o", str(tmp_path / "x"), "-q"]) == 2
     assert "not a stable-baselines3 model" in capsys.readouterr().err
+
+
+def test_traffic_mode_reaches_the_env_and_the_summary(tmp_path: Path) -> None:
+    from tscenv.evaluation.episodes import make_env
+
+    out = tmp_path / "reactive"
+    argv = ("--episodes", "2", "--traffic", "reactive")
+    assert _evaluate(out, *argv, env="TSCOvertake-v0", agent="idle") == 0
+    settings = json.loads((out / "summary.json").read_text())["settings"]
+    assert settings["traffic"] == "reactive"
+    env = make_env("TSCOvertake-v0", settings["env_kwargs"])
+    try:
+        env.reset(seed=0)
+        traffic = [v for v in env.unwrapped.road.vehicles if v is not env.unwrapped.vehicle]
+        assert traffic and all(type(v).__name__ == "ReactiveVehicle" for v in traffic)
+    finally:
+        env.close()
+    plain = tmp_path / "replay"
+    assert _evaluate(plain, "--episodes", "2", env="TSCOvertake-v0", agent="idle") == 0
+    assert json.loads((plain / "summary.json").read_text())["settings"]["traffic"] == "replay"

@@ -40,7 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv evaluate`` to ``parser``.
 
     Destinations: ``env``, ``agent``, ``episodes``, ``split``, ``seed``, ``output`` (Path),
-    ``backend``, ``workers``, ``address``, ``scenario``, ``library``, ``library_size``, ``quiet``.
+    ``backend``, ``workers``, ``address``, ``scenario``, ``library``, ``library_size``,
+    ``traffic``, ``quiet``.
     """
     parser.add_argument("--env", required=True, help="environment id, e.g. TSCOvertake-v0")
     parser.add_argument(
@@ -84,6 +85,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="size of the default library of a bundled scenario (default: the whole shipped "
         "library, see docs/replay.md; another size is enumerated once, then cached)",
     )
+    parser.add_argument(
+        "--traffic",
+        choices=("replay", "reactive"),
+        default="replay",
+        help="traffic follows its plan (replay, default) or keeps its path and yields to the ego "
+        "along it (reactive: IDM speed, docs/replay.md)",
+    )
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -99,6 +107,8 @@ def env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     if scenario is None:
         raise SpecError(f"{args.env} needs --scenario (and --library for a YAML)", key="--scenario")
     kwargs: dict[str, Any] = {"scenario": str(scenario)}
+    if getattr(args, "traffic", "replay") != "replay":
+        kwargs["traffic"] = args.traffic
     if args.split != "all":
         kwargs["split"] = args.split
     if args.library is not None:
@@ -217,6 +227,7 @@ def run(args: argparse.Namespace) -> int:
         "episodes": args.episodes,
         "library_scenarios": n_scenarios,
         "env_kwargs": kwargs,
+        "traffic": kwargs.get("traffic", "replay"),
         "backend": backend,
         "workers": args.workers,
     }
