@@ -60,17 +60,14 @@ def test_a_stage_imports_nothing_of_the_stages_below_it(
     assert {k: v for k, v in bad.items() if v} == {}
 
 
-def test_only_the_encoding_and_the_solver_import_z3_at_module_level() -> None:
-    stages = {"encoding", "solve", "envs"}  # envs/build.py records z3's version in the manifest
+def test_only_the_encoding_and_the_solver_import_z3() -> None:
+    stages = {"encoding", "solve"}
     found = {}
     for path in sorted(ROOT.rglob("*.py")):
         stage = path.relative_to(ROOT).parts[0]
         if stage in stages:
             continue
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        top = {a.name for n in tree.body if isinstance(n, ast.Import) for a in n.names}
-        top |= {n.module for n in tree.body if isinstance(n, ast.ImportFrom) and n.module}
-        if any(m.split(".")[0] == "z3" for m in top):
+        if any(m.split(".")[0] == "z3" for m in _imports(path)):  # at any depth
             found[str(path.relative_to(ROOT))] = True
     assert found == {}
 

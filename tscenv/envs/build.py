@@ -39,7 +39,7 @@ SIZES = {"overtake": 500, "left_turn": 300, "right_turn": 300, "parking": 300}
 
 def build(names: Sequence[str]) -> dict[str, dict[str, object]]:
     """Enumerate and write the shipped libraries of ``names``; return the new manifest."""
-    import z3
+    from tscenv.solve.solver import z3_version
 
     entries = manifest()
     for name in names:
@@ -56,7 +56,7 @@ def build(names: Sequence[str]) -> dict[str, dict[str, object]]:
             "sha256": hashlib.sha256(text.encode("utf-8")).hexdigest(),
             "yaml_sha256": hashlib.sha256(yaml_path.read_bytes()).hexdigest(),
             "tscenv": __version__,
-            "z3": z3.get_version_string(),
+            "z3": z3_version(),
             "python": platform.python_version(),
         }
         # The manifest after each library: an interrupted build leaves every file it wrote

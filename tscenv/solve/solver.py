@@ -63,6 +63,11 @@ def give_up_reason(solver: z3.Solver, seconds: float, config: SolverConfig) -> s
     return reason
 
 
+def z3_version() -> str:
+    """The version of the z3 library in use (e.g. for a library's manifest)."""
+    return str(z3.get_version_string())
+
+
 def make_solver(encoding: Encoding, config: SolverConfig) -> z3.Solver:
     """Return a solver over ``encoding.ctx`` with the seed and timeout of ``config``."""
     solver = z3.Solver(ctx=encoding.ctx)
