@@ -116,6 +116,13 @@ class ReactiveVehicle(TrajectoryVehicle):
         accel = min(max(accel, p.a_min), p.a_max)
         pace = max(0.0, self.pace + accel * h)
         plan = self._reference_at(self.tau)[3]
+        if plan > 1e-3:
+            # Yielding makes a vehicle slower than its plan, never faster: IDM's free term is
+            # weak near the desired speed, so where the plan brakes hard the IDM pace would stay
+            # above it, the path clock (at most real time) would fall behind the body, and the
+            # position feedback would then brake the body below the plan's speed (an overtaken
+            # car at 8 m/s dipped to 6.6 m/s, breaking its scenario's speed bound).
+            pace = min(pace, plan)
         rate = pace / plan if plan > 1e-3 else 1.0
         tau = min(self.tau + min(rate, 1.0) * h, self.duration)
         xr, yr, hr, _, _, _, dr = self._reference_at(tau)
