@@ -292,7 +292,7 @@ def library_lock(path: PathLike) -> Iterator[Path]:
     try:
         try:
             import fcntl
-        except ImportError:  # not POSIX: no lock (documented in docs/cli.md)
+        except ImportError:  # not POSIX: without fcntl no lock is taken
             yield lock
             return
         try:
@@ -391,12 +391,10 @@ def _check_depth(data: Any) -> None:
             raise _BadField(
                 "<top level>", over_limit("the nesting", MAX_JSON_DEPTH, "MAX_JSON_DEPTH")
             )
-        if type(value) is list:
+        if isinstance(value, list):
             children: Iterable[Any] = value
-        elif type(value) is dict or isinstance(value, Mapping):
+        elif isinstance(value, Mapping):
             children = value.values()
-        elif isinstance(value, list):
-            children = value
         else:
             continue
         # Numbers, text and null are most of a library: skip them by their exact type.
