@@ -15,7 +15,7 @@ import pytest
 import tscenv
 from tscenv import cli
 from tscenv.cli import build_parser, main
-from tscenv.errors import SolverTimeout, UnsatisfiableError
+from tscenv.errors import SolverTimeout
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.spec.vehicle import VehicleParams
 
@@ -179,11 +179,6 @@ def _fail_with(monkeypatch: pytest.MonkeyPatch, exc: BaseException) -> None:
         (SolverTimeout("z3 gave up", reason="canceled"), 130, "interrupted"),
         (KeyboardInterrupt(), 130, "interrupted"),
         (SolverTimeout("z3 gave up after 60 s (timeout)", reason="timeout"), 3, "solver timeout"),
-        (
-            UnsatisfiableError("x is unsatisfiable; a minimal conflicting set: (no core)"),
-            2,
-            "no minimal conflicting set is known",
-        ),
     ],
 )
 def test_interrupts_exit_130_and_timeouts_3(
@@ -198,7 +193,6 @@ def test_interrupts_exit_130_and_timeouts_3(
     assert main(["solve", str(OVERTAKE), "-o", str(tmp_path / "x.json")]) == code
     err = capsys.readouterr().err
     assert text in err
-    assert "minimal conflicting set: (no core)" not in err
 
 
 def test_an_interrupted_sweep_stops_at_130_without_filling_its_bar(

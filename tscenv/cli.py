@@ -239,9 +239,7 @@ def _sample(args: argparse.Namespace) -> int:
         )
     if stats.proved_complete:
         print(f"all {total} classes enumerated (complete): no further class exists at this N")
-    elif stats.stopped_by == "timeout" and stats.seconds < args.timeout:
-        # z3 answers a Ctrl-C during a check with "unknown", which the enumeration records as
-        # a timeout; a run shorter than one check's timeout cannot have timed out.
+    elif stats.stopped_by == "interrupted":
         print("stopped: interrupted; the classes found are not known to be all")
         print("tscenv: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -322,33 +320,34 @@ def _sweep(args: argparse.Namespace) -> int:
             bar.update(1)
 
     try:
-        results = run_sweep(
-            spec,
-            axes,
-            config=SolverConfig(seed=args.seed, timeout=args.timeout),
-            backend=args.backend,
-            workers=args.workers,
-            address=args.address,
-            on_cell=on_cell,
-            decided=journal.decided,
-        )
-    except BaseException:
-        journal.close(remove=False)  # kept for --resume
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    rates = None
-    if args.agent is not None:
-        from tscenv.evaluation.sweep_agent import cell_success_rates
+        try:
+            results = run_sweep(
+                spec,
+                axes,
+                config=SolverConfig(seed=args.seed, timeout=args.timeout),
+                backend=args.backend,
+                workers=args.workers,
+                address=args.address,
+                on_cell=on_cell,
+                decided=journal.decided,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        rates = None
+        if args.agent is not None:
+            from tscenv.evaluation.sweep_agent import cell_success_rates
 
-        rates = cell_success_rates(
-            results, args.scenario, args.agent, args.episodes_per_cell, seed=args.seed
-        )
-    label = args.agent or ""
-    if label.endswith(".zip"):  # a model: name it by its run folder (runs/ppo_overtake/model.zip)
-        label = Path(label).parent.name or Path(label).stem
-    summary = write_sweep(results, axes, spec, out, rates=rates, agent=label)
+            rates = cell_success_rates(
+                results, args.scenario, args.agent, args.episodes_per_cell, seed=args.seed
+            )
+        label = args.agent or ""
+        if label.endswith(".zip"):  # a model: name it by its run folder (runs/ppo_overtake/...)
+            label = Path(label).parent.name or Path(label).stem
+        summary = write_sweep(results, axes, spec, out, rates=rates, agent=label)
+    except BaseException:
+        journal.close(remove=False)  # kept for --resume: the decided cells are not lost
+        raise
     journal.close(remove=True)
     print(
         f"{spec.name}: {summary['cells']} cells: {summary['SAT']} SAT (verified witness), "
@@ -742,14 +741,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         handler: Handler = args.handler
         return handler(args)
     except UnsatisfiableError as exc:
-        text = str(exc)
-        if not exc.core:
-            text = text.replace(
-                "a minimal conflicting set: (no core)",
-                "no minimal conflicting set is known (the core minimisation was interrupted or "
-                "gave up)",
-            )
-        print(f"tscenv: unsatisfiable: {_readable(text)}", file=sys.stderr)
+        print(f"tscenv: unsatisfiable: {_readable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except SolverTimeout as exc:
         if is_interrupt(exc.reason):

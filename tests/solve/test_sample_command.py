@@ -116,3 +116,44 @@ def test_a_complete_run_without_drops_says_complete_and_exits_0(
     captured = capsys.readouterr()
     assert "all 11 classes enumerated (complete)" in captured.out
     assert "dropped" not in captured.err
+
+
+@pytest.mark.parametrize(
+    ("reason", "check_seconds", "code", "says"),
+    [
+        # z3 swallows a Ctrl-C during a check and answers unknown ("canceled"), as a timeout
+        ("canceled", 0.5, 130, "stopped: interrupted"),
+        # the same answer after the whole per-check timeout is the timeout
+        ("canceled", 60.0, 0, "stopped: the solver timed out"),
+    ],
+)
+def test_an_unknown_check_reads_as_interrupt_or_timeout_by_its_own_duration(
+    small: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    reason: str,
+    check_seconds: float,
+    code: int,
+    says: str,
+) -> None:
+    real = enumerate_module.Enumerator._check
+    calls = []
+
+    def unknown_after_three(self: Any, solver: Any, *assumptions: Any, budget: int = 0) -> Any:
+        calls.append(assumptions)
+        if len(calls) < 3:  # the first model comes from the first check, then 2 steered ones
+            return real(self, solver, *assumptions, budget=budget)
+        self._over_budget = False
+        self._check_seconds = check_seconds
+        return enumerate_module.z3.unknown
+
+    monkeypatch.setattr(enumerate_module.Enumerator, "_check", unknown_after_three)
+    monkeypatch.setattr(type(enumerate_module.z3.Solver()), "reason_unknown", lambda _: reason)
+    out = tmp_path / "lib.jsonl"
+    argv = ["sample", str(small), "-n", "100", "-o", str(out), "-q", "--timeout", "60"]
+    assert main(argv) == code
+    captured = capsys.readouterr()
+    assert says in captured.out
+    assert "(complete)" not in captured.out
+    assert len(read_library(out)) == 3

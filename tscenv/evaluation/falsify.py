@@ -28,7 +28,7 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
@@ -36,9 +36,6 @@ from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
-
-if TYPE_CHECKING:
-    from tscenv.solve.enumerate import Enumerator
 
 FailureMode = Literal["collision", "offroad", "always", "scene"]
 AgentFactory = Callable[[Any, int], Any]
@@ -247,10 +244,9 @@ class Falsifier:
             if self._unblocked:  # classes the neighbourhoods found: not again
                 explore.block(self._unblocked)
                 self._unblocked.clear()
-            asked = time.perf_counter()
             sc = next(explored, None)
             if sc is None:
-                if _interrupted(explore, time.perf_counter() - asked):
+                if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
                     raise KeyboardInterrupt
                 return "complete" if explore.stats.complete else "timeout"
             self._record(sc, "explore", on_outcome)
@@ -290,14 +286,8 @@ class Falsifier:
             return
         except UnsatisfiableError:  # the failure itself lies in the box: only by rounding
             return
-        found = enumerator.run(self.config.neighbourhood, verify_workers=0)
-        while True:
-            asked = time.perf_counter()
-            sc = next(found, None)
-            if sc is None:
-                break
-            yield sc
-        if _interrupted(enumerator, time.perf_counter() - asked):
+        yield from enumerator.run(self.config.neighbourhood, verify_workers=0)
+        if enumerator.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
             raise KeyboardInterrupt
         if enumerator.stats.complete:
             self.report.exhausted.append(box)
@@ -338,17 +328,6 @@ class Falsifier:
             traffic=self.config.traffic,
             env_overrides=self.env_overrides,
         )
-
-
-def _interrupted(enumerator: Enumerator, seconds: float) -> bool:
-    """Whether an enumeration that just ended did so because z3 swallowed a Ctrl-C.
-
-    z3 answers a check stopped by SIGINT with "unknown", which the enumeration records as a
-    timeout; a call shorter than one check's timeout cannot have timed out (as
-    ``tscenv.solve.solver.give_up_reason`` reads it).
-    """
-    timeout = enumerator.config.timeout
-    return enumerator.stats.stopped_by == "timeout" and seconds < 0.95 * timeout
 
 
 def play_scenario(
