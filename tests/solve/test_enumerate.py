@@ -190,34 +190,46 @@ def test_recentred_models_keep_their_class_and_leave_the_boundary(overtake_sampl
     for before, after in zip(raw, moved, strict=False):
         report = verify_scenario(after)
         assert report.ok and monitor_scenario(spec, after).ok
-        assert report.min_gap is not None and report.min_gap > verify_scenario(before).min_gap
+        # A vertex has limits active (here its heading at the edge of its interval); the
+        # recentred point has fewer.
+        at_limit = [k for k, r in verify_scenario(before).max_ratio.items() if r > 0.999]
+        assert at_limit and sum(report.max_ratio[k] > 0.999 for k in at_limit) < len(at_limit)
         assert after.actors["ego"].slices[5].points.tolist() != (
             before.actors["ego"].slices[5].points.tolist()
         )
 
 
-def test_a_first_check_past_its_budget_is_made_in_steps(
-    small: object, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    # A tiny budget sends the first check down the stepped path (constraints, then the canonical
-    # labels, then the feature definitions): the same classes, all verified, still complete and
-    # still one library per seed.
-    from tscenv.solve import enumerate as enumerate_module
+# One vehicle whose second scene starts once it has driven 60 m: the scene timing follows its
+# speed, so a speed bin holds several timings. Its behaviours are the 5 bins of the initial speed.
+TIMED = """
+road: {type: straight, lanes: 2, lane_width: 3.0, length: 1000.0}
+time: {slice_duration: 2.0, slices: 5}
+actors:
+  ego:
+    heading_intervals_deg: [[0, 0]]
+    initial: {x: 10, y: -1.5, heading_deg: 0}
+always:
+  - speed(ego, 5, 25)
+coverage:
+  - scenes
+  - ego.v@0 in 5:25:5
+scenes:
+  - {name: a, all: ["ego.x <= 70"]}
+  - {name: b, all: ["ego.x >= 70"]}
+"""
 
-    monkeypatch.setattr(enumerate_module, "FIRST_CHECK_RLIMIT", 1)
-    runs = []
-    for _ in range(2):
-        enumerator = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
-        runs.append(list(enumerator.run(100, verify_workers=0)))
-        assert enumerator.stats.stepped_first_checks == 1
+
+def test_new_behaviours_come_before_new_scene_timings_of_old_ones() -> None:
+    # The class key tells scene timings apart, but two classes that differ only there move
+    # alike: the enumerator asks for a new behaviour (the bins here) first, so the first
+    # models have one bin each; the others come after, and the run is still complete.
+    spec = parse_scenario(TIMED, name="timed")
+    for seed in range(3):
+        enumerator = Enumerator(spec, config=SolverConfig(seed=seed))
+        scenarios = list(enumerator.run(100, verify_workers=0))
         assert enumerator.stats.proved_complete
-    stepped = runs[0]
-    assert len({sc.class_key for sc in stepped}) == len(stepped) == SMALL_CLASSES
-    assert all(verify_scenario(sc).ok and monitor_scenario(small, sc).ok for sc in stepped)  # type: ignore[arg-type]
-    assert [sc.features for sc in runs[1]] == [sc.features for sc in stepped]
-    monkeypatch.undo()  # the default budget: one plain first check
-    plain = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
-    assert {sc.class_key for sc in plain.run(100, verify_workers=0)} == {
-        sc.class_key for sc in stepped
-    }
-    assert plain.stats.stepped_first_checks == 0
+        bins = [tuple(sc.features["ego.v@0 in 5:25:5"]) for sc in scenarios]
+        assert len(set(bins)) == 5
+        assert len(scenarios) > 5  # timings within a bin exist
+        assert len(set(bins[:5])) == 5
+        assert len({sc.class_key for sc in scenarios}) == len(scenarios)

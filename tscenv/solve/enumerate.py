@@ -28,7 +28,7 @@ import z3
 
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError
+from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
@@ -39,14 +39,6 @@ from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
-
-FIRST_CHECK_RLIMIT = 20_000_000
-""" Work budget of an enumeration's first check [z3 resource units]. The first check carries the
-canonical labels and the feature definitions; on some scenarios that makes it far slower than
-``solve``'s (the bundled left turn: 13.5 M units, 29 s on the loaded 2-core machine, against 5 s
-in steps). Past the budget it is made again in steps (:meth:`Enumerator._open_in_steps`). The
-bundled scenarios' first checks take 1.3 M to 13.5 M units, so their libraries are those of a
-single check; the count is deterministic, so a seed still gives one library. """
 
 
 @dataclass
@@ -68,8 +60,6 @@ class EnumerationStats:
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
     """ Checks that exceeded their work budget (``tscenv.solve.steering``, the first check) """
-    stepped_first_checks: int = 0
-    """ First checks past :data:`FIRST_CHECK_RLIMIT`, made again in steps """
     stopped_by: str = ""
     """ ``count``, ``complete``, ``timeout`` or ``interrupted`` """
     seconds: float = 0.0
@@ -134,27 +124,19 @@ class Enumerator:
         """ The truth of the last model's projection literals """
         self._over_budget = False
         """ Whether the last check's unknown answer came from its work budget """
+        self._check_seconds = 0.0
+        """ How long the last check took [s] """
 
     def _open(self) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver]:
         if self._solver is not None:
             assert self._enc is not None and self._proj is not None
             return self._enc, self._proj, self._solver
-        # The first check at each N runs with z3's defaults; with ``config.quick_checks`` the
-        # enumeration's checks after it are quick ones (``QuickChecker``).
+        # The first check at each N runs with z3's defaults, in steps (``_first_check``); with
+        # ``config.quick_checks`` the enumeration's checks after it are quick ones
+        # (``QuickChecker``).
         last: UnsatisfiableError | None = None
         for n in slice_range(self.spec, self.slices):
-            enc = ScenarioEncoding(self.spec, n)
-            proj = FeatureEncoding(enc, self.features)
-            solver = make_solver(enc, self.config)
-            solver.add(*enc.assertions())
-            solver.add(*proj.definitions)
-            # Incremental from the first check on: without a push, z3 may pick its
-            # non-incremental solver for the first check and re-solve from scratch later.
-            solver.push()
-            start = time.perf_counter()
-            answer = self._check(solver, budget=FIRST_CHECK_RLIMIT)
-            if answer == z3.unknown and self._over_budget:
-                enc, proj, solver, answer, start = self._open_in_steps(n)
+            enc, proj, solver, answer, start = self._first_check(n)
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
                 self._steering = Steering(proj)
@@ -178,17 +160,19 @@ class Enumerator:
             n_slices=last.n_slices,
         )
 
-    def _open_in_steps(
+    def _first_check(
         self, n: int
     ) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver, z3.CheckSatResult, float]:
-        """The first check of a hard scenario, as ``solve`` makes it, then the labels.
+        """The first check at ``n`` slices: as ``solve`` makes it, then the labels, in steps.
 
         The scenario's constraints alone first (the canonical labels exclude no trajectory, so
         an UNSAT here is the scenario's), then the canonical labels and split, then the feature
-        definitions, each check starting from the last one's state. Returns the encoding, its
-        feature encoding, the solver, the last answer and when that check started.
+        definitions, each check starting from the last one's state. In one check, the labels
+        and definitions can make it far slower: the bundled left turn took 13.5 M resource
+        units (25 s on the 2-core machine) against 3.3 M (5 s) in steps; the other bundled
+        scenarios take about the same either way. Returns the encoding, its feature encoding,
+        the solver, the last answer and when that check started.
         """
-        self.stats.stepped_first_checks += 1
         enc = ScenarioEncoding(self.spec, n, canonical=False)
         solver = make_solver(enc, self.config)
         solver.add(*enc.assertions())
@@ -313,7 +297,9 @@ class Enumerator:
             self.stats.stopped_by = "complete"
             return None
         if answer == z3.unknown:
-            self.stats.stopped_by = "timeout"
+            # z3 also answers unknown to a Ctrl-C it swallowed (``give_up_reason``).
+            reason = give_up_reason(solver, self._check_seconds, self.config)
+            self.stats.stopped_by = "interrupted" if is_interrupt(reason) else "timeout"
             return None
         model = solver.model()
         values = ModelValues(model, self._index)
@@ -340,15 +326,24 @@ class Enumerator:
         steering = self._steering
         assert steering is not None
         for group in steering.next_groups():
-            answer = self._check(solver, group.literal, budget=CHECK_BUDGET)
+            answer = self._check(solver, *steering.assumptions(group), budget=CHECK_BUDGET)
             if answer == z3.sat:
                 return answer, group
             if answer == z3.unsat:
-                group.alive = False  # proved: no remaining class is new in this group
+                # Proved: no remaining class is new in this group (and in the behaviour, while
+                # that is asked for; clauses only accumulate, so it stays proved).
+                group.alive = False
                 continue
             if not self._over_budget:
                 return answer, None  # the timeout, or an interrupt
             break
+        behaviour = steering.behaviour
+        if behaviour is not None and behaviour.alive:
+            answer = self._check(solver, behaviour.literal, budget=CHECK_BUDGET)
+            if answer == z3.sat or (answer == z3.unknown and not self._over_budget):
+                return answer, None
+            if answer == z3.unsat:
+                behaviour.alive = False  # proved: every remaining class moves as one found
         answer = self._check(solver, budget=CHECK_BUDGET)
         if answer != z3.unknown or not self._over_budget:
             return answer, None
@@ -370,13 +365,18 @@ class Enumerator:
         ``stats.over_budget``) rather than from the timeout or an interrupt.
         """
         self._over_budget = False
+        start = time.perf_counter()
         if self._checker is not None:  # it budgets its own checks
-            return self._checker.check(*assumptions)
+            try:
+                return self._checker.check(*assumptions)
+            finally:
+                self._check_seconds = time.perf_counter() - start
         before = rlimit_count(solver)
         solver.set("rlimit", budget)
         try:
             answer = solver.check(*assumptions)
         finally:
+            self._check_seconds = time.perf_counter() - start
             if budget:
                 solver.set("rlimit", 0)
         if answer == z3.unknown and budget and rlimit_count(solver) - before >= budget:

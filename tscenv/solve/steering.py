@@ -17,7 +17,13 @@ the assumption proves that every remaining class repeats one of the group's valu
 group then leaves the rotation for good. Every steered check gets a deterministic work budget
 (z3's ``rlimit``): when the novelty asked for turns out expensive, the enumerator asks for any
 new class instead, then for a small move (a class that keeps every group but one as the last
-model had it), and only then checks without a budget. Blocking clauses for the whole class key
+model had it), and only then checks without a budget.
+
+Novelty in a group is asked for together with novelty in the *behaviour*
+(``tscenv.scenario.behaviour``: lanes over time, initial speeds and gaps, driving directions),
+while the solver has not proved that no new behaviour is left: a class key also tells scene
+timings and heading intervals apart, and two classes that differ only there move alike in a
+person's eyes (and by the benchmarks' judge). Blocking clauses for the whole class key
 hold throughout, so every model is a new class, and an UNSAT answer without assumptions still
 proves that none is left. Everything depends only on the seed and the solver's answers, which a
 budget counted in z3's resource units (not in time) leaves deterministic.
@@ -44,6 +50,9 @@ GROUP_KINDS = {
     "directions": ("reverse", "headings"),
 }
 """ The feature kinds of each named group """
+
+BEHAVIOUR_KINDS = ("lanes", "lane", "bins", "reverse")
+""" The feature kinds a behaviour tells apart (the judge's key, ``tscenv.scenario.behaviour``) """
 
 
 @dataclass
@@ -75,7 +84,18 @@ class Steering:
             features = tuple(i for i, k in enumerate(kinds) if k in members)
             if features:
                 self.groups.append(Group(name, features, z3.Bool(f"novel.{name}", ctx)))
+        moving = tuple(i for i, k in enumerate(kinds) if k in BEHAVIOUR_KINDS)
+        self.behaviour: Group | None = None
+        """ Novelty in the behaviour, asked for with every group's (None: the key is one) """
+        if moving and len(moving) < len(kinds):
+            self.behaviour = Group("behaviour", moving, z3.Bool("novel.behaviour", ctx))
         self.turn = 0
+
+    def assumptions(self, group: Group | None = None) -> tuple[z3.BoolRef, ...]:
+        """The literals that ask for novelty in ``group`` (None: in no group) and the behaviour."""
+        own = () if group is None else (group.literal,)
+        b = self.behaviour
+        return (*own, b.literal) if b is not None and b.alive else own
 
     def next_groups(self) -> list[Group]:
         """The live groups, starting with the one whose turn it is."""
@@ -92,11 +112,8 @@ class Steering:
         """
         if steered is not None:
             self.turn += 1
-        return [
-            z3.Implies(g.literal, self.proj.blocking(truth, only=g.features))
-            for g in self.groups
-            if g.alive
-        ]
+        live = [g for g in (*self.groups, self.behaviour) if g is not None and g.alive]
+        return [z3.Implies(g.literal, self.proj.blocking(truth, only=g.features)) for g in live]
 
     def keep_all_but(
         self, truth: Sequence[bool], group: Group
@@ -111,4 +128,4 @@ class Steering:
         return literal, [z3.Implies(literal, same)]
 
 
-__all__ = ["CHECK_BUDGET", "Group", "Steering"]
+__all__ = ["BEHAVIOUR_KINDS", "CHECK_BUDGET", "Group", "Steering"]
