@@ -5,11 +5,19 @@ stepped in the same process, alternately, with the default configuration, no ren
 actions drawn from their (seeded) action spaces; an episode that ends is reset inside the timed
 loop, as in training. Prints the median steps per second of each env over the runs and their
 ratio (target >= 3), and writes ``benchmarks/results/env_speed.json``.
+
+Beside it, the first use: ``import``, ``gym.make(ID)`` and ``reset`` in a fresh Python process
+(median of ``--runs`` processes, alternating), for every registered ``TSC*-v0`` id with its
+shipped library and for ``highway-fast-v0``, whose package import (which ours includes, as
+tscenv subclasses its environment) is most of it.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
+import sys
 import time
 from typing import Any
 
@@ -34,6 +42,50 @@ def steps_per_second(env: Any, steps: int, seed: int) -> float:
         if terminated or truncated:
             env.reset()
     return steps / (time.perf_counter() - start)
+
+
+FIRST_USE = (
+    "TSCOvertake-v0",
+    "TSCLeftTurn-v0",
+    "TSCRightTurn-v0",
+    "TSCParking-v0",
+    "highway-fast-v0",
+)
+""" The ids whose first use is timed """
+
+_FIRST_USE_CHILD = """
+import json, sys, time
+start = time.perf_counter()
+import gymnasium as gym
+import tscenv.envs, highway_env
+imported = time.perf_counter()
+env = gym.make(sys.argv[1])
+env.reset(seed=0)
+done = time.perf_counter()
+print(json.dumps({"import": imported - start, "make_reset": done - imported}))
+"""
+
+
+def first_use(runs: int) -> dict[str, Any]:
+    """Time import, ``gym.make`` and ``reset`` in fresh processes; the medians per id."""
+    times: dict[str, list[dict[str, float]]] = {name: [] for name in FIRST_USE}
+    for _ in range(runs):
+        for name in FIRST_USE:
+            out = subprocess.run(
+                [sys.executable, "-c", _FIRST_USE_CHILD, name],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
+            times[name].append(json.loads(out.splitlines()[-1]))
+    return {
+        name: {
+            "import_s": median([t["import"] for t in ts]),
+            "make_reset_s": median([t["make_reset"] for t in ts]),
+            "total_s": median([t["import"] + t["make_reset"] for t in ts]),
+        }
+        for name, ts in times.items()
+    }
 
 
 def run(steps: int, runs: int) -> dict[str, Any]:
@@ -70,6 +122,12 @@ def main(argv: list[str] | None = None) -> int:
     for name, value in r["median_steps_per_second"].items():
         print(f"{name:>16}: {value:7.1f} env steps/s (median of {runs} runs of {steps} steps)")
     print(f"ratio: {r['ratio']:.2f} (target >= {TARGET_RATIO:g})")
+    r["first_use"] = first_use(runs)
+    for name, t in r["first_use"].items():
+        print(
+            f"{name:>16}: first use {t['total_s']:.2f} s (imports {t['import_s']:.2f} s, "
+            f"gym.make + reset {t['make_reset_s']:.2f} s; median of {runs} fresh processes)"
+        )
     print(f"wrote {write_json('env_speed', r)}")
     return 0
 

@@ -93,3 +93,36 @@ def test_cold_cache_in_a_daemonic_process(tmp_path: Path, monkeypatch: pytest.Mo
     finally:
         child.join(timeout=10)
     assert len(list(tmp_path.glob("parking-n2-s3-*.jsonl"))) == 1
+
+
+def test_shipped_libraries_carry_their_behaviour_digests_and_a_tampered_file_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    lib = library.shipped_library("parking")
+    assert lib.behaviour_digests == tuple(build_module.behaviour_digests("parking", list(lib)))
+    folder = tmp_path / "libraries"
+    shutil.copytree(library.shipped_path("parking").parent, folder)
+    path = folder / "parking.behaviours.txt"
+    digests = path.read_text().split()
+    path.write_text("\n".join([digests[1], digests[0], *digests[2:]]) + "\n")  # a swap
+    monkeypatch.setattr(library, "shipped_path", lambda name: folder / f"{name}.jsonl.gz")
+    with pytest.raises(FormatError, match="SHA-256 does not match"):
+        library.shipped_library("parking")
+
+
+def test_the_shipped_library_is_parsed_on_demand(monkeypatch: pytest.MonkeyPatch) -> None:
+    from tscenv.scenario import library as lazy
+
+    parsed: list[str] = []
+    real = lazy.loads_scenario
+
+    def counting(line: str, *, source: str) -> Any:
+        parsed.append(source)
+        return real(line, source=source)
+
+    monkeypatch.setattr(lazy, "loads_scenario", counting)
+    lib = default_library("overtake")
+    assert len(lib) == shipped_size("overtake") and parsed == []
+    assert lib[7].index == 7 and lib[7] is lib[7]
+    assert lib[5:9][2] is lib[7]  # a slice shares what was parsed
+    assert len(parsed) == 1 and parsed[0].endswith("overtake.jsonl.gz:8")

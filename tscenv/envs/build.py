@@ -4,11 +4,14 @@ Each bundled scenario is enumerated with seed 0 (``tscenv.envs.library.enumerate
 every scenario verified and monitored) up to its size in :data:`SIZES`, or until its classes
 run out, and written to ``tscenv/data/libraries/NAME.jsonl.gz`` (gzip, without a time stamp, so the
 bytes are reproducible too); ``manifest.json`` records the size, the seed, the SHA-256 of the
-JSON Lines text, the YAML's SHA-256 and the versions it was made with. The
-enumeration is deterministic, so the files are reproducible: ``--check N`` enumerates the first
-N scenarios of each again and compares them byte for byte with the shipped files' first N lines
-(the test suite runs it), and verifies every shipped scenario with the independent verifier and
-the scene monitor.
+JSON Lines text, the YAML's SHA-256 and the versions it was made with. Beside each library,
+``NAME.behaviours.txt`` holds every scenario's behaviour digest
+(``tscenv.scenario.behaviour.behaviour_digest``, its SHA-256 in the manifest too), so that the
+environments split a library without computing its trajectories. The enumeration is
+deterministic, so the files are reproducible: ``--check N`` enumerates the first N scenarios of
+each again and compares them byte for byte with the shipped files' first N lines (the test suite
+runs it), verifies every shipped scenario with the independent verifier and the scene monitor,
+and recomputes the behaviour digests.
 """
 
 from __future__ import annotations
@@ -25,12 +28,15 @@ from tscenv import __version__
 from tscenv.data import bundled_names, bundled_scenario
 from tscenv.envs.library import (
     SEED,
-    default_library,
+    behaviours_path,
     enumerate_library,
     manifest,
+    shipped_library,
     shipped_path,
     shipped_text,
 )
+from tscenv.scenario.behaviour import behaviour_digest, scenario_behaviour
+from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import atomic_write, atomic_write_bytes, dumps_scenario
 
 SIZES = {"overtake": 500, "left_turn": 300, "right_turn": 300, "parking": 300}
@@ -59,12 +65,28 @@ def build(names: Sequence[str]) -> dict[str, dict[str, object]]:
             "z3": z3_version(),
             "python": platform.python_version(),
         }
+        entries[name].update(write_behaviours(name, scenarios))
         # The manifest after each library: an interrupted build leaves every file it wrote
         # described (a library written without its manifest entry would fail its digest).
         folder = shipped_path("manifest").parent
         atomic_write(folder / "manifest.json", json.dumps(entries, indent=1, sort_keys=True) + "\n")
         print(f"{name}: {len(scenarios)} scenarios -> {path}", file=sys.stderr)
     return entries
+
+
+def behaviour_digests(name: str, scenarios: Sequence[ConcreteScenario]) -> list[str]:
+    """Each scenario's behaviour digest, from its trajectories (``tscenv.scenario.behaviour``)."""
+    from tscenv.spec.loader import load_scenario
+
+    quantities = load_scenario(bundled_scenario(name)).quantities
+    return [behaviour_digest(scenario_behaviour(sc, quantities)) for sc in scenarios]
+
+
+def write_behaviours(name: str, scenarios: Sequence[ConcreteScenario]) -> dict[str, str]:
+    """Write the behaviour digests of a library beside it; return its manifest entry's keys."""
+    data = "".join(d + "\n" for d in behaviour_digests(name, scenarios)).encode("ascii")
+    atomic_write_bytes(behaviours_path(name), data)
+    return {"behaviours_sha256": hashlib.sha256(data).hexdigest()}
 
 
 def check(names: Sequence[str], n: int) -> list[str]:
@@ -85,9 +107,12 @@ def check(names: Sequence[str], n: int) -> list[str]:
         if [dumps_scenario(sc) + "\n" for sc in again] != lines[:k]:
             problems.append(f"{name}: the first {k} scenarios differ from a new enumeration")
         spec = load_scenario(bundled_scenario(name))
-        for sc in default_library(name):
+        library = shipped_library(name)
+        for sc in library:
             if not verify_scenario(sc).ok or not monitor_scenario(spec, sc).ok:
                 problems.append(f"{name}: {sc.id} fails the verifier or the scene monitor")
+        if library.behaviour_digests != tuple(behaviour_digests(name, library)):
+            problems.append(f"{name}: the recorded behaviour digests differ from the scenarios'")
     return problems
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from tscenv.envs.library import default_library
 from tscenv.replay.env import ReplayEnv
-from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.library import Library
 
 
 class TSCEnv(ReplayEnv):
@@ -86,7 +86,7 @@ class TSCEnv(ReplayEnv):
     - v0: initial version.
     """
 
-    def default_library(self, name: str, size: int | None, seed: int) -> list[ConcreteScenario]:
+    def default_library(self, name: str, size: int | None, seed: int) -> Library:
         """Return the default library of bundled scenario ``name`` (``tscenv.envs.library``)."""
         return default_library(name, size, seed)
 

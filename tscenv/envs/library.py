@@ -33,6 +33,7 @@ from tscenv.data import bundled_scenario
 from tscenv.errors import FormatError, SolverTimeout, SpecError, UnsatisfiableError
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import atomic_write, loads_scenario, write_library
+from tscenv.scenario.library import Library
 
 CACHE_ENV = "TSCENV_CACHE"
 """ Environment variable that overrides the cache folder """
@@ -78,9 +79,40 @@ def shipped_text(name: str) -> str:
     return data.decode("utf-8")
 
 
+def behaviours_path(name: str) -> Path:
+    """Return the path of the behaviour digests of the shipped library of ``name``."""
+    return shipped_path(name).with_name(f"{name}.behaviours.txt")
+
+
+def shipped_library(name: str) -> Library:
+    """Return the shipped library of ``name``, read (digest checked), parsed on demand.
+
+    It carries its scenarios' behaviour digests when the build recorded them (checked against
+    the manifest too), so that splitting it needs no trajectory.
+
+    Raises:
+        FormatError: A file is not the one the manifest describes.
+    """
+    path = shipped_path(name)
+    lines = shipped_text(name).splitlines()
+    entry = manifest()[name]
+    digests = None
+    where = behaviours_path(name)
+    if "behaviours_sha256" in entry and where.is_file():
+        data = where.read_bytes()
+        _check_digest(where, data, str(entry["behaviours_sha256"]))
+        digests = data.decode("ascii").split()
+        if len(digests) != len(lines):
+            raise FormatError(
+                f"{where}: {len(digests)} behaviour digests for {len(lines)} scenarios; "
+                "reinstall tscenv"
+            )
+    return Library(lines, str(path), digests=digests)
+
+
 def default_library(
     name: str, n: int | None = None, seed: int = SEED, *, progress: bool = True
-) -> list[ConcreteScenario]:
+) -> Library:
     """Return the first ``n`` scenarios of the default library of bundled scenario ``name``.
 
     Args:
@@ -110,16 +142,16 @@ def default_library(
         raise ValueError(f"a library needs n >= 1 scenarios, got {n}")
     current = manifest().get(name, {}).get("yaml_sha256") == _sha256(yaml_path.read_bytes())
     if seed == SEED and n <= shipped and current:
-        return _parse(shipped_text(name), shipped_path(name))[:n]
+        return shipped_library(name)[:n]
     path = cache_path(name, n, seed)
     digest = path.with_name(path.name + ".sha256")
     if path.is_file() and digest.is_file():
-        return _read_checked(path, digest.read_text(encoding="utf-8").strip())
+        return Library.of(_read_checked(path, digest.read_text(encoding="utf-8").strip()))
     scenarios = enumerate_library(yaml_path, n, seed, progress=progress)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_library(path, scenarios)
     atomic_write(digest, _sha256(path.read_bytes()) + "\n")
-    return scenarios
+    return Library.of(scenarios)
 
 
 def enumerate_library(
@@ -228,11 +260,13 @@ def _sha256(data: bytes) -> str:
 __all__ = [
     "CACHE_ENV",
     "SEED",
+    "behaviours_path",
     "cache_dir",
     "cache_path",
     "default_library",
     "enumerate_library",
     "manifest",
+    "shipped_library",
     "shipped_path",
     "shipped_size",
     "shipped_text",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 from pathlib import Path
@@ -20,13 +21,19 @@ from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.reactive import ReactiveVehicle
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
-from tscenv.scenario.behaviour import scenario_behaviour, split_library
+from tscenv.scenario.behaviour import (
+    behaviour_digest,
+    scenario_behaviour,
+    split_digests,
+)
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library
+from tscenv.scenario.library import Library
 from tscenv.scenario.state import actor_state
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
+from tscenv.spec.scene import actors_of, atoms_of
 from tscenv.verify.semantics import SampledActor, SceneTracker, road_margin, separation
 
 LIBRARY_KEYS = ("scenario", "library", "library_size", "library_seed", "split")
@@ -85,7 +92,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         """ The keys the user set (the others follow the scenario: action, screen height) """
         self.spec_: ScenarioSpec
         """ The abstract scenario """
-        self.scenarios: list[ConcreteScenario]
+        self.scenarios: Library
         """ The concrete scenarios episodes are drawn from """
         self._library_config: dict[str, Any] = {}
         """ The configuration the library was loaded with (reloaded at a reset when it changed) """
@@ -200,10 +207,11 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
             "steering_range": (-p.max_steering, p.max_steering),
         }
 
-    def _load_library(self, config: dict[str, Any]) -> list[ConcreteScenario]:
+    def _load_library(self, config: dict[str, Any]) -> Library:
         library = config["library"]
+        scenarios: Library
         if isinstance(library, (list, tuple)):
-            scenarios = list(library)
+            scenarios = Library.of(library)
             for sc in scenarios:
                 ego = sc.actors.get("ego")
                 if ego is None or ego.static:
@@ -213,7 +221,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
                         key="library",
                     )
         elif library is not None:
-            scenarios = read_library(library, require_actor="ego")
+            scenarios = Library.of(read_library(library, require_actor="ego"))
         else:
             name = str(config["scenario"])
             if name not in bundled_names():
@@ -230,9 +238,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         if split is not None:
             if split not in ("train", "test"):
                 raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
-            quantities = resolve_spec(config["scenario"]).quantities
-            splits = split_library([scenario_behaviour(sc, quantities) for sc in scenarios])
-            scenarios = [sc for sc, s in zip(scenarios, splits, strict=True) if s == split]
+            scenarios = _split(scenarios, split, config["scenario"])
         if not scenarios:
             raise SpecError(
                 f"no scenarios in the library{f' for split {split!r}' if split else ''}; "
@@ -242,7 +248,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
             )
         return scenarios
 
-    def default_library(self, name: str, size: int | None, seed: int) -> list[ConcreteScenario]:
+    def default_library(self, name: str, size: int | None, seed: int) -> Library:
         """Return the default library of bundled scenario ``name`` (``tscenv.envs`` has them).
 
         Raises:
@@ -281,7 +287,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         self.scenario = self.scenarios[int(index)]
         self._index = int(index)
         self.tracker = SceneTracker(
-            self.spec_,
+            _judged(self.spec_, str(self.config["traffic"])),
             tol=float(self.config["monitor_tolerance"]),
             speed_tol=float(self.config["monitor_speed_tolerance"]),
         )
@@ -520,6 +526,33 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
             "speed": float(self.vehicle.speed),
             "rewards": dict(self._last_rewards),
         }
+
+
+def _judged(spec: ScenarioSpec, traffic: str) -> ScenarioSpec:
+    """The spec an episode is judged by: with reactive traffic, no ``always`` of traffic alone.
+
+    A reactive car leaves its plan to yield to the ego (slower than planned, later into its
+    scenes), so what the plan promised about traffic alone, ``speed(other, 8, 25)`` say, is no
+    longer the ego's to keep; the formulas that mention the ego, and every scene, still count.
+    """
+    if traffic != "reactive":
+        return spec
+    kept = tuple(f for f in spec.always if any("ego" in actors_of(atom) for atom in atoms_of(f)))
+    return spec if kept == spec.always else dataclasses.replace(spec, always=kept)
+
+
+def _split(scenarios: Library, split: str, scenario: Any) -> Library:
+    """The scenarios of ``split`` (``tscenv.scenario.behaviour.split_library``).
+
+    From the library's recorded behaviour digests if it has them (the shipped libraries do),
+    else from its trajectories.
+    """
+    digests = scenarios.behaviour_digests
+    if digests is None:
+        quantities = resolve_spec(scenario).quantities
+        digests = tuple(behaviour_digest(scenario_behaviour(sc, quantities)) for sc in scenarios)
+    splits = split_digests(digests)
+    return scenarios.select(k for k, s in enumerate(splits) if s == split)
 
 
 __all__ = ["ReplayEnv", "resolve_spec"]

@@ -183,8 +183,18 @@ def scenario_behaviour(
     return behaviour(tracks, RoadSpec.from_json_dict(sc.road), quantities)
 
 
-def _bucket(b: Behaviour) -> int:
-    return int.from_bytes(hashlib.sha256(b.key.encode()).digest()[:8], "big") % 1000
+def behaviour_digest(b: Behaviour) -> str:
+    """A short stable digest of a behaviour's key (16 hex digits of its SHA-256).
+
+    Two scenarios move alike exactly when their digests are equal (up to a collision of 64-bit
+    hashes); the split depends on the digest alone, so a library can carry its scenarios'
+    digests (the shipped ones do) and be split without computing a trajectory.
+    """
+    return hashlib.sha256(b.key.encode()).hexdigest()[:16]
+
+
+def _bucket(digest: str) -> int:
+    return int(digest, 16) % 1000
 
 
 def split_of(b: Behaviour) -> Split:
@@ -193,7 +203,11 @@ def split_of(b: Behaviour) -> Split:
     Scenarios with the same behaviour always land in the same split, so that no test scenario
     moves as a training one does (about :data:`TRAIN_FRACTION` of the behaviours train).
     """
-    return "train" if _bucket(b) < TRAIN_FRACTION * 1000 else "test"
+    return _side(behaviour_digest(b))
+
+
+def _side(digest: str) -> Split:
+    return "train" if _bucket(digest) < TRAIN_FRACTION * 1000 else "test"
 
 
 def split_library(behaviours: Sequence[Behaviour]) -> list[Split]:
@@ -204,12 +218,16 @@ def split_library(behaviours: Sequence[Behaviour]) -> list[Split]:
     hash to the other side, so a small library still has a held-out split. Scenarios of one
     behaviour always share a split.
     """
-    splits = [split_of(b) for b in behaviours]
-    keys = {b.key: _bucket(b) for b in behaviours}
-    if len(keys) >= 2 and len(set(splits)) == 1:
+    return split_digests([behaviour_digest(b) for b in behaviours])
+
+
+def split_digests(digests: Sequence[str]) -> list[Split]:
+    """:func:`split_library` from the behaviours' digests (:func:`behaviour_digest`)."""
+    splits = [_side(d) for d in digests]
+    if len(set(digests)) >= 2 and len(set(splits)) == 1:
         lone: Split = "test" if splits[0] == "train" else "train"
-        pick = (max if lone == "test" else min)(keys, key=lambda k: (keys[k], k))
-        splits = [lone if b.key == pick else s for b, s in zip(behaviours, splits, strict=True)]
+        pick = (max if lone == "test" else min)(set(digests), key=lambda d: (_bucket(d), d))
+        splits = [lone if d == pick else s for d, s in zip(digests, splits, strict=True)]
     return splits
 
 
@@ -231,8 +249,10 @@ __all__ = [
     "Split",
     "Track",
     "behaviour",
+    "behaviour_digest",
     "distinct",
     "scenario_behaviour",
+    "split_digests",
     "split_library",
     "split_of",
 ]
