@@ -13,9 +13,10 @@ from agents.oracle import OracleAgent
 SCENARIOS = 12
 
 
-def run(traffic: str, k: int, *, brake: bool) -> tuple[dict[str, Any], list[np.ndarray]]:
+def run(traffic: str, k: int, *, brake: bool) -> tuple[dict[str, Any], list[np.ndarray], bool]:
     """The ego drives its plan; with ``brake`` it brakes hard once it is back in the right lane
-    ahead of the other car (from the cut-in on)."""
+    ahead of the other car (from the cut-in on). Returns the last info, the other car's track
+    and whether it ever yielded to the ego (reactive traffic only)."""
     env = gym.make(
         "TSCOvertake-v0",
         library_size=SCENARIOS,
@@ -34,21 +35,31 @@ def run(traffic: str, k: int, *, brake: bool) -> tuple[dict[str, Any], list[np.n
         track.append(np.array([other.body.x, other.body.y, other.body.speed]))
         done = terminated or truncated
     env.close()
-    return info, track
+    return info, track, bool(getattr(other, "reacting", False))
 
 
 def test_reactive_traffic_drives_its_plan_while_the_ego_keeps_out_of_the_way() -> None:
-    for k in range(3):
-        _, replay = run("replay", k, brake=False)
-        _, reactive = run("reactive", k, brake=False)
-        np.testing.assert_array_equal(np.array(replay), np.array(reactive))
+    # The ego drives its plan. Where the plan keeps it out of IDM's way (never ahead on the other
+    # car's path closer than IDM wants), the reactive car drives its plan exactly; where the
+    # planned ego cuts in closer than IDM's gap, the reactive car yields, and both still succeed.
+    untouched = 0
+    for k in range(SCENARIOS):
+        info, replay, _ = run("replay", k, brake=False)
+        reactive_info, reactive, reacted = run("reactive", k, brake=False)
+        assert info["success"] and reactive_info["success"] and not reactive_info["crashed"]
+        if not reacted:
+            np.testing.assert_array_equal(np.array(replay), np.array(reactive))
+            untouched += 1
+        else:
+            assert not np.array_equal(np.array(replay), np.array(reactive))
+    assert untouched >= 3
 
 
 def test_reactive_traffic_does_not_run_into_an_ego_that_brakes() -> None:
     crashes = {"replay": 0, "reactive": 0}
     for k in range(SCENARIOS):
         for traffic in crashes:
-            info, _ = run(traffic, k, brake=True)
+            info, _, _ = run(traffic, k, brake=True)
             crashes[traffic] += bool(info["crashed"])
     assert crashes["reactive"] == 0
     assert crashes["replay"] > 0  # the case reactive traffic exists for

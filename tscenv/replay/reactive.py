@@ -14,9 +14,10 @@ clipped to the actor's ``[a_min, a_max]``; ``s`` is the free path between its fr
 ego's body. The ego is ahead on the path when a corner of its body lies within half the
 actor's width (plus :data:`CORRIDOR_MARGIN`) of the path, between the actor's front and
 :data:`LOOKAHEAD` metres ahead of its rear axle (a corner level with the actor or behind it is not
-a leader: braking cannot help there). An ego that brakes is then not run into by a car that ignores
-it; an ego that is never in the way leaves the traffic exactly on its plan. Reversing slices are
-driven as planned.
+a leader: braking cannot help there); past the end of its plan the path goes on straight along its
+last heading, since a car that yielded is behind its plan when the plan ends. An ego that brakes
+is then not run into by a car that ignores it; an ego that is never in the way leaves the traffic
+exactly on its plan. Reversing slices are driven as planned.
 """
 
 from __future__ import annotations
@@ -173,17 +174,30 @@ class ReactiveVehicle(TrajectoryVehicle):
         here = self._s[k]
         front = here + p.wheelbase + p.front_overhang  # where the actor's body ends (straight)
         ahead = np.flatnonzero((self._s >= front) & (self._s <= here + LOOKAHEAD))
-        if len(ahead) == 0:
-            return None
         ego = self.ego.body  # the rear-axle state every tscenv vehicle keeps
-        corners = ego.corners()
+        half = p.width / 2.0 + CORRIDOR_MARGIN
         px, py = ref.x[ahead], ref.y[ahead]
+        # Past the plan's end the path goes on straight along its last heading: a car slowed
+        # behind its plan must still see an ego that stands beyond where its plan ends.
+        end_s, end_c, end_sin = self._s[-1], math.cos(ref.heading[-1]), math.sin(ref.heading[-1])
         best: float | None = None
-        for cx, cy in corners:
-            d = np.hypot(px - cx, py - cy)
-            j = int(np.argmin(d))
-            if d[j] <= p.width / 2.0 + CORRIDOR_MARGIN and 0 < j < len(ahead) - 1:
-                s = float(self._s[ahead[j]])
+        for cx, cy in ego.corners():
+            s: float | None = None
+            if len(ahead):
+                d = np.hypot(px - cx, py - cy)
+                j = int(np.argmin(d))
+                if d[j] <= half and 0 < j < len(ahead) - 1:
+                    s = float(self._s[ahead[j]])
+            dx, dy = cx - ref.x[-1], cy - ref.y[-1]
+            lon, lat = dx * end_c + dy * end_sin, -dx * end_sin + dy * end_c
+            if (
+                s is None
+                and lon > 0
+                and abs(lat) <= half
+                and front < end_s + lon <= here + LOOKAHEAD
+            ):
+                s = float(end_s + lon)
+            if s is not None:
                 best = s if best is None else min(best, s)
         if best is None:
             return None
