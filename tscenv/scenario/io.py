@@ -10,6 +10,7 @@ and the dotted field (``actors.ego.slices[3].points``).
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -276,12 +277,14 @@ def read_library(
 
 @contextlib.contextmanager
 def library_lock(path: PathLike) -> Iterator[Path]:
-    """Hold the exclusive write lock of library ``path`` (``flock`` on ``<path>.lock``).
+    """Hold the exclusive write lock of library ``path`` (``lockf`` on ``<path>.lock``).
 
     One writer per library: a second ``tscenv sample`` on the same file fails at once instead of
-    interleaving its lines with the first's. The lock dies with its process (a killed run leaves
-    no stale lock); the empty ``.lock`` file stays beside the library and may be deleted when no
-    tscenv process writes it. Yields the lock file's path.
+    interleaving its lines with the first's. The lock is a POSIX record lock, held by this process
+    alone: the verifier processes it forks do not inherit it (an ``flock`` they would share, and
+    hold for the moments they outlive a killed parent), so it dies with its process and a killed
+    run leaves no stale lock. The empty ``.lock`` file stays beside the library and may be deleted
+    when no tscenv process writes it. Yields the lock file's path.
 
     Raises:
         BusyError: Another process holds the lock.
@@ -296,8 +299,10 @@ def library_lock(path: PathLike) -> Iterator[Path]:
             yield lock
             return
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            if exc.errno not in (errno.EACCES, errno.EAGAIN):  # not "another process holds it"
+                raise
             raise BusyError(
                 f"{path}: another tscenv process is writing this library (it holds {lock}); "
                 "wait for it to end, or write to another file"
