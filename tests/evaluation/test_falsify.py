@@ -29,16 +29,16 @@ from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library
 from tscenv.spec.scenario import ScenarioSpec
 
-SPEED = "other.v@0 in 8:26:2"
-""" The overtaken car's initial speed, a binned feature of the bundled overtaking [m/s] """
-FAILING = (12.0, 18.0)
-""" The fake agent crashes when the overtaken car starts in [12, 18) m/s (bins 12, 14, 16) """
+SPEED = "ego.v@0 in 4:34:2"
+""" The ego's initial speed, a binned feature of the bundled overtaking [m/s] """
+FAILING = (4.0, 10.0)
+""" The fake agent crashes when the ego starts in [4, 10) m/s (bins 4, 6, 8) """
 EVALUATIONS = 12
 """ Episodes of a fake run """
 
 
 def fake_play(sc: ConcreteScenario) -> Mapping[str, Any]:
-    """An episode's last ``info`` for a fake agent that fails on slow overtaken cars."""
+    """An episode's last ``info`` for a fake agent that fails when the ego starts slowly."""
     lo = sc.features[SPEED][0]
     crashed = lo is not None and FAILING[0] <= float(lo) < FAILING[1]
     return {"success": not crashed, "crashed": crashed, "time": 12.0}

@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from tscenv.cli import main
+from tscenv.envs.library import default_library
 from tscenv.errors import FormatError
 from tscenv.replay.env import ReplayEnv
 from tscenv.replay.render import (
@@ -111,11 +112,14 @@ def test_write_frames_pads_odd_sizes_and_explains_a_missing_encoder(
     assert not (tmp_path / "none.mp4").exists()
 
 
-def test_framing_camera_keeps_every_actor_in_view(
-    libraries: dict[str, list[ConcreteScenario]],
-) -> None:
-    # highway-env's camera follows the ego; in an overtaking the other car leaves the frame.
-    sc = max(libraries["overtake"], key=lambda s: abs(_gap0(s)))
+def test_framing_camera_keeps_every_actor_in_view() -> None:
+    # highway-env's camera follows the ego; in an overtaking that starts far behind the other car
+    # (here up to 200 m: 900 px wide at the framing camera's closest zoom), the other car is out
+    # of its frame.
+    sc = max(
+        (s for s in default_library("overtake") if abs(_gap0(s)) <= 200.0),
+        key=lambda s: abs(_gap0(s)),
+    )
     seen = {"ego": [], "all": []}
     for camera in seen:
         env = ReplayEnv(

@@ -3,8 +3,9 @@
 highway-env's viewer follows the ego at a fixed scale, so in an overtaking the car ahead is out
 of the frame most of the time. With ``camera="all"`` the view is centred on the box around every
 vehicle and zoomed to fit it, between :data:`MIN_SCALING` (cars stay visible) and the env's
-``scaling``; the zoom changes by at most :data:`ZOOM_STEP` per frame, so the picture does not
-jump. ``camera="ego"`` keeps highway-env's behaviour.
+``scaling``. The view zooms out at once when a vehicle would leave it (the first frame too) and
+in by at most :data:`ZOOM_STEP` per frame, so the picture does not jump as vehicles close up.
+``camera="ego"`` keeps highway-env's behaviour.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ MARGIN = 12.0
 """ Free road shown around the vehicles [m] """
 
 ZOOM_STEP = 0.08
-""" Largest relative change of the zoom from one frame to the next """
+""" Largest relative zoom-in from one frame to the next """
 
 
 class FramingViewer(EnvViewer):  # type: ignore[misc]
@@ -38,8 +39,8 @@ class FramingViewer(EnvViewer):  # type: ignore[misc]
         fit = min(width / max(hi[0] - lo[0], 1.0), height / max(hi[1] - lo[1], 1.0))
         target = float(np.clip(fit, MIN_SCALING, self.config["scaling"]))
         current = float(self.sim_surface.scaling)
-        step = current * ZOOM_STEP
-        self.sim_surface.scaling = float(np.clip(target, current - step, current + step))
+        # Out at once (no vehicle may leave the frame, the first frame's included), in smoothly.
+        self.sim_surface.scaling = min(target, current * (1.0 + ZOOM_STEP))
         self.sim_surface.centering_position = [0.5, 0.5]
         return np.asarray((lo + hi) / 2.0)
 
