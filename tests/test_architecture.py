@@ -72,6 +72,18 @@ def test_only_the_encoding_and_the_solver_import_z3() -> None:
     assert found == {}
 
 
+def test_no_stage_below_evaluation_plots() -> None:
+    # Drawing is the evaluation stage's (and the CLI's); the solver hands its results over.
+    plotting = {"matplotlib", "PIL"}
+    found = {
+        str(path.relative_to(ROOT))
+        for stage in ("spec", "geometry", "encoding", "solve", "scenario", "verify")
+        for path in sorted((ROOT / stage).rglob("*.py"))
+        if any(m.split(".")[0] in plotting for m in _imports(path))  # at any depth
+    }
+    assert found == set()
+
+
 def test_the_lower_stages_import_with_the_heavy_packages_absent() -> None:
     # Each heavy package made unimportable (None in sys.modules), then the lower stages and
     # the agent-free part of the command line are imported in a fresh interpreter.

@@ -275,6 +275,7 @@ def _stats(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from tscenv.evaluation.sweep_plot import plot_sweep
     from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
     from tscenv.solve.sweep_journal import SweepJournal, journal_header
     from tscenv.spec.config import SolverConfig
@@ -344,7 +345,7 @@ def _sweep(args: argparse.Namespace) -> int:
         label = args.agent or ""
         if label.endswith(".zip"):  # a model: name it by its run folder (runs/ppo_overtake/...)
             label = Path(label).parent.name or Path(label).stem
-        summary = write_sweep(results, axes, spec, out, rates=rates, agent=label)
+        summary = write_sweep(results, axes, spec, out, rates=rates, agent=label, plot=plot_sweep)
     except BaseException:
         journal.close(remove=False)  # kept for --resume: the decided cells are not lost
         raise

@@ -18,6 +18,7 @@ from tscenv.data import bundled_scenario
 from tscenv.evaluation.plots import plot_scenario
 from tscenv.evaluation.spread import plot_spread
 from tscenv.evaluation.stats import library_stats, plot_stats
+from tscenv.evaluation.sweep_plot import plot_sweep
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library, write_scenario
@@ -103,7 +104,7 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
 
     axes = [parse_axis(text, spec) for text in SWEEP]
     cells = run_sweep(spec, axes, config=SolverConfig(seed=seed, timeout=60.0), workers=2)
-    sweep = write_sweep(cells, axes, spec, out / "sweep")
+    sweep = write_sweep(cells, axes, spec, out / "sweep", plot=plot_sweep)
     print(
         f"sweep over {', '.join(SWEEP)}: {sweep['SAT']} SAT, {sweep['UNSAT']} UNSAT (proved), "
         f"{sweep['UNKNOWN']} UNKNOWN"

@@ -10,6 +10,7 @@ import pytest
 
 from tscenv.cli import main
 from tscenv.errors import SpecError
+from tscenv.evaluation.sweep_plot import plot_sweep
 from tscenv.scenario.io import read_scenario
 from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
 from tscenv.spec.config import SolverConfig
@@ -48,7 +49,7 @@ def test_process_backend_decides_known_cells(spec: object, tmp_path: Path) -> No
     assert [r.verdict for r in results] == EXPECTED
     unsat = results[-1]
     assert set(unsat.core) == {"always: speed(ego, 5, 25)", "cell", "dynamics:ego"}
-    summary = write_sweep(results, axes, spec, tmp_path)  # type: ignore[arg-type]
+    summary = write_sweep(results, axes, spec, tmp_path, plot=plot_sweep)  # type: ignore[arg-type]
     assert (summary["SAT"], summary["UNSAT"], summary["UNKNOWN"]) == (3, 1, 0)
     rows = _rows(tmp_path / "cells.csv")
     assert [row["verdict"] for row in rows] == EXPECTED

@@ -22,7 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import z3
 
@@ -39,6 +39,23 @@ from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
 Verdict = Literal["SAT", "UNSAT", "UNKNOWN"]
+
+
+class SweepPlot(Protocol):
+    """Draws a sweep's cells into ``path`` (``tscenv.evaluation.sweep_plot.plot_sweep``)."""
+
+    def __call__(
+        self,
+        results: Sequence[CellResult],
+        axes: Sequence[Axis],
+        title: str,
+        path: Path,
+        *,
+        rates: dict[tuple[int, ...], float] | None = ...,
+        agent: str = ...,
+    ) -> Path:
+        """Draw the cells of ``results`` over ``axes`` into ``path``; return the path."""
+        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -334,8 +351,13 @@ def write_sweep(
     *,
     rates: dict[tuple[int, ...], float] | None = None,
     agent: str = "",
+    plot: SweepPlot | None = None,
 ) -> dict[str, Any]:
-    """Write ``cells.csv``, ``summary.json``, ``heatmap.png`` and the witnesses into ``out``."""
+    """Write ``cells.csv``, ``summary.json`` and the witnesses into ``out``.
+
+    ``plot`` draws ``heatmap.png`` of a grid of 1 or 2 axes (the evaluation stage's
+    ``tscenv.evaluation.sweep_plot.plot_sweep``; the solver draws nothing itself).
+    """
     out.mkdir(parents=True, exist_ok=True)
     witnesses = out / "witnesses"
     witnesses.mkdir(exist_ok=True)
@@ -386,98 +408,11 @@ def write_sweep(
     if rates is not None:
         summary["agent"] = agent
         summary["agent_mean_success"] = sum(rates.values()) / len(rates) if rates else None
-    if 1 <= len(axes) <= 2:
-        heatmap = plot_sweep(
-            results, axes, spec.name, out / "heatmap.png", rates=rates, agent=agent
-        )
+    if plot is not None and 1 <= len(axes) <= 2:
+        heatmap = plot(results, axes, spec.name, out / "heatmap.png", rates=rates, agent=agent)
         summary["heatmap"] = heatmap.name
     _atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     return summary
-
-
-def plot_sweep(
-    results: Sequence[CellResult],
-    axes: Sequence[Axis],
-    title: str,
-    path: Path,
-    rates: dict[tuple[int, ...], float] | None = None,
-    agent: str = "",
-) -> Path:
-    """Draw every cell (1 or 2 axes): feasible, proved infeasible, unknown.
-
-    With ``rates`` (an agent's success rate per feasible cell), feasible cells are shaded by the
-    rate and labelled with it, so cells where the agent fails stand apart from the hatched,
-    proved-infeasible ones.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch, Rectangle
-
-    ax_x = axes[0]
-    ax_y = axes[1] if len(axes) > 1 else None
-    nx = len(ax_x.bins())
-    ny = len(ax_y.bins()) if ax_y else 1
-    fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), max(3.0, 1.4 + 0.45 * ny)))
-    cmap = plt.get_cmap("RdYlGn")
-    for r in results:
-        (x0, x1) = r.bounds[0]
-        (y0, y1) = r.bounds[1] if ax_y else (0.0, 1.0)
-        if r.verdict == "SAT":
-            rate = None if rates is None else rates.get(r.index)
-            color = "#27ae60" if rate is None else cmap(rate)
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=color, lw=0))
-            if rate is not None:
-                ax.text(
-                    (x0 + x1) / 2,
-                    (y0 + y1) / 2,
-                    f"{100 * rate:.0f}",
-                    ha="center",
-                    va="center",
-                    fontsize=6,
-                )
-        elif r.verdict == "UNSAT":
-            ax.add_patch(
-                Rectangle(
-                    (x0, y0),
-                    x1 - x0,
-                    y1 - y0,
-                    facecolor="#7f8c8d",
-                    hatch="xx",
-                    edgecolor="white",
-                    lw=0,
-                )
-            )
-        else:
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#ecf0f1", lw=0))
-    ax.set_xlim(ax_x.lo, ax_x.hi)
-    ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
-    ax.set_xlabel(ax_x.text)
-    if ax_y:
-        ax.set_ylabel(ax_y.text)
-        ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
-    else:
-        ax.set_yticks([])
-    ax.set_xticks([a for a, _ in ax_x.bins()] + [ax_x.hi])
-    ax.tick_params(labelsize=7)
-    what = f"{agent} success [%] per feasible cell" if rates is not None else "feasibility"
-    ax.set_title(f"{title}: {what}", fontsize=9)
-    handles = [
-        Patch(
-            color="#27ae60" if rates is None else cmap(1.0),
-            label="SAT (verified witness)" if rates is None else f"SAT, {agent} succeeds",
-        ),
-        Patch(facecolor="#7f8c8d", hatch="xx", edgecolor="white", label="UNSAT (proved)"),
-        Patch(color="#ecf0f1", label="UNKNOWN (timeout)"),
-    ]
-    if rates is not None:
-        handles.insert(1, Patch(color=cmap(0.0), label=f"SAT, {agent} fails"))
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -486,4 +421,12 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-__all__ = ["Axis", "CellResult", "decide_cell", "parse_axis", "run_sweep", "write_sweep"]
+__all__ = [
+    "Axis",
+    "CellResult",
+    "SweepPlot",
+    "decide_cell",
+    "parse_axis",
+    "run_sweep",
+    "write_sweep",
+]

@@ -1,0 +1,110 @@
+"""A sweep's map: every cell of a 1-D or 2-D grid, feasible, proved infeasible or undecided.
+
+Drawn for ``tscenv sweep`` and the demo (``tscenv.solve.sweep.write_sweep`` takes it as its
+``plot``), here in the evaluation stage so that the solver imports no plotting library.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from tscenv.solve.sweep import Axis, CellResult
+
+
+def plot_sweep(
+    results: Sequence[CellResult],
+    axes: Sequence[Axis],
+    title: str,
+    path: Path,
+    *,
+    rates: dict[tuple[int, ...], float] | None = None,
+    agent: str = "",
+) -> Path:
+    """Draw every cell (1 or 2 axes): feasible, proved infeasible, unknown.
+
+    With ``rates`` (an agent's success rate per feasible cell), feasible cells are shaded by the
+    rate and labelled with it, so cells where the agent fails stand apart from the hatched,
+    proved-infeasible ones.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch, Rectangle
+
+    ax_x = axes[0]
+    ax_y = axes[1] if len(axes) > 1 else None
+    nx = len(ax_x.bins())
+    ny = len(ax_y.bins()) if ax_y else 1
+    fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), max(3.0, 1.4 + 0.45 * ny)))
+    cmap = plt.get_cmap("RdYlGn")
+    for r in results:
+        (x0, x1) = r.bounds[0]
+        (y0, y1) = r.bounds[1] if ax_y else (0.0, 1.0)
+        if r.verdict == "SAT":
+            rate = None if rates is None else rates.get(r.index)
+            color = "#27ae60" if rate is None else cmap(rate)
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=color, lw=0))
+            if rate is not None:
+                ax.text(
+                    (x0 + x1) / 2,
+                    (y0 + y1) / 2,
+                    f"{100 * rate:.0f}",
+                    ha="center",
+                    va="center",
+                    fontsize=6,
+                )
+        elif r.verdict == "UNSAT":
+            ax.add_patch(
+                Rectangle(
+                    (x0, y0),
+                    x1 - x0,
+                    y1 - y0,
+                    facecolor="#7f8c8d",
+                    hatch="xx",
+                    edgecolor="white",
+                    lw=0,
+                )
+            )
+        else:
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#ecf0f1", lw=0))
+    ax.set_xlim(ax_x.lo, ax_x.hi)
+    ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
+    ax.set_xlabel(ax_x.text)
+    if ax_y:
+        ax.set_ylabel(ax_y.text)
+        ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
+    else:
+        ax.set_yticks([])
+    ax.set_xticks([a for a, _ in ax_x.bins()] + [ax_x.hi])
+    ax.tick_params(labelsize=7)
+    what = f"{agent} success [%] per feasible cell" if rates is not None else "feasibility"
+    ax.set_title(f"{title}: {what}", fontsize=9)
+    verdicts = {r.verdict for r in results}
+    handles = []
+    if "SAT" in verdicts:  # the legend lists what the map shows
+        handles.append(
+            Patch(
+                color="#27ae60" if rates is None else cmap(1.0),
+                label="SAT (verified witness)" if rates is None else f"SAT, {agent} succeeds",
+            )
+        )
+        if rates is not None:
+            handles.append(Patch(color=cmap(0.0), label=f"SAT, {agent} fails"))
+    if "UNSAT" in verdicts:
+        handles.append(
+            Patch(facecolor="#7f8c8d", hatch="xx", edgecolor="white", label="UNSAT (proved)")
+        )
+    if "UNKNOWN" in verdicts:
+        handles.append(Patch(color="#ecf0f1", label="UNKNOWN (timeout)"))
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["plot_sweep"]
