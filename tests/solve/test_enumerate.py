@@ -233,3 +233,29 @@ def test_new_behaviours_come_before_new_scene_timings_of_old_ones() -> None:
         assert len(scenarios) > 5  # timings within a bin exist
         assert len(set(bins[:5])) == 5
         assert len({sc.class_key for sc in scenarios}) == len(scenarios)
+
+
+def test_the_first_model_is_found_before_the_labels_and_features_are_added(
+    small: object, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Issue 18.5: one first check carrying the canonical labels and the feature definitions can
+    # be many times slower than solve's (the bundled left turn: 25 s against 5 s). The first
+    # check is the scenario's constraints alone, then the labels, then the definitions.
+    import z3
+
+    sizes: list[int] = []
+    real = z3.Solver.check
+
+    def check(self: z3.Solver, *assumptions: z3.BoolRef) -> z3.CheckSatResult:
+        sizes.append(len(self.assertions()))
+        return real(self, *assumptions)
+
+    monkeypatch.setattr(z3.Solver, "check", check)
+    enumerator = Enumerator(small, config=SolverConfig(seed=3))  # type: ignore[arg-type]
+    scenarios = list(enumerator.run(100, verify_workers=0))
+    assert len(scenarios) == SMALL_CLASSES and enumerator.stats.proved_complete
+    assert enumerator._enc is not None and enumerator._proj is not None
+    with_labels = len(enumerator._enc.assertions())  # the constraints and the canonical labels
+    definitions = len(enumerator._proj.definitions)
+    assert sizes[0] < sizes[1] == with_labels  # first without the labels, then with them
+    assert sizes[2] == with_labels + definitions  # and only then the feature definitions

@@ -113,6 +113,8 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         self._min_ttc = math.inf
         self._names: list[str] = []
         self._index = 0
+        self._road_cache: tuple[ConcreteScenario, RoadSpec] | None = None
+        """ The current scenario and its parsed road """
         self.viewer: Any = None
         self._initialised = False
         super().__init__(merged, render_mode)
@@ -304,8 +306,12 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
 
     @property
     def road_spec(self) -> RoadSpec:
-        """The RoadSpec of the current scenario."""
-        return road_spec_from_dict(self.scenario.road)
+        """The RoadSpec of the current scenario (parsed once per scenario, not per step)."""
+        cached = self._road_cache
+        if cached is None or cached[0] is not self.scenario:
+            cached = (self.scenario, road_spec_from_dict(self.scenario.road))
+            self._road_cache = cached
+        return cached[1]
 
     def _create_road(self) -> None:
         self.road = build_road(
