@@ -1,7 +1,7 @@
 """Train the shipped agent configs and evaluate them beside the baselines on held-out overtakings.
 
 Run: ``python -m benchmarks.agents [--quick] [--episodes 200] [--algos ppo dqn]
-[--model LABEL=PATH ...] [-o DIR]``.
+[--model LABEL=PATH ...] [--traffic replay|reactive] [-o DIR]``.
 
 Trains ``configs/agents/ppo_overtake.yaml`` (and ``dqn_overtake.yaml`` with ``--algos ppo dqn``)
 unless ``--model`` names a trained one, then runs ``tscenv evaluate`` for ``oracle``, each model,
@@ -13,6 +13,10 @@ second) and each agent's evaluation folder (``episodes.csv``, ``summary.json``, 
 under ``-o`` (default ``benchmarks/results/agents/``). A full run also rewrites the README's
 agent table (between ``<!-- agents:start -->`` and ``<!-- agents:end -->``); ``--quick`` (1024
 training steps, 10 episodes per agent) only checks that the pipeline runs and leaves it alone.
+``--traffic reactive`` evaluates with reactive traffic (``tscenv evaluate --traffic reactive``;
+train once, then pass the models with ``--model``): ``agents_reactive.json``, the folders under
+``-o`` (default ``benchmarks/results/agents_reactive/``) and the README's table between
+``<!-- agents-reactive:start -->`` and ``<!-- agents-reactive:end -->``.
 """
 
 from __future__ import annotations
@@ -54,6 +58,15 @@ QUICK_STEPS = 1024
 """ Training steps of ``--quick`` """
 
 START, END = "<!-- agents:start -->", "<!-- agents:end -->"
+
+
+def _markers(traffic: str) -> tuple[str, str]:
+    """The README markers of the agent table of ``traffic``."""
+    if traffic == "replay":
+        return START, END
+    return f"<!-- agents-{traffic}:start -->", f"<!-- agents-{traffic}:end -->"
+
+
 README = Path(__file__).parents[1] / "README.md"
 
 
@@ -82,26 +95,31 @@ def table_markdown(rows: Sequence[dict[str, Any]]) -> str:
 def readme_section(result: dict[str, Any]) -> str:
     """Return the README's agent section (table and how it was made) of a benchmark result."""
     trained = training_summary(result["training"])
+    traffic = result.get("traffic", "replay")
+    start, end = _markers(traffic)
+    flag = "" if traffic == "replay" else f" --traffic {traffic}"
     return "\n".join(
         [
-            START,
-            f"Agents on {result['episodes']} held-out overtakings (`python -m benchmarks.agents`:"
-            f" `tscenv evaluate --env {result['env']} --split test --episodes "
-            f"{result['episodes']} --seed {result['seed']}` for each agent"
+            start,
+            f"Agents on {result['episodes']} held-out overtakings with {traffic} traffic "
+            f"(`python -m benchmarks.agents{flag}`: `tscenv evaluate --env {result['env']} "
+            f"--split test --episodes {result['episodes']} --seed {result['seed']}{flag}` for "
+            "each agent"
             + (f"; trained with `python -m agents.train`: {trained}" if trained else "")
             + "; mean return in the env's default reward, normalised to [0, 1] per step as "
             "highway-env does, so it mostly counts the steps survived; see "
             "[docs/evaluation.md](docs/evaluation.md)):",
             "",
             table_markdown(result["rows"]).rstrip("\n"),
-            END,
+            end,
         ]
     )
 
 
 def update_readme(result: dict[str, Any], path: Path = README) -> bool:
     """Replace the README's agent section; return whether it changed (False: no markers)."""
-    return replace_section(path, START, END, readme_section(result), append=False)
+    start, end = _markers(result.get("traffic", "replay"))
+    return replace_section(path, start, end, readme_section(result), append=False)
 
 
 def run(
@@ -111,6 +129,7 @@ def run(
     algos: Sequence[str],
     models: dict[str, Path],
     steps: int | None,
+    traffic: str = "replay",
 ) -> dict[str, Any]:
     """Train what ``models`` lacks, evaluate every agent; return the result.
 
@@ -133,12 +152,20 @@ def run(
         folder = output / label
         argv = ["evaluate", "--env", ENV, "--agent", agent, "--episodes", str(episodes)]
         argv += ["--split", "test", "--seed", str(seed), "-o", str(folder), "-q"]
+        argv += ["--traffic", traffic]
         status = tscenv_main(argv)
         if status != 0:
             raise TscenvError(f"tscenv evaluate failed for {label} (exit {status})")
         summary = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
         rows.append({"agent": label, **{k: summary[k] for k in _KEYS}})
-    return {"env": ENV, "episodes": episodes, "seed": seed, "training": training, "rows": rows}
+    return {
+        "env": ENV,
+        "episodes": episodes,
+        "seed": seed,
+        "traffic": traffic,
+        "training": training,
+        "rows": rows,
+    }
 
 
 _KEYS = ("success", "collision", "offroad", "mean_scenes_reached", "mean_return", "scenarios")
@@ -154,7 +181,8 @@ def _model(text: str) -> tuple[str, Path]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark command line; return the exit status (2 on bad input)."""
     parser = argparse.ArgumentParser(prog="python -m benchmarks.agents", description=__doc__)
-    parser.add_argument("-o", "--output", type=Path, default=RESULTS / "agents")
+    parser.add_argument("-o", "--output", type=Path, default=None, help="evaluation folders")
+    parser.add_argument("--traffic", choices=("replay", "reactive"), default="replay")
     parser.add_argument("--episodes", type=int, default=None, help="per agent (200; quick 20)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
     parser.add_argument("--algos", nargs="+", choices=("ppo", "dqn"), default=["ppo"])
@@ -167,12 +195,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     episodes = args.episodes or (10 if args.quick else 200)
     steps = args.steps or (QUICK_STEPS if args.quick else None)
     try:
-        result = run(args.output, episodes, args.seed, args.algos, dict(args.model), steps)
+        name = "agents" if args.traffic == "replay" else f"agents_{args.traffic}"
+        output = args.output or RESULTS / name
+        result = run(output, episodes, args.seed, args.algos, dict(args.model), steps, args.traffic)
     except TscenvError as exc:
         print(f"benchmarks.agents: error: {exc}", file=sys.stderr)
         return 2
     result["quick"] = bool(args.quick)
-    write_json("agents", result)
+    write_json(name, result)
     print(table_markdown(result["rows"]))
     for algo, t in result["training"].items():
         print(

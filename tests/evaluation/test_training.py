@@ -107,3 +107,25 @@ def test_benchmark_rewrites_only_the_readme_agent_section(tmp_path: Path) -> Non
     bare = tmp_path / "bare.md"
     bare.write_text("no markers\n", encoding="utf-8")
     assert not update_readme(result, bare) and bare.read_text() == "no markers\n"
+
+
+def test_a_reactive_run_rewrites_its_own_table_and_leaves_the_replay_one(tmp_path: Path) -> None:
+    from benchmarks.agents import END, START, update_readme
+
+    rate = {"rate": 0.5, "ci95": [0.2, 0.8]}
+    row = {"agent": "idle", "success": rate, "collision": rate, "offroad": rate}
+    result = {
+        "env": "TSCOvertake-v0",
+        "episodes": 4,
+        "seed": 0,
+        "traffic": "reactive",
+        "training": {},
+        "rows": [{**row, "mean_scenes_reached": 1.0, "mean_return": 2.0}],
+    }
+    start, end = "<!-- agents-reactive:start -->", "<!-- agents-reactive:end -->"
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{START}\nreplay table\n{END}\n{start}\nold\n{end}\n", encoding="utf-8")
+    assert update_readme(result, readme)
+    text = readme.read_text(encoding="utf-8")
+    assert "replay table" in text and "old" not in text.split(start)[1]
+    assert "--traffic reactive" in text and "| idle | 50.0% [20.0%, 80.0%] |" in text
