@@ -1,8 +1,16 @@
-"""Running independent jobs on Ray (``tscenv[distributed]``): sweep cells, evaluation episodes."""
+"""Running independent jobs: on Ray, or in local processes that end with their parent.
+
+Ray (``tscenv[distributed]``) runs sweep cells and evaluation episodes; the local pool runs the
+enumerator's verifiers.
+"""
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from typing import TypeVar
 
 from tscenv.errors import TscenvError
@@ -52,3 +60,43 @@ def ray_map(
     finally:
         if started:
             ray.shutdown()
+
+
+def process_pool(workers: int) -> ProcessPoolExecutor | None:
+    """A pool of ``workers`` processes that end with this one, or None (0 workers, or a daemon).
+
+    Forked where available (no re-import): the enumerator's verifier processes. Each worker ends
+    when this process does, even on SIGKILL (``PR_SET_PDEATHSIG`` on Linux, and a watcher thread).
+    """
+    if workers <= 0 or multiprocessing.current_process().daemon:
+        return None  # daemonic processes (e.g. vector-env workers) may not have children
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+    return ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
+    )
+
+
+def _die_with_parent(parent: int) -> None:
+    """Make a worker process end when its parent does, even on SIGKILL."""
+    import signal
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(0)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()

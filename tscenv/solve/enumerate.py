@@ -14,12 +14,11 @@ emitted; one that fails (which would be a soundness bug) is blocked and counted,
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
 import os
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ import z3
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError, is_interrupt
+from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
@@ -228,7 +228,7 @@ class Enumerator:
         """
         start = time.perf_counter()
         enc, proj, solver = self._open()
-        pool = _verify_pool(verify_workers)
+        pool = process_pool(verify_workers)
         pending: deque[tuple[ConcreteScenario, Future[bool] | None]] = deque()
         depth = 2 * verify_workers if pool is not None else 1
         exhausted = False
@@ -415,42 +415,6 @@ def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
     if not verify_scenario(sc, VerifyConfig(samples_per_slice=samples)).ok:
         return False
     return monitor_scenario(spec, sc, samples_per_slice=samples).ok
-
-
-def _verify_pool(workers: int) -> ProcessPoolExecutor | None:
-    """A pool of ``workers`` verifier processes (fork where available: no re-import), or None."""
-    if workers <= 0 or multiprocessing.current_process().daemon:
-        return None  # daemonic processes (e.g. vector-env workers) may not have children
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-    return ProcessPoolExecutor(
-        max_workers=workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
-    )
-
-
-def _die_with_parent(parent: int) -> None:
-    """Make a verifier process end when the enumerating process does, even on SIGKILL."""
-    import signal
-    import sys
-    import threading
-
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent:  # the parent died before prctl took effect
-        os._exit(0)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(0)
-
-    threading.Thread(target=watch, daemon=True).start()
 
 
 def sample_library(
