@@ -21,7 +21,7 @@ from tscenv.geometry.road import drivable_polygons
 from tscenv.geometry.rotation import rational_rotation
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.scene import All, Formula, Linear, Term
+from tscenv.spec.scene import All, Formula, Linear, Term, slice_boundary
 from tscenv.spec.scene import Any as AnyOf
 
 
@@ -179,7 +179,8 @@ class ScenarioEncoding(Encoding):
         """Return (slice, control point) of the slice boundary at ``t`` seconds (inf: the end)."""
         assert t is not None
         n, delta = self.config.degree, self.spec.time.slice_duration
-        k = self.n_slices if math.isinf(t) else round(t / delta)
+        k = self.n_slices if math.isinf(t) else slice_boundary(t, delta)
+        assert k is not None  # the spec admits only slice boundaries
         return (k, 0) if k < self.n_slices else (self.n_slices - 1, n)
 
     def term_bounds(

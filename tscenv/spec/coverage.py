@@ -32,7 +32,7 @@ from typing import Literal
 
 from tscenv.errors import SpecError
 from tscenv.spec.limits import MAX_BINS, MAX_MAGNITUDE, over_limit
-from tscenv.spec.scene import Linear, parse_atom
+from tscenv.spec.scene import Linear, parse_atom, slice_boundary
 
 FeatureKind = Literal["scenes", "headings", "reverse", "lane", "lanes", "bins"]
 
@@ -162,13 +162,11 @@ def parse_feature(
             return
         if end_time is not None and t > end_time + 1e-9:
             raise SpecError(f"time {t:g} s in feature {norm!r} is after the end ({end_time:g} s)")
-        if slice_duration is not None:
-            k = t / slice_duration
-            if abs(k - round(k)) > 1e-9:
-                raise SpecError(
-                    f"time {t:g} s in feature {norm!r} is not a slice boundary: use a multiple "
-                    f"of the slice duration {slice_duration:g} s, or 'end'"
-                )
+        if slice_duration is not None and slice_boundary(t, slice_duration) is None:
+            raise SpecError(
+                f"time {t:g} s in feature {norm!r} is not a slice boundary: use a multiple "
+                f"of the slice duration {slice_duration:g} s, or 'end'"
+            )
 
     if norm == "scenes":
         return Feature("scenes", norm)

@@ -18,6 +18,7 @@ from tscenv.spec.scene import (
     Speed,
     actors_of,
     atoms_of,
+    slice_boundary,
 )
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
@@ -218,14 +219,14 @@ class ScenarioSpec:
             for term in c.terms:
                 if term.time is None or math.isinf(term.time):
                     continue
-                k = term.time / self.time.slice_duration
-                if term.time < 0 or abs(k - round(k)) > 1e-9:
+                k = slice_boundary(term.time, self.time.slice_duration)
+                if k is None:
                     raise SpecError(
                         f"constraint {c.text!r}: time {term.time:g} s must be a slice boundary "
                         f"(a multiple of {self.time.slice_duration:g} s) or 'end'",
                         file=self.source,
                     )
-                if round(k) > self.time.min_slices:
+                if k > self.time.min_slices:
                     raise SpecError(
                         f"constraint {c.text!r}: time {term.time:g} s lies beyond the shortest "
                         f"horizon ({self.time.min_slices} slices); use 'end' for the last instant",

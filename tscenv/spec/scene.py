@@ -38,6 +38,20 @@ class Term:
     time: float | None = None
 
 
+BOUNDARY_TOL = 1e-9
+""" How far from a whole number of slices a time may be and still name that boundary [slices] """
+
+
+def slice_boundary(t: float, slice_duration: float) -> int | None:
+    """The index of the slice boundary at ``t`` seconds, or None if ``t`` is not one.
+
+    The one conversion of a timed attribute's time (``ego.x@4``) to a boundary, used by the spec's
+    checks and the encoding alike; ``t`` must be finite (``@end`` is ``math.inf``, the caller's).
+    """
+    k = t / slice_duration
+    return round(k) if t >= 0 and abs(k - round(k)) <= BOUNDARY_TOL else None
+
+
 @dataclass(frozen=True, slots=True)
 class Linear:
     """``sum(terms) + constant  op  0`` with op one of ``>=``, ``<=``, ``==``."""
