@@ -35,7 +35,7 @@ from tscenv.envs.library import (
     shipped_path,
     shipped_text,
 )
-from tscenv.scenario.behaviour import behaviour_digest, scenario_behaviour
+from tscenv.scenario.behaviour import behaviour_digests as digests_of
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import atomic_write, atomic_write_bytes, dumps_scenario
 
@@ -75,11 +75,10 @@ def build(names: Sequence[str]) -> dict[str, dict[str, object]]:
 
 
 def behaviour_digests(name: str, scenarios: Sequence[ConcreteScenario]) -> list[str]:
-    """Each scenario's behaviour digest, from its trajectories (``tscenv.scenario.behaviour``)."""
+    """Each scenario's behaviour digest, with the named quantities of bundled scenario ``name``."""
     from tscenv.spec.loader import load_scenario
 
-    quantities = load_scenario(bundled_scenario(name)).quantities
-    return [behaviour_digest(scenario_behaviour(sc, quantities)) for sc in scenarios]
+    return digests_of(scenarios, load_scenario(bundled_scenario(name)).quantities)
 
 
 def write_behaviours(name: str, scenarios: Sequence[ConcreteScenario]) -> dict[str, str]:

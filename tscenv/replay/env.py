@@ -21,11 +21,7 @@ from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.reactive import ReactiveVehicle
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
 from tscenv.replay.vehicle import TrajectoryVehicle
-from tscenv.scenario.behaviour import (
-    behaviour_digest,
-    scenario_behaviour,
-    split_digests,
-)
+from tscenv.scenario.behaviour import behaviour_digests, split_digests
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library
 from tscenv.scenario.library import Library
@@ -555,8 +551,7 @@ def _split(scenarios: Library, split: str, scenario: Any) -> Library:
     """
     digests = scenarios.behaviour_digests
     if digests is None:
-        quantities = resolve_spec(scenario).quantities
-        digests = tuple(behaviour_digest(scenario_behaviour(sc, quantities)) for sc in scenarios)
+        digests = tuple(behaviour_digests(scenarios, resolve_spec(scenario).quantities))
     splits = split_digests(digests)
     return scenarios.select(k for k, s in enumerate(splits) if s == split)
 

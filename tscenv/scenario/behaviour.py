@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -193,6 +193,13 @@ def behaviour_digest(b: Behaviour) -> str:
     return hashlib.sha256(b.key.encode()).hexdigest()[:16]
 
 
+def behaviour_digests(
+    scenarios: Iterable[ConcreteScenario], quantities: Mapping[str, Linear] | None = None
+) -> list[str]:
+    """Each scenario's behaviour digest, from its trajectories (what a library records)."""
+    return [behaviour_digest(scenario_behaviour(sc, quantities)) for sc in scenarios]
+
+
 def _bucket(digest: str) -> int:
     return int(digest, 16) % 1000
 
@@ -250,6 +257,7 @@ __all__ = [
     "Track",
     "behaviour",
     "behaviour_digest",
+    "behaviour_digests",
     "distinct",
     "scenario_behaviour",
     "split_digests",

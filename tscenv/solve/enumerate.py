@@ -59,7 +59,7 @@ class EnumerationStats:
     """ The solver found no further class (the classes of ``rejected`` models are blocked too,
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
-    """ Checks that exceeded their work budget (``tscenv.solve.steering``, the first check) """
+    """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
     stopped_by: str = ""
     """ ``count``, ``complete``, ``timeout`` or ``interrupted`` """
     seconds: float = 0.0
@@ -169,9 +169,9 @@ class Enumerator:
         an UNSAT here is the scenario's), then the canonical labels and split, then the feature
         definitions, each check starting from the last one's state. In one check, the labels
         and definitions can make it far slower: the bundled left turn took 13.5 M resource
-        units (25 s on the 2-core machine) against 3.3 M (5 s) in steps; the other bundled
-        scenarios take about the same either way. Returns the encoding, its feature encoding,
-        the solver, the last answer and when that check started.
+        units (25 s on the 2-core machine) against 3.3 M (5 s) in steps; the others take 1.5 to
+        3.9 s in steps, against 1.8 to 2.2 s in one check. Returns the encoding, its feature
+        encoding, the solver, the last answer and when that check started.
         """
         enc = ScenarioEncoding(self.spec, n, canonical=False)
         solver = make_solver(enc, self.config)
