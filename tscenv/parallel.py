@@ -1,7 +1,9 @@
 """Running independent jobs: on Ray, or in local processes that end with their parent.
 
 Ray (``tscenv[distributed]``) runs sweep cells and evaluation episodes; the local pool runs the
-enumerator's verifiers.
+enumerator's verifiers. :func:`workers` makes processes (local or Ray actors) that keep their
+state between calls: a parallel enumeration's solvers, one per cube, each staying with the worker
+that opened it.
 """
 
 from __future__ import annotations
@@ -10,8 +12,8 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from typing import TypeVar
+from concurrent.futures import Future, ProcessPoolExecutor
+from typing import Any, Literal, Protocol, TypeVar
 
 from tscenv.errors import TscenvError
 
@@ -36,13 +38,7 @@ def ray_map(
     Raises:
         TscenvError: Ray is not installed.
     """
-    try:
-        import ray
-    except ImportError:
-        raise TscenvError(
-            "the ray backend needs Ray: pip install 'tscenv[distributed]' "
-            "(or use --backend process)"
-        ) from None
+    ray = _ray()
     started = False
     if not ray.is_initialized():
         if address:
@@ -60,6 +56,115 @@ def ray_map(
     finally:
         if started:
             ray.shutdown()
+
+
+Backend = Literal["process", "ray"]
+""" Where parallel work runs: local processes, or Ray (a local instance or a cluster) """
+
+
+def _ray() -> Any:
+    """The ``ray`` module, or a clear error if it is not installed."""
+    try:
+        import ray
+    except ImportError:
+        raise TscenvError(
+            "the ray backend needs Ray: pip install 'tscenv[distributed]' "
+            "(or use --backend process)"
+        ) from None
+    return ray
+
+
+def ray_available() -> bool:
+    """Whether Ray can be imported (checked before work starts, not after it)."""
+    try:
+        _ray()
+    except TscenvError:
+        return False
+    return True
+
+
+class Worker(Protocol):
+    """A process that runs calls one at a time, in order, keeping its module state between them."""
+
+    def submit(self, fn: Callable[[J], R], job: J) -> Future[R]:
+        """Run ``fn(job)`` in the worker; the future holds its result or its exception."""
+        ...
+
+
+class _LocalWorker:
+    """A local worker: a one-process pool (forked, ends with its parent)."""
+
+    def __init__(self) -> None:
+        pool = process_pool(1)
+        if pool is None:
+            raise TscenvError("parallel workers cannot start here (a daemon process); use 1")
+        self.pool = pool
+
+    def submit(self, fn: Callable[[J], R], job: J) -> Future[R]:
+        return self.pool.submit(fn, job)
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _RayWorker:
+    """A Ray actor: its calls run in order in one process of the Ray instance."""
+
+    def __init__(self, actor: Any) -> None:
+        self.actor = actor
+
+    def submit(self, fn: Callable[[J], R], job: J) -> Future[R]:
+        future: Future[R] = self.actor.call.remote(fn, job).future()
+        return future
+
+
+class _Caller:
+    """The class of a Ray actor that calls what it is sent (its module state stays)."""
+
+    def call(self, fn: Callable[[J], R], job: J) -> R:
+        return fn(job)
+
+
+class Workers:
+    """``count`` workers on ``backend`` (a context manager that ends them).
+
+    Ray uses a running instance if there is one, else starts one on ``address`` (a cluster:
+    ``auto`` or ``ray://host:port``) or, without an address, a local one with ``count`` CPUs, and
+    shuts down what it started.
+    """
+
+    def __init__(self, count: int, backend: Backend = "process", address: str | None = None):
+        self.count = count
+        self.backend = backend
+        self.address = address
+        self.workers: list[Worker] = []
+        self._started = False
+
+    def __enter__(self) -> list[Worker]:
+        if self.backend == "process":
+            self.workers = [_LocalWorker() for _ in range(self.count)]
+            return self.workers
+        ray = _ray()
+        if not ray.is_initialized():
+            if self.address:
+                ray.init(address=self.address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=self.count, include_dashboard=False, log_to_driver=False)
+            self._started = True
+        actor = ray.remote(num_cpus=1)(_Caller)
+        self.workers = [_RayWorker(actor.remote()) for _ in range(self.count)]
+        return self.workers
+
+    def __exit__(self, *exc: object) -> None:
+        for worker in self.workers:
+            if isinstance(worker, _LocalWorker):
+                worker.close()
+            elif isinstance(worker, _RayWorker):
+                _ray().kill(worker.actor)
+        self.workers = []
+        if self._started:
+            _ray().shutdown()
+            self._started = False
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor | None:

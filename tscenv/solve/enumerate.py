@@ -28,8 +28,9 @@ import z3
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError, is_interrupt
-from tscenv.parallel import process_pool
+from tscenv.parallel import Backend, process_pool
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.solve.cube import DEFAULT_CUBES, Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import QuickChecker, give_up_reason, make_solver, rlimit_count
@@ -66,6 +67,10 @@ class EnumerationStats:
     """ Wall time so far [s] """
     times: list[float] = field(default_factory=list)
     """ Time since the start at which each scenario was found [s] """
+    cube_seconds: list[float] = field(default_factory=list)
+    """ A parallel run's work on each cube [s] (``tscenv.solve.workers``; empty otherwise) """
+    cube_first_seconds: list[float] = field(default_factory=list)
+    """ A parallel run's time to each cube's first model, its first check included [s] """
 
     @property
     def proved_complete(self) -> bool:
@@ -88,6 +93,7 @@ class Enumerator:
         samples_per_slice: Samples per slice of the verifier and the monitor.
         recenter: Move each model into the interior of its class before it is emitted
             (``tscenv.solve.recenter``; a few LPs per model, several times slower).
+        cube: Enumerate only this cube of the class space (``tscenv.solve.cube``; None: all).
     """
 
     def __init__(
@@ -99,9 +105,11 @@ class Enumerator:
         slices: int | None = None,
         samples_per_slice: int = 100,
         recenter: bool = False,
+        cube: Cube | None = None,
     ) -> None:
         self.spec = spec
         self.recenter = recenter
+        self.cube = cube
         self.features = features if features is not None else spec.features()
         self.config = config or SolverConfig()
         self.slices = slices
@@ -126,6 +134,16 @@ class Enumerator:
         """ Whether the last check's unknown answer came from its work budget """
         self._check_seconds = 0.0
         """ How long the last check took [s] """
+
+    def open(self) -> int:
+        """Make the first check, if not made yet; return the run's N.
+
+        Raises:
+            UnsatisfiableError: No N of the range has a scenario (in the cube, if one is set).
+            SolverTimeout: The first check timed out.
+        """
+        self._open()
+        return self.stats.n_slices
 
     def _open(self) -> tuple[ScenarioEncoding, FeatureEncoding, z3.Solver]:
         if self._solver is not None:
@@ -167,11 +185,12 @@ class Enumerator:
 
         The scenario's constraints alone first (the canonical labels exclude no trajectory, so
         an UNSAT here is the scenario's), then the canonical labels and split, then the feature
-        definitions, each check starting from the last one's state. In one check, the labels
-        and definitions can make it far slower: the bundled left turn took 13.5 M resource
-        units (25 s on the 2-core machine) against 3.3 M (5 s) in steps; the others take 1.5 to
-        3.9 s in steps, against 1.8 to 2.2 s in one check. Returns the encoding, its feature
-        encoding, the solver, the last answer and when that check started.
+        definitions (and then a cube's constraint), each check starting from the last one's
+        state. In one check, the labels and definitions can make it far slower: the bundled
+        left turn took 13.5 M resource units (25 s on the 2-core machine) against 3.3 M (5 s)
+        in steps; the others take 1.5 to 3.9 s in steps, against 1.8 to 2.2 s in one check.
+        Returns the encoding, its feature encoding, the solver, the last answer and when that
+        check started.
         """
         enc = ScenarioEncoding(self.spec, n, canonical=False)
         solver = make_solver(enc, self.config)
@@ -186,6 +205,15 @@ class Enumerator:
         proj = FeatureEncoding(enc, self.features)
         if answer == z3.sat:
             solver.add(*proj.definitions)
+            start = time.perf_counter()
+            answer = solver.check()
+        if answer == z3.sat and self.cube is not None:
+            split = cube_split(self.features, self.cube.count)
+            literals = [
+                ef.positions[0].literals if ef.feature.kind == "bins" else ()
+                for ef in proj.features
+            ]
+            solver.add(cube_constraint(literals, split, self.cube))
             start = time.perf_counter()
             answer = solver.check()
         return enc, proj, solver, answer, start
@@ -408,6 +436,19 @@ class Enumerator:
         return moved
 
 
+@dataclass(frozen=True, slots=True)
+class Parallel:
+    """How a parallel enumeration runs (``tscenv.solve.workers``)."""
+
+    cubes: int = DEFAULT_CUBES
+    """ Cubes of the class space: the library depends on this number """
+    workers: int = 1
+    """ Processes that share the cubes out (1: all in this process) """
+    backend: Backend = "process"
+    address: str | None = None
+    """ Ray's cluster address (``auto``, ``ray://host:port``); None: a local instance """
+
+
 def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
     """The verifier and the scene monitor both pass ``sc`` (runs in a worker process)."""
     from tscenv.verify.config import VerifyConfig
@@ -428,6 +469,7 @@ def sample_library(
     resume: bool = False,
     progress: bool = False,
     recenter: bool = False,
+    parallel: Parallel | None = None,
 ) -> EnumerationStats:
     """Enumerate up to ``n`` scenarios of ``spec`` into the JSON Lines library ``path``.
 
@@ -445,6 +487,8 @@ def sample_library(
             their classes and add scenarios until the library holds ``n``.
         progress: Show a progress bar on stderr.
         recenter: Move each model into the interior of its class (see :class:`Enumerator`).
+        parallel: Enumerate the class space's cubes on workers (``tscenv.solve.workers``: the
+            library depends on the cube count, not on the workers); None: one solver.
 
     Raises:
         FormatError: ``resume`` and the existing library is not valid or was made with other
@@ -454,7 +498,9 @@ def sample_library(
     from tscenv.scenario.io import library_lock
 
     with library_lock(path):
-        return _sample_locked(spec, path, n, features, config, slices, resume, progress, recenter)
+        return _sample_locked(
+            spec, path, n, features, config, slices, resume, progress, recenter, parallel
+        )
 
 
 def _sample_locked(
@@ -467,15 +513,13 @@ def _sample_locked(
     resume: bool,
     progress: bool,
     recenter: bool,
+    parallel: Parallel | None,
 ) -> EnumerationStats:
     """:func:`sample_library` while holding the library's lock."""
     import warnings
 
     from tscenv.scenario.io import TruncatedLibraryWarning, append_to_library, iter_library
 
-    enumerator = Enumerator(
-        spec, features=features, config=config, slices=slices, recenter=recenter
-    )
     existing: list[ConcreteScenario] = []
     if resume and path.exists():
         with warnings.catch_warnings():
@@ -488,7 +532,6 @@ def _sample_locked(
                     f"{path}: holds scenarios of {sc.abstract!r}, not {spec.name!r}; "
                     "resume with the scenario it was made from"
                 )
-        enumerator.block(sc.features for sc in existing)
     wanted = max(0, n - len(existing))
     bar = None
     if progress:
@@ -505,17 +548,44 @@ def _sample_locked(
     mode = "a" if resume else "w"
     path.parent.mkdir(parents=True, exist_ok=True)
     first_index = 1 + max((sc.index for sc in existing), default=-1)
+    stats = EnumerationStats()
+    if parallel is None:
+        enumerator = Enumerator(
+            spec, features=features, config=config, slices=slices, recenter=recenter
+        )
+        enumerator.block(sc.features for sc in existing)
+        stats = enumerator.stats
+        models = enumerator.run(wanted, first_index=first_index, on_check=tick)
+    else:
+        from tscenv.solve.workers import run_cubes
+
+        models = run_cubes(
+            spec,
+            wanted,
+            cubes=parallel.cubes,
+            workers=parallel.workers,
+            backend=parallel.backend,
+            address=parallel.address,
+            features=features,
+            config=config,
+            slices=slices,
+            recenter=recenter,
+            blocked=[sc.features for sc in existing],
+            first_index=first_index,
+            stats=stats,
+            on_found=tick,
+        )
     try:
         with open(path, mode, encoding="utf-8") as fh:
-            for sc in enumerator.run(wanted, first_index=first_index, on_check=tick):
+            for sc in models:
                 append_to_library(fh, sc)
     except KeyboardInterrupt:
-        enumerator.stats.stopped_by = "interrupted"
+        stats.stopped_by = "interrupted"
         raise
     finally:
         if bar is not None:
             bar.close()
-    return enumerator.stats
+    return stats
 
 
 def _rewrite_prefix(path: Path, keep: int) -> None:
