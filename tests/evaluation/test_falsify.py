@@ -207,7 +207,7 @@ def test_an_interrupted_run_writes_what_it_found(
     # KeyboardInterrupt (a second Ctrl-C) stops it at once, that episode unrecorded.
     played: list[ConcreteScenario] = []
 
-    def play(_spec: ScenarioSpec, sc: ConcreteScenario, *_a: Any, **_k: Any) -> Mapping[str, Any]:
+    def play(_player: Any, sc: ConcreteScenario) -> Mapping[str, Any]:
         if len(played) == 2:
             if how == "keyboard-interrupt":
                 raise KeyboardInterrupt
@@ -215,7 +215,7 @@ def test_an_interrupted_run_writes_what_it_found(
         played.append(sc)
         return {"success": False, "violation": "always: a made-up violation", "time": 3.0}
 
-    monkeypatch.setattr("tscenv.evaluation.falsify.play_scenario", play)
+    monkeypatch.setattr("tscenv.evaluation.falsify.ScenarioPlayer.__call__", play)
     out = tmp_path / "run"
     before = signal.getsignal(signal.SIGINT)
     assert _falsify(out, "-q") == 130

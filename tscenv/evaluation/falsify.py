@@ -7,9 +7,11 @@ its budget where the agent fails:
   consecutive scenarios differ in what they do: ``tscenv.solve.steering``);
 - **exploit**: around a failure, a *neighbourhood*: the same scenario with every binned feature
   of the class key (initial speeds, gaps, named quantities) held within one bin of the
-  failure's, enumerated on its own solver with every class seen so far blocked. A neighbourhood
-  that runs out of classes is exhausted, and the solver proved it: no other scenario of that
-  box exists (``cells proved empty``). A failure's neighbourhood is searched once.
+  failure's, enumerated on the explore enumeration's own solver under an assumption that holds
+  the box (``Enumerator.near``), so every class played so far is blocked and nothing is encoded
+  afresh. A neighbourhood that runs out of classes is exhausted, and the solver proved it: no
+  other scenario of that box exists (``cells proved empty``). A failure's neighbourhood is
+  searched once.
 
 Turns alternate: ``explore_every`` - 1 exploit steps (while failures wait) for every explore
 step. Every scenario is verified and monitored by the enumerator before it is played, so a
@@ -28,14 +30,17 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
+from tscenv.errors import SolverTimeout, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
+
+if TYPE_CHECKING:
+    from tscenv.solve.enumerate import Enumerator
 
 FailureMode = Literal["collision", "offroad", "always", "scene"]
 AgentFactory = Callable[[Any, int], Any]
@@ -152,8 +157,9 @@ class Falsifier:
         spec: The abstract scenario.
         make_agent: Makes the agent under test for an env (and a seed).
         config: Budget, seed, turns.
-        play: Plays one scenario and returns the episode's last ``info``; the default makes a
-            ``TSC-v0`` environment on the scenario (:func:`play_scenario`).
+        play: Plays one scenario and returns the episode's last ``info``; the default plays
+            every scenario in one ``TSC-v0`` environment on the scenario
+            (:class:`ScenarioPlayer`).
         env_overrides: ``gym.make`` keywords the agent needs (e.g. the oracle's
             ``ContinuousAction``: the agent registry's ``env_overrides``), for the default
             ``play``.
@@ -173,14 +179,19 @@ class Falsifier:
         self.features = spec.features()
         self.make_agent = make_agent
         self.env_overrides = dict(env_overrides or {})
-        self.play = play or self._play
+        self._player: ScenarioPlayer | None = None
+        if play is None:
+            play = self._player = ScenarioPlayer(
+                spec,
+                make_agent,
+                seed=self.config.seed,
+                traffic=self.config.traffic,
+                env_overrides=self.env_overrides,
+            )
+        self.play: Callable[[ConcreteScenario], Mapping[str, Any]] = play
         self.report = FalsifyReport()
-        self._seen: list[Mapping[str, Any]] = []
-        """ The features records of every scenario played (blocked in every enumeration) """
         self._waiting: list[ConcreteScenario] = []
         """ Failures whose neighbourhood is still to search """
-        self._unblocked: list[Mapping[str, Any]] = []
-        """ Records of neighbourhood scenarios the explore enumeration has not blocked yet """
         self._count = 0
         self._should_stop: Callable[[], bool] | None = None
         """ The ``should_stop`` of the current :meth:`run` """
@@ -218,6 +229,8 @@ class Falsifier:
             self.report.stopped_by = "interrupted"
         finally:
             self.report.seconds = time.perf_counter() - start
+            if self._player is not None:
+                self._player.close()
         return self.report
 
     def _loop(self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None) -> str:
@@ -236,14 +249,11 @@ class Falsifier:
             exploit = bool(self._waiting) and step % cfg.explore_every != 0
             step += 1
             if exploit:
-                for near in self._search(self._waiting.pop(0)):
+                for near in self._search(explore, self._waiting.pop(0)):
                     self._record(near, "exploit", on_outcome)
                     if self._stop(start):
                         break  # the neighbourhood is left unfinished: not proved empty
                 continue
-            if self._unblocked:  # classes the neighbourhoods found: not again
-                explore.block(self._unblocked)
-                self._unblocked.clear()
             sc = next(explored, None)
             if sc is None:
                 if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
@@ -262,35 +272,28 @@ class Falsifier:
             return "max_evaluations"
         return ""
 
-    def _search(self, failure: ConcreteScenario) -> Iterator[ConcreteScenario]:
+    def _search(self, explore: Enumerator, failure: ConcreteScenario) -> Iterator[ConcreteScenario]:
         """The scenarios of a failure's neighbourhood not seen yet (module doc).
 
-        A neighbourhood on which z3 gives up is left (neither searched nor proved empty).
+        Searched on the explore enumeration's own solver, under a literal that holds the
+        neighbourhood (``Enumerator.near``): every class played so far is blocked there
+        already, and no encoding is made afresh. A neighbourhood on which z3 gives up is left
+        (neither searched nor proved empty).
         """
-        from tscenv.solve.enumerate import Enumerator
-        from tscenv.spec.config import SolverConfig
-
-        near, box = neighbourhood(self.spec, failure, self.features)
-        seed = self.config.seed * 1_000_003 + self._count
-        enumerator = Enumerator(
-            near,
-            features=self.features,
-            config=SolverConfig(seed=seed),
-            slices=failure.n_slices,  # the failure's N: its records block the same literals
-        )
-        try:
-            enumerator.block(self._seen)
-        except SolverTimeout as exc:
-            if is_interrupt(exc.reason):
-                raise
+        literal = explore.near(failure.features)
+        if literal is None:
             return
-        except UnsatisfiableError:  # the failure itself lies in the box: only by rounding
-            return
-        yield from enumerator.run(self.config.neighbourhood, verify_workers=0)
-        if enumerator.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
-            raise KeyboardInterrupt
-        if enumerator.stats.complete:
-            self.report.exhausted.append(box)
+        _, box = neighbourhood(self.spec, failure, self.features)
+        for _ in range(self.config.neighbourhood):
+            sc = explore.next_near(literal)
+            if sc is None:
+                if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
+                    raise KeyboardInterrupt
+                if explore.stats.stopped_by != "timeout":
+                    self.report.exhausted.append(box)
+                explore.stats.stopped_by = ""
+                return
+            yield sc
 
     def _record(
         self,
@@ -311,23 +314,83 @@ class Falsifier:
             phase=phase,
         )
         self.report.outcomes.append(outcome)
-        self._seen.append(sc.features)
-        if phase == "exploit":
-            self._unblocked.append(sc.features)
         if mode is not None:
             self._waiting.append(sc)
         if on_outcome is not None:
             on_outcome(outcome)
 
-    def _play(self, sc: ConcreteScenario) -> Mapping[str, Any]:
-        return play_scenario(
-            self.spec,
-            sc,
-            self.make_agent,
-            seed=self.config.seed,
-            traffic=self.config.traffic,
-            env_overrides=self.env_overrides,
-        )
+
+class ScenarioPlayer:
+    """Plays concrete scenarios one after another in one environment, with one agent.
+
+    The environment (``TSC-v0`` on the scenario) and the agent are made at the first episode;
+    each later one swaps the library for its scenario at the reset, as highway-env's
+    ``options["config"]`` does, so an episode costs a reset and its steps alone. Every reset is
+    seeded with ``seed``, so an episode does not depend on the ones before it (but for the
+    agent's own random state, which deterministic agents do not use).
+
+    Args:
+        spec: The abstract scenario the scenarios are of (its scenes judge the episodes).
+        make_agent: Makes the agent under test for the env.
+        seed: The env's reset seed and the agent's seed.
+        traffic: The environment's traffic: ``replay`` or ``reactive``.
+        env_overrides: Further ``gym.make`` keywords, e.g. the action space an agent needs.
+    """
+
+    def __init__(
+        self,
+        spec: ScenarioSpec,
+        make_agent: AgentFactory,
+        *,
+        seed: int = 0,
+        traffic: str = "replay",
+        env_overrides: Mapping[str, Any] | None = None,
+    ) -> None:
+        self.spec = spec
+        self.make_agent = make_agent
+        self.seed = seed
+        self.traffic = traffic
+        self.env_overrides = dict(env_overrides or {})
+        self.env: Any = None
+        self.agent: Any = None
+
+    def __call__(self, sc: ConcreteScenario) -> Mapping[str, Any]:
+        """Play ``sc`` once; return the episode's last ``info``."""
+        import numpy as np
+
+        options: dict[str, Any] = {"scenario_index": 0}
+        if self.env is None:
+            from tscenv.evaluation.episodes import make_env
+
+            scenario = self.spec.source if self.spec.source else self.spec.name
+            kwargs = {
+                **self.env_overrides,
+                "scenario": scenario,
+                "library": [sc],
+                "traffic": self.traffic,
+            }
+            self.env = make_env("TSC-v0", kwargs)
+            self.agent = self.make_agent(self.env, self.seed)
+        else:
+            options["config"] = {"library": [sc]}
+        obs, info = self.env.reset(seed=self.seed, options=options)
+        state: Any = None
+        start = np.ones((1,), dtype=bool)
+        done = False
+        while not done:
+            action, state = self.agent.predict(
+                obs, state=state, episode_start=start, deterministic=True
+            )
+            start = np.zeros((1,), dtype=bool)
+            obs, _, terminated, truncated, info = self.env.step(action)
+            done = bool(terminated or truncated)
+        return dict(info)
+
+    def close(self) -> None:
+        """Close the environment (a later episode makes a new one)."""
+        if self.env is not None:
+            self.env.close()
+        self.env = self.agent = None
 
 
 def play_scenario(
@@ -341,35 +404,15 @@ def play_scenario(
 ) -> Mapping[str, Any]:
     """Play ``sc`` once with the agent ``make_agent`` makes; return the last ``info``.
 
-    Args:
-        spec: The abstract scenario ``sc`` is of (its scenes judge the episode).
-        sc: The concrete scenario to play.
-        make_agent: Makes the agent under test for the env.
-        seed: The env's reset seed and the agent's seed.
-        traffic: The environment's traffic: ``replay`` or ``reactive``.
-        env_overrides: Further ``gym.make`` keywords, e.g. the action space an agent needs.
+    A new environment and agent for the one episode (:class:`ScenarioPlayer` keeps them).
     """
-    import numpy as np
-
-    from tscenv.evaluation.episodes import make_env
-
-    scenario = spec.source if spec.source else spec.name
-    kwargs = {**(env_overrides or {}), "scenario": scenario, "library": [sc], "traffic": traffic}
-    env = make_env("TSC-v0", kwargs)
+    player = ScenarioPlayer(
+        spec, make_agent, seed=seed, traffic=traffic, env_overrides=env_overrides
+    )
     try:
-        agent = make_agent(env, seed)
-        obs, info = env.reset(seed=seed, options={"scenario_index": 0})
-        state: Any = None
-        start = np.ones((1,), dtype=bool)
-        done = False
-        while not done:
-            action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.zeros((1,), dtype=bool)
-            obs, _, terminated, truncated, info = env.step(action)
-            done = bool(terminated or truncated)
-        return dict(info)
+        return player(sc)
     finally:
-        env.close()
+        player.close()
 
 
 def feature_of(spec: ScenarioSpec, text: str) -> Feature:
@@ -391,6 +434,7 @@ __all__ = [
     "Falsifier",
     "FalsifyConfig",
     "FalsifyReport",
+    "ScenarioPlayer",
     "failure_mode",
     "neighbourhood",
     "play_scenario",

@@ -306,6 +306,61 @@ class Enumerator:
                 pool.shutdown(wait=finished, cancel_futures=True)
         self.stats.seconds = time.perf_counter() - start
 
+    def near(self, record: Mapping[str, Any], width: int = 1) -> z3.BoolRef | None:
+        """A literal that, assumed, holds every binned feature within ``width`` bins of a class.
+
+        ``record`` is the class's ``features`` (a scenario's): the neighbourhood of that
+        scenario, searched with :meth:`next_near` on this enumerator's own solver, with every
+        class found so far blocked. None if the key has no binned feature the record gives.
+        """
+        _, proj, solver = self._open()
+        binned = [i for i, ef in enumerate(proj.features) if ef.feature.kind == "bins"]
+        parts = []
+        for i, k in zip(binned, proj.bins_from_record(record, binned), strict=True):
+            if k is None:
+                continue
+            literals = proj.features[i].positions[0].literals
+            lo, hi = max(0, k - width), min(len(literals) - 1, k + width)
+            parts.append(z3.Or(list(literals[lo : hi + 1])))
+        if not parts:
+            return None
+        literal = z3.FreshBool("near", proj.ctx)
+        solver.add(z3.Implies(literal, z3.And(parts)))
+        self._has_model = False
+        return literal
+
+    def next_near(self, literal: z3.BoolRef) -> ConcreteScenario | None:
+        """The next verified scenario of a new class under ``literal`` (:meth:`near`), or None.
+
+        A new behaviour is asked for first, within the steered checks' work budget, then any new
+        class. None means the solver proved that no class outside those found is left under
+        ``literal`` (or gave up: ``stats.stopped_by`` then says ``timeout`` or ``interrupted``);
+        the enumeration as a whole goes on (``stats.complete`` is not set).
+        """
+        enc, proj, solver = self._open()
+        assert self._steering is not None
+        while True:
+            self._has_model = False
+            answer = z3.unknown
+            if self._steering.assumptions():
+                answer = self._check(
+                    solver, literal, *self._steering.assumptions(), budget=CHECK_BUDGET
+                )
+            if answer != z3.sat:
+                answer = self._check(solver, literal)
+            if answer == z3.unsat:
+                return None
+            if answer == z3.unknown:
+                reason = give_up_reason(solver, self._check_seconds, self.config)
+                self.stats.stopped_by = "interrupted" if is_interrupt(reason) else "timeout"
+                return None
+            sc = self._model_scenario(enc, proj, solver, steered=None)
+            if _accept(self.spec, sc, self.samples):
+                index = self.stats.found
+                self.stats.found += 1
+                return dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
+            self.stats.rejected += 1
+
     def _next(
         self,
         enc: ScenarioEncoding,
@@ -329,6 +384,17 @@ class Enumerator:
             reason = give_up_reason(solver, self._check_seconds, self.config)
             self.stats.stopped_by = "interrupted" if is_interrupt(reason) else "timeout"
             return None
+        return self._model_scenario(enc, proj, solver, steered=steered)
+
+    def _model_scenario(
+        self,
+        enc: ScenarioEncoding,
+        proj: FeatureEncoding,
+        solver: z3.Solver,
+        *,
+        steered: Group | None,
+    ) -> ConcreteScenario:
+        """The scenario of the solver's model, its class blocked (and recentred if asked)."""
         model = solver.model()
         values = ModelValues(model, self._index)
         truth = values.bools_of(proj.literals)
