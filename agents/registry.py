@@ -207,6 +207,8 @@ def check_model_spaces(model: str | Path, env: Any) -> None:
         if kind == "?":
             continue
         same = kind == env_kind and (shape is None or shape == env_shape)
+        if name == "observation" and _flattened(kind, shape, env_kind, env_shape):
+            same = True  # trained behind FlattenObservation: make_agent flattens for it
         if n is not None and env_n is not None:
             same = same and int(env_n) == n
         if not same:
@@ -221,6 +223,55 @@ def check_model_spaces(model: str | Path, env: Any) -> None:
             "config it was trained with (--env-config FILE.yaml|json with its observation and "
             f"action keys, or keep its {META_FILE} from agents.train beside it)"
         )
+
+
+def _flattened(
+    kind: str, shape: tuple[int, ...] | None, env_kind: str, env_shape: tuple[int, ...] | None
+) -> bool:
+    """Whether a model's Box observation is the env's Box observation flattened."""
+    if kind != "Box" or env_kind != "Box" or shape is None or env_shape is None:
+        return False
+    size = 1
+    for extent in env_shape:
+        size *= extent
+    return len(shape) == 1 and len(env_shape) > 1 and shape[0] == size
+
+
+def flattens_observation(model: str | Path, env: Any) -> bool:
+    """Whether ``model`` was trained on ``env``'s observations flattened (FlattenObservation)."""
+    kind, shape, _ = _space(read_model_data(model).get("observation_space"))
+    space = env.observation_space
+    env_shape = tuple(space.shape) if getattr(space, "shape", None) is not None else None
+    return _flattened(kind, shape, type(space).__name__, env_shape)
+
+
+class FlatObservationPolicy:
+    """A model trained behind gymnasium's ``FlattenObservation``, driving the unwrapped env.
+
+    Args:
+        model: The loaded model (its observation space is the env's, flattened).
+        shape: The env's observation shape.
+    """
+
+    def __init__(self, model: Policy, shape: tuple[int, ...]) -> None:
+        self.model = model
+        """ The model, which takes flat observations """
+        self.shape = shape
+        """ The env's observation shape (one observation; a batch adds a leading axis) """
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]:
+        """Return the model's action for the observation flattened as FlattenObservation does."""
+        import numpy as np
+
+        array = np.asarray(observation)
+        flat = array.reshape(-1) if array.shape == self.shape else array.reshape(len(array), -1)
+        return self.model.predict(flat, state, episode_start, deterministic)
 
 
 def env_overrides(name_or_path: str | Path, spec: ScenarioSpec) -> dict[str, Any]:
@@ -334,8 +385,12 @@ def make_agent(name_or_path: str | Path, env: Any, seed: int = 0) -> Policy:
         AgentError: Unknown agent, missing or unreadable model, or an env the agent cannot drive.
     """
     if not _is_name(name_or_path):
-        check_model_spaces(_model_path(name_or_path), env)
-        return load_model(name_or_path)
+        model = _model_path(name_or_path)
+        check_model_spaces(model, env)
+        loaded = load_model(name_or_path)
+        if flattens_observation(model, env):
+            return FlatObservationPolicy(loaded, tuple(env.observation_space.shape))
+        return loaded
     factories: dict[str, Callable[[], Policy]] = {
         "random": lambda: RandomAgent(env, seed),
         "idle": lambda: IdleAgent(env),
@@ -373,6 +428,7 @@ __all__ = [
     "BASELINES",
     "META_FILE",
     "UntrustedModelWarning",
+    "FlatObservationPolicy",
     "check_model_spaces",
     "continuous_action",
     "env_overrides",

@@ -166,3 +166,51 @@ def test_a_bad_env_config_names_its_file(
     assert main([*argv, "-o", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "env.yaml" in err and message in err
+
+
+def test_a_model_trained_behind_flatten_observation_drives_the_env(tmp_path: Path) -> None:
+    import tscenv.envs  # noqa: F401
+    from gymnasium.wrappers import FlattenObservation
+
+    from agents.registry import FlatObservationPolicy
+
+    env = gym.make("TSCLeftTurn-v0", config={"library_size": SMALL_LIBRARY})
+    path = tmp_path / "flat.zip"
+    sb3.PPO("MlpPolicy", FlattenObservation(env), n_steps=8, batch_size=8).save(str(path))
+    try:
+        check_model_spaces(path, env)  # (5, 5) observations flattened to (25,): accepted
+        with pytest.warns(UntrustedModelWarning):
+            agent = make_agent(path, env)
+        assert isinstance(agent, FlatObservationPolicy)
+        obs, _ = env.reset(seed=0)
+        action, _ = agent.predict(obs)
+        assert env.action_space.contains(action)
+    finally:
+        env.close()
+    argv = ["evaluate", "--env", "TSCLeftTurn-v0", "--agent", str(path), "--episodes", "1"]
+    argv += ["--library-size", str(SMALL_LIBRARY), "-q", "-o", str(tmp_path / "out")]
+    assert main(argv) == 0
+
+
+def test_a_continuous_action_model_without_its_config_fails_clearly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import tscenv.envs  # noqa: F401
+
+    env = gym.make(
+        "TSCLeftTurn-v0",
+        config={"library_size": SMALL_LIBRARY},
+        action={"type": "ContinuousAction"},
+    )
+    path = tmp_path / "continuous.zip"
+    sb3.PPO("MlpPolicy", env, n_steps=8, batch_size=8).save(str(path))
+    env.close()
+    argv = ["evaluate", "--env", "TSCLeftTurn-v0", "--agent", str(path), "--episodes", "1"]
+    argv += ["--library-size", str(SMALL_LIBRARY), "-q"]
+    assert main([*argv, "-o", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert "actions: the model takes Box(shape (2,)), the env gives Discrete(" in err
+    assert "--env-config" in err and "Traceback" not in err
+    config = tmp_path / "env.json"
+    config.write_text(json.dumps({"action": {"type": "ContinuousAction"}}))
+    assert main([*argv, "--env-config", str(config), "-o", str(tmp_path / "b")]) == 0

@@ -110,6 +110,14 @@ def test_misspelt_key_is_refused_with_a_suggestion() -> None:
         env.configure({"normalise_reward": False})
 
 
+def test_an_unknown_scenario_name_lists_the_bundled_ones() -> None:
+    with pytest.raises(tscenv.SpecError) as info:
+        gym.make("TSC-v0", scenario="overtak")
+    message = str(info.value)
+    assert "neither a bundled scenario (left_turn, overtake, parking, right_turn)" in message
+    assert "did you mean 'overtake'?" in message
+
+
 def test_every_key_is_a_keyword_and_takes_effect_at_the_next_reset() -> None:
     env = gym.make("TSCOvertake-v0", library_size=2, normalize_reward=False)
     assert len(env.unwrapped.scenarios) == 2

@@ -60,9 +60,19 @@ def resolve_spec(scenario: str | Path) -> ScenarioSpec:
         SpecError: Neither a bundled name nor a readable YAML file.
     """
     text = str(scenario)
-    if text in bundled_names():
+    names = bundled_names()
+    if text in names:
         return load_scenario(bundled_scenario(text))
-    return load_scenario(Path(text))
+    path = Path(text)
+    if not path.exists():
+        close = difflib.get_close_matches(text, names, n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise SpecError(
+            f"{text!r} is neither a bundled scenario ({', '.join(names)}) nor a YAML file; "
+            f"{hint}give a bundled name or the path of an abstract scenario",
+            key="scenario",
+        )
+    return load_scenario(path)
 
 
 class ReplayEnv(AbstractEnv):  # type: ignore[misc]
