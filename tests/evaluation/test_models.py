@@ -169,9 +169,9 @@ def test_a_bad_env_config_names_its_file(
 
 
 def test_a_model_trained_behind_flatten_observation_drives_the_env(tmp_path: Path) -> None:
-    import tscenv.envs  # noqa: F401
     from gymnasium.wrappers import FlattenObservation
 
+    import tscenv.envs  # noqa: F401
     from agents.registry import FlatObservationPolicy
 
     env = gym.make("TSCLeftTurn-v0", config={"library_size": SMALL_LIBRARY})
