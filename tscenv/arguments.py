@@ -64,6 +64,19 @@ def bounded_int(most: int, name: str) -> Callable[[str], int]:
 slice_count = bounded_int(MAX_SLICES, "MAX_SLICES")
 """ ``--slices``: 1 .. MAX_SLICES """
 
+
+def slice_span(text: str) -> tuple[int, int]:
+    """``--slices N`` or ``--slices LO..HI``: the fewest and most slices, each 1 .. MAX_SLICES."""
+    lo_text, dots, hi_text = text.partition("..")
+    lo = slice_count(lo_text.strip())
+    hi = slice_count(hi_text.strip()) if dots else lo
+    if hi < lo:
+        raise argparse.ArgumentTypeError(f"need LO <= HI in LO..HI, got {text}")
+    return lo, hi
+
+
+slice_span.__name__ = "N or LO..HI"
+
 worker_count = bounded_int(MAX_WORKERS, "MAX_WORKERS")
 """ ``--workers``: 1 .. MAX_WORKERS """
 

@@ -37,7 +37,7 @@ from tscenv.arguments import (
     non_negative_int,
     positive_float,
     positive_int,
-    slice_count,
+    slice_span,
     worker_count,
 )
 from tscenv.errors import (
@@ -108,10 +108,8 @@ def _solve(args: argparse.Namespace) -> int:
     from tscenv.verify import verify_scenario
     from tscenv.verify.monitor import monitor_scenario
 
-    spec = load_scenario(args.scenario)
-    result = solve_scenario(
-        spec, SolverConfig(seed=args.seed, timeout=args.timeout), slices=args.slices
-    )
+    spec, slices = _with_slices(load_scenario(args.scenario), args.slices)
+    result = solve_scenario(spec, SolverConfig(seed=args.seed, timeout=args.timeout), slices=slices)
     sc = result.scenario
     write_scenario(args.output, sc)
     report = verify_scenario(sc)
@@ -130,6 +128,24 @@ def _solve(args: argparse.Namespace) -> int:
         print(monitor.summary())
     print(f"wrote {args.output}")
     return 0 if report.ok and monitor.ok else 1
+
+
+def _with_slices(
+    spec: ScenarioSpec, span: tuple[int, int] | None
+) -> tuple[ScenarioSpec, int | None]:
+    """The spec and the fixed N of ``--slices N``, or the spec trying ``--slices LO..HI``."""
+    import dataclasses
+
+    if span is None:
+        return spec, None
+    lo, hi = span
+    if lo == hi:
+        return spec, lo
+    try:
+        time = dataclasses.replace(spec.time, min_slices=lo, max_slices=hi)
+    except SpecError as exc:
+        raise SpecError(exc.message, key="--slices") from None
+    return dataclasses.replace(spec, time=time), None
 
 
 def _pick(source: str, index: int, *, require_actor: str | None = None) -> ConcreteScenario:
@@ -165,7 +181,8 @@ def _plot(args: argparse.Namespace) -> int:
     from tscenv.evaluation.plots import plot_scenario
 
     sc = _pick(str(args.scenario), args.index)
-    path = plot_scenario(sc, args.output)
+    equal = {"auto": None, "equal": True, "stretched": False}[args.aspect]
+    path = plot_scenario(sc, args.output, equal_aspect=equal)
     print(f"wrote {path}")
     return 0
 
@@ -205,7 +222,7 @@ def _sample(args: argparse.Namespace) -> int:
     from tscenv.spec.config import SolverConfig
     from tscenv.spec.loader import load_scenario
 
-    spec = load_scenario(args.scenario)
+    spec, slices = _with_slices(load_scenario(args.scenario), args.slices)
     features = _features(spec, args.feature)
     out = Path(args.output)
     stats = sample_library(
@@ -214,7 +231,7 @@ def _sample(args: argparse.Namespace) -> int:
         args.n,
         features=features,
         config=SolverConfig(seed=args.seed, timeout=args.timeout, quick_checks=args.quick_checks),
-        slices=args.slices,
+        slices=slices,
         resume=args.resume,
         progress=not args.quiet,
         recenter=args.recenter,
@@ -239,6 +256,13 @@ def _sample(args: argparse.Namespace) -> int:
         )
     if stats.proved_complete:
         print(f"all {total} classes enumerated (complete): no further class exists at this N")
+        if total < args.n:
+            print(
+                f"for more than {total} distinct scenarios, tell more of them apart: finer or "
+                "more features (a coverage: list in the YAML, or --feature, e.g. "
+                f"--feature '{spec.actors[0].name}.v@0 in 0:30:1'; docs/scenario-language.md), "
+                "or other slice counts (--slices LO..HI)"
+            )
     elif stats.stopped_by == "interrupted":
         print("stopped: interrupted; the classes found are not known to be all")
         print("tscenv: interrupted", file=sys.stderr)
@@ -529,7 +553,11 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("-o", "--output", required=True, help="output file (tscenv.concrete/1 JSON)")
     solve.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
     solve.add_argument(
-        "--slices", type=slice_count, default=None, help="solve with exactly N slices"
+        "--slices",
+        type=slice_span,
+        default=None,
+        metavar="N|LO..HI",
+        help="solve with exactly N slices, or the fewest from LO to HI (default: the YAML's)",
     )
     solve.add_argument(
         "--timeout", type=positive_float, default=60.0, help="seconds per solver call (default 60)"
@@ -540,6 +568,13 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("scenario", help="a .json scenario or a .jsonl library")
     plot.add_argument("-o", "--output", required=True, help="output PNG file")
     plot.add_argument("--index", type=non_negative_int, default=0, help="scenario of a library")
+    plot.add_argument(
+        "--aspect",
+        choices=("auto", "equal", "stretched"),
+        default="auto",
+        help="the map's axes: equal metres on both, or y stretched to fill the frame (default "
+        "auto: equal unless the map is more than 8 times longer than high)",
+    )
     plot.set_defaults(handler=_plot)
 
     sample = sub.add_parser(
@@ -554,7 +589,14 @@ def build_parser() -> argparse.ArgumentParser:
     sample.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")
     sample.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
     sample.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
-    sample.add_argument("--slices", type=slice_count, default=None, help="exactly N slices")
+    sample.add_argument(
+        "--slices",
+        type=slice_span,
+        default=None,
+        metavar="N|LO..HI",
+        help="exactly N slices, or the fewest from LO to HI that admit a scenario "
+        "(default: the YAML's time.slices)",
+    )
     sample.add_argument(
         "--feature",
         action="append",

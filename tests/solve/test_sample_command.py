@@ -115,7 +115,33 @@ def test_a_complete_run_without_drops_says_complete_and_exits_0(
     assert main(["sample", str(small), "-n", "100", "-o", str(out), "-q"]) == 0
     captured = capsys.readouterr()
     assert "all 11 classes enumerated (complete)" in captured.out
+    assert "for more than 11 distinct scenarios" in captured.out  # asked for 100: how to
+    assert "--feature 'ego.v@0 in 0:30:1'" in captured.out
     assert "dropped" not in captured.err
+
+
+def test_a_complete_run_of_as_many_as_asked_gives_no_advice(
+    small: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "lib.jsonl"
+    assert main(["sample", str(small), "-n", "11", "-o", str(out), "-q"]) == 0
+    assert "for more than" not in capsys.readouterr().out
+
+
+def test_sampling_over_a_range_of_slice_counts_takes_the_fewest_that_admit_one(
+    small: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "lib.jsonl"
+    assert main(["sample", str(small), "-n", "2", "--slices", "2..4", "-o", str(out), "-q"]) == 0
+    assert "with N = 2 " in capsys.readouterr().out
+    assert {sc.n_slices for sc in read_library(out)} == {2}
+    solved = tmp_path / "one.json"
+    assert main(["solve", str(small), "--slices", "2..4", "-o", str(solved)]) == 0
+    assert "with N = 2 slices of 2 s (tried N = 2)" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as info:
+        main(["sample", str(small), "--slices", "4..2", "-o", str(out)])
+    assert info.value.code == 2
+    assert "need LO <= HI in LO..HI, got 4..2" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
