@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Polygon, Rectangle
+from numpy.typing import NDArray
 
 from tscenv.geometry.body import bbox_extremes, body_polygon
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario
@@ -108,14 +109,21 @@ def plot_scenario(
     *,
     snapshots: int = 5,
     title: str | None = None,
+    equal_aspect: bool | None = None,
 ) -> Path:
     """Draw ``sc`` as the paper's Figure 6 does, plus speed over time, and save it as PNG.
+
+    The bodies are drawn at ``snapshots`` instants, each labelled with its time; the same
+    instants are marked on the speed plot.
 
     Args:
         sc: The concrete scenario.
         path: Output file (PNG).
         snapshots: Number of instants at which the real bodies are drawn.
         title: Figure title; defaults to the scenario id.
+        equal_aspect: True: metres on both axes drawn alike; False: the y axis stretched to
+            fill the frame; None: equal unless the map is longer than ``ELONGATED`` times its
+            height (a long road would be a thin strip).
 
     Returns:
         The path written.
@@ -127,43 +135,102 @@ def plot_scenario(
     xs = np.concatenate([s.x for s in states.values()])
     ys = np.concatenate([s.y for s in states.values()])
     span_x = (float(xs.min()) - 10.0, float(xs.max()) + 10.0)
+    span_y = (float(ys.min()) - 6.0, float(ys.max()) + 6.0)
+    ratio = (span_y[1] - span_y[0]) / (span_x[1] - span_x[0])
+    if equal_aspect is None:
+        equal_aspect = ratio * ELONGATED >= 1.0
+    map_height = min(6.0, max(1.0, 9.5 * ratio)) if equal_aspect else 4.8
     fig, (ax, ax_v) = plt.subplots(
-        2, 1, figsize=(12, 7), gridspec_kw={"height_ratios": [2.2, 1]}, constrained_layout=True
+        2,
+        1,
+        figsize=(12, map_height + 3.2),
+        gridspec_kw={"height_ratios": [map_height, 2.2]},
+        constrained_layout=True,
     )
     draw_road(ax, sc.road, span_x)
     snap_times = np.linspace(0.0, sc.duration, snapshots)
-    for (name, traj), color in zip(sc.actors.items(), COLORS, strict=False):
-        for xmin, xmax, ymin, ymax in slice_envelopes(traj):
-            ax.add_patch(
-                Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color=color, alpha=0.12, lw=0)
-            )
-        st = states[name]
-        ax.plot(st.x, st.y, color=color, lw=1.8, label=name)
-        snap = actor_state(traj, sc.slice_duration, snap_times)
-        for x, y, h in zip(snap.x, snap.y, snap.heading, strict=True):
-            corners = body_polygon(traj.params, float(x), float(y), float(h))
-            ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=color, lw=1.2))
-        ax_v.plot(st.t, st.signed_speed, color=color, label=name)
-    span_y = (float(ys.min()) - 6.0, float(ys.max()) + 6.0)
+    for k, ((name, traj), color) in enumerate(zip(sc.actors.items(), COLORS, strict=False)):
+        _draw_actor(ax, sc, traj, color, snap_times, above=k % 2 == 0)
+        ax.plot(states[name].x, states[name].y, color=color, lw=1.8, label=name)
+        ax_v.plot(states[name].t, states[name].signed_speed, color=color, label=name)
     ax.set_xlim(*span_x)
     ax.set_ylim(*span_y)
-    if (span_x[1] - span_x[0]) <= ELONGATED * (span_y[1] - span_y[0]):
+    if equal_aspect:
         ax.set_aspect("equal", adjustable="box")
     else:
         ax.text(0.99, 0.02, "y axis stretched", transform=ax.transAxes, ha="right", fontsize=8)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="upper left")
+    outside = {"loc": "upper left", "bbox_to_anchor": (1.005, 1.0)} if map_height < 3 else {}
+    ax.legend(handles=_map_legend(ax), **({"loc": "upper left"} | outside), fontsize=8)
     ax.set_title(title or f"{sc.id}: paths, bounding-box envelope per slice (shaded), bodies")
-    for k in range(sc.n_slices + 1):
-        ax_v.axvline(k * sc.slice_duration, color="0.85", lw=0.8, zorder=0)
-    _label_scenes(ax_v, sc.scene_of_slice, sc.slice_duration)
-    ax_v.set_xlabel("t [s]")
-    ax_v.set_ylabel("signed speed [m/s]")
-    ax_v.legend(loc="upper right")
+    _draw_speeds_axes(ax_v, sc, snap_times)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _draw_actor(
+    ax: Axes,
+    sc: ConcreteScenario,
+    traj: ActorTrajectory,
+    color: str,
+    snap_times: NDArray[np.float64],
+    *,
+    above: bool,
+) -> None:
+    """One actor's slice envelopes and its bodies at ``snap_times``, each labelled with its time."""
+    for xmin, xmax, ymin, ymax in slice_envelopes(traj):
+        ax.add_patch(
+            Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color=color, alpha=0.12, lw=0)
+        )
+    snap = actor_state(traj, sc.slice_duration, snap_times)
+    poses: dict[tuple[float, float, float], list[float]] = {}  # one label for a body at rest
+    for when, x, y, h in zip(snap_times, snap.x, snap.y, snap.heading, strict=True):
+        poses.setdefault((round(float(x), 2), round(float(y), 2), round(float(h), 3)), []).append(
+            float(when)
+        )
+    for (x, y, h), times in poses.items():
+        corners = body_polygon(traj.params, x, y, h)
+        ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=color, lw=1.2))
+        edge = corners[:, 1].max() if above else corners[:, 1].min()
+        when = (
+            ", ".join(f"{v:g}" for v in times) if len(times) <= 2 else f"{times[0]:g}-{times[-1]:g}"
+        )
+        ax.annotate(
+            f"{when} s",
+            (float(corners[:, 0].mean()), float(edge)),
+            xytext=(0, 3 if above else -3),
+            textcoords="offset points",
+            ha="center",
+            va="bottom" if above else "top",
+            fontsize=7,
+            color=color,
+        )
+
+
+def _map_legend(ax: Axes) -> list[Any]:
+    """The actors' paths, then what the shading and the outlines mean."""
+    from matplotlib.patches import Patch
+
+    handles, _ = ax.get_legend_handles_labels()
+    return [
+        *handles,
+        Patch(facecolor="0.5", alpha=0.3, lw=0, label="slice envelope (body provably inside)"),
+        Patch(fill=False, edgecolor="0.2", lw=1.2, label="body at the time marked"),
+    ]
+
+
+def _draw_speeds_axes(ax: Axes, sc: ConcreteScenario, snap_times: NDArray[np.float64]) -> None:
+    """Slice borders, scene names and the bodies' instants on the speed plot."""
+    for k in range(sc.n_slices + 1):
+        ax.axvline(k * sc.slice_duration, color="0.85", lw=0.8, zorder=0)
+    for when in snap_times:
+        ax.axvline(float(when), color="0.4", lw=0.8, ls=":", zorder=0)
+    _label_scenes(ax, sc.scene_of_slice, sc.slice_duration)
+    ax.set_xlabel("t [s] (dotted: the bodies' times in the map)")
+    ax.set_ylabel("signed speed [m/s]")
+    ax.legend(loc="best")
 
 
 def _label_scenes(ax: Axes, scenes: Sequence[str], delta: float) -> None:
