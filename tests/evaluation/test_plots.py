@@ -136,3 +136,30 @@ def test_feature_histograms_read_as_a_person_reads_them(tmp_path: Path) -> None:
     assert sorted(features["lanes(ego)"].counts) == ["0", "0 > 0/1 > 1"]
     assert "[0, 45] deg" in stats.summary()
     assert plot_stats(stats, tmp_path / "f.png").is_file()
+
+
+def test_a_one_axis_sweep_is_a_strip_of_bordered_cells_with_units(
+    figure: list[Any], tmp_path: Path
+) -> None:
+    from tscenv.evaluation.sweep_plot import axis_label, plot_sweep
+    from tscenv.solve.sweep import CellResult, parse_axis
+    from tscenv.spec.loader import load_scenario
+
+    spec = load_scenario(Path(__file__).resolve().parents[2] / "configs/scenarios/overtake.yaml")
+    speed = parse_axis("other.v@0=4:10:2", spec)
+    assert axis_label(speed) == "other.v@0 [m/s]"
+    assert axis_label(parse_axis("gap@0=0:60:10", spec)) == "gap@0 [m]"
+    results = [
+        CellResult(index=(k,), bounds=(b,), verdict="UNSAT" if k == 0 else "SAT", seconds=0.1)
+        for k, b in enumerate(speed.bins())
+    ]
+    plot_sweep(results, [speed], "overtake", tmp_path / "map.png")
+    (fig,) = figure
+    ax = fig.axes[0]
+    width, height = fig.get_size_inches()
+    assert height < width / 3  # a strip, not a square of one row
+    assert ax.get_xlabel() == "other.v@0 [m/s]"
+    borders = sorted(float(line.get_xdata()[0]) for line in ax.lines)
+    assert borders == [4.0, 6.0, 8.0, 10.0]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == ["SAT (verified witness)", "UNSAT (proved)"]  # no UNKNOWN: none occurs

@@ -14,6 +14,16 @@ if TYPE_CHECKING:
     from tscenv.solve.sweep import Axis, CellResult
 
 
+def axis_label(axis: Axis) -> str:
+    """A grid axis as written, with its unit: m/s for speeds, m for positions and extents."""
+    attributes = {term.attribute for term in axis.expr.terms}
+    if attributes == {"v"}:
+        return f"{axis.text} [m/s]"
+    if attributes and "v" not in attributes:
+        return f"{axis.text} [m]"
+    return axis.text
+
+
 def plot_sweep(
     results: Sequence[CellResult],
     axes: Sequence[Axis],
@@ -39,7 +49,8 @@ def plot_sweep(
     ax_y = axes[1] if len(axes) > 1 else None
     nx = len(ax_x.bins())
     ny = len(ax_y.bins()) if ax_y else 1
-    fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), max(3.0, 1.4 + 0.45 * ny)))
+    height = max(3.0, 1.4 + 0.45 * ny) if ax_y else 1.9  # one row: a strip
+    fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), height))
     cmap = plt.get_cmap("RdYlGn")
     for r in results:
         (x0, x1) = r.bounds[0]
@@ -71,11 +82,15 @@ def plot_sweep(
             )
         else:
             ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#ecf0f1", lw=0))
+    for edge in [a for a, _ in ax_x.bins()] + [ax_x.hi]:  # cell borders
+        ax.axvline(edge, color="white", lw=1.5)
+    for edge in [a for a, _ in ax_y.bins()] + [ax_y.hi] if ax_y else ():
+        ax.axhline(edge, color="white", lw=1.5)
     ax.set_xlim(ax_x.lo, ax_x.hi)
     ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
-    ax.set_xlabel(ax_x.text)
+    ax.set_xlabel(axis_label(ax_x))
     if ax_y:
-        ax.set_ylabel(ax_y.text)
+        ax.set_ylabel(axis_label(ax_y))
         ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
     else:
         ax.set_yticks([])
@@ -107,4 +122,4 @@ def plot_sweep(
     return path
 
 
-__all__ = ["plot_sweep"]
+__all__ = ["axis_label", "plot_sweep"]
