@@ -152,3 +152,18 @@ def _gap0(sc: ConcreteScenario) -> float:
     return float(
         sc.actors["other"].slices[0].points[0][0] - sc.actors["ego"].slices[0].points[0][0]
     )
+
+
+def test_a_recorded_replay_of_close_cars_is_drawn_large(tmp_path: Path) -> None:
+    # The framing camera zooms in as far as REPLAY_SCALING: with the cars within 20 m, the
+    # ego's 4.3 m body is about 50 px long in a 900 px frame (highway-env's 5.5 px/m gave 24).
+    from tscenv.replay.render import REPLAY_SCALING, record_replay
+
+    sc = min(default_library("overtake", 50), key=lambda s: abs(_gap0(s)))
+    assert abs(_gap0(sc)) <= 20.0
+    folder, _ = record_replay(sc, tmp_path / "frames")
+    first = np.asarray(Image.open(sorted(Path(folder).glob("*.png"))[0]).convert("RGB"))
+    green = (first[:, :, 1] > 150) & (first[:, :, 0] < 100) & (first[:, :, 2] < 100)  # the ego
+    columns = np.nonzero(green.any(axis=0))[0]
+    length = sc.actors["ego"].params.length
+    assert columns.max() - columns.min() + 1 >= 0.9 * REPLAY_SCALING * length

@@ -33,6 +33,9 @@ FRAME_HEIGHT = 300
 CROSSING_FRAME = 600
 """ Width and height of a recorded replay's frames on a crossing [px] """
 
+REPLAY_SCALING = 12.0
+""" Closest zoom of a recorded replay [px/m]: a 4.3 m car is 52 px long when the cars are close """
+
 
 def run_episode(
     env: Any, policy: Any = None, *, seed: int | None = None, scenario_index: int | None = None
@@ -191,6 +194,7 @@ def record_replay(
         "library": [sc],
         "ego": "replay",
         "camera": "all",  # every actor in view (tscenv.replay.camera)
+        "scaling": REPLAY_SCALING,  # zoomed out only as far as that needs
     }
     crossing = sc.road.get("type") == "crossing"
     config["screen_width"] = (
