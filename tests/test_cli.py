@@ -14,7 +14,7 @@ import pytest
 
 import tscenv
 from tscenv import cli
-from tscenv.cli import build_parser, main
+from tscenv.cli import app, bench, build_parser, main, status
 from tscenv.errors import SolverTimeout
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.spec.vehicle import VehicleParams
@@ -76,7 +76,7 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_exit_code_table_matches_the_code_and_the_readme() -> None:
-    doc = cli.__doc__ or ""
+    doc = status.__doc__ or ""
     codes = {int(m) for m in re.findall(r"^(\d+)\s{2,}\S", doc, re.M)}
     constants = {
         cli.EXIT_OK,
@@ -87,10 +87,53 @@ def test_exit_code_table_matches_the_code_and_the_readme() -> None:
         cli.EXIT_BROKEN_PIPE,
     }
     assert codes == constants == {0, 1, 2, 3, 130, 141}
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    paragraph = readme[readme.index("Exit codes") :].split("\n\n")[0]
+    assert {code for code, _ in status.EXIT_CODES} == constants
+    paragraph = readme_exit_paragraph()
+    assert "`tscenv/cli/status.py`" in paragraph
     for code in constants:
         assert re.search(rf"\b{code}\b", paragraph), code
+
+
+def readme_exit_paragraph() -> str:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    return readme[readme.index("Exit codes") :].split("\n\n")[0]
+
+
+def test_the_main_help_lists_the_exit_codes_of_the_table(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    for code, what in status.EXIT_CODES:
+        assert f"{code} {what}" in out
+
+
+def test_every_sub_command_is_a_module_with_add_arguments_and_run() -> None:
+    import importlib
+    import inspect
+
+    assert _commands() == sorted(app.COMMANDS)
+    for name in app.COMMANDS:
+        module = importlib.import_module(f"tscenv.cli.{name}")
+        assert isinstance(module.HELP, str) and module.HELP
+        assert list(inspect.signature(module.add_arguments).parameters) == ["parser"]
+        first, *rest = inspect.signature(module.run).parameters.values()
+        assert first.name == "args"
+        assert all(p.default is not inspect.Parameter.empty for p in rest)
+
+
+def test_no_function_of_the_command_line_is_over_80_lines() -> None:
+    import ast
+
+    long = []
+    for path in sorted((ROOT / "tscenv" / "cli").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = (node.end_lineno or node.lineno) - node.lineno + 1
+                if lines > 80:
+                    long.append(f"{path.name}:{node.name} ({lines} lines)")
+    assert long == []
 
 
 # ---------------------------------------------------------------- clean errors for bad input
@@ -157,9 +200,9 @@ def test_a_misspelt_grid_quantity_gets_a_suggestion(
 
 def test_slice_ranges_are_printed_as_people_write_them() -> None:
     assert (
-        cli._readable("no scenario with N in range(3, 7); run") == "no scenario with N in 3..6; run"
+        app._readable("no scenario with N in range(3, 7); run") == "no scenario with N in 3..6; run"
     )
-    assert cli._readable("N in range(4, 5)") == "N in 4"
+    assert app._readable("N in range(4, 5)") == "N in 4"
 
 
 # ---------------------------------------------------------------- interrupts and timeouts
@@ -274,14 +317,14 @@ def test_bench_runs_only_the_project_benchmarks(
         return 0
 
     monkeypatch.setattr(subprocess, "call", call)
-    monkeypatch.setattr(cli, "BENCH_EXTRAS", {})
+    monkeypatch.setattr(bench, "BENCH_EXTRAS", {})
     assert main(["bench", "--quick"]) == 0
     assert main(["bench", "--only", "solve_paper", "--update-readme"]) == 0
     (first, cwd), (second, _) = calls
     assert cwd == ROOT
     assert first[1:] == ["-m", "benchmarks", "--quick", "--no-readme"]
     assert second[1:] == ["-m", "benchmarks", "--only", "solve_paper"]
-    monkeypatch.setattr(cli, "project_root", lambda: None)
+    monkeypatch.setattr(bench, "project_root", lambda: None)
     assert main(["bench"]) == 2
     assert "checkout" in capsys.readouterr().err
     assert len(calls) == 2
@@ -290,7 +333,7 @@ def test_bench_runs_only_the_project_benchmarks(
 def test_bench_checks_its_extras_before_running(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(cli, "BENCH_EXTRAS", {"agents": (("no_such_module_x", "rl"),)})
+    monkeypatch.setattr(bench, "BENCH_EXTRAS", {"agents": (("no_such_module_x", "rl"),)})
     ran: list[list[str]] = []
     monkeypatch.setattr(subprocess, "call", lambda command, cwd: ran.append(command) or 0)
     assert main(["bench"]) == 2

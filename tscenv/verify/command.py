@@ -107,6 +107,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+class _Refused(Exception):
+    """``--spec`` or ``--feature`` cannot be used (the message says which and why)."""
+
+
+def _spec(args: argparse.Namespace) -> ScenarioSpec | None:
+    """The abstract scenario of ``--spec`` with the features of ``--feature`` (None: no spec).
+
+    Raises:
+        _Refused: The spec cannot be read, or the features do not parse or lack the spec.
+    """
+    spec = None
+    if getattr(args, "spec", None) is not None:
+        from tscenv.spec.loader import load_scenario
+
+        try:
+            spec = load_scenario(args.spec)
+        except (TscenvError, OSError) as exc:
+            raise _Refused(f"--spec {exc}") from None
+    texts = getattr(args, "feature", None)
+    if texts:
+        if spec is None:
+            raise _Refused("--feature needs --spec")
+        try:
+            spec = with_features(spec, texts)
+        except TscenvError as exc:
+            raise _Refused(f"--feature {exc}") from None
+    return spec
+
+
 def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | None = None) -> int:
     """Run ``tscenv verify`` with parsed ``args``; return the exit status."""
     out = out or sys.stdout
@@ -118,25 +147,11 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     except TscenvError as exc:
         print(f"tscenv verify: error: --samples {exc}", file=err)
         return EXIT_UNREADABLE
-    spec = None
-    if getattr(args, "spec", None) is not None:
-        from tscenv.spec.loader import load_scenario
-
-        try:
-            spec = load_scenario(args.spec)
-        except (TscenvError, OSError) as exc:
-            print(f"tscenv verify: error: --spec {exc}", file=err)
-            return EXIT_UNREADABLE
-    texts = getattr(args, "feature", None)
-    if texts:
-        if spec is None:
-            print("tscenv verify: error: --feature needs --spec", file=err)
-            return EXIT_UNREADABLE
-        try:
-            spec = with_features(spec, texts)
-        except TscenvError as exc:
-            print(f"tscenv verify: error: --feature {exc}", file=err)
-            return EXIT_UNREADABLE
+    try:
+        spec = _spec(args)
+    except _Refused as exc:
+        print(f"tscenv verify: error: {exc}", file=err)
+        return EXIT_UNREADABLE
     unreadable = 0
     monitor_failed = 0
     reports: list[VerifyReport] = []

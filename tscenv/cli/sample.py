@@ -1,0 +1,129 @@
+"""``tscenv sample``: distinct concrete scenarios (all-SMT) into a JSON Lines library."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from tscenv.arguments import non_negative_int, positive_float, positive_int, slice_span
+from tscenv.cli.common import parse_features, plural, with_slices
+from tscenv.cli.status import EXIT_CHECK_FAILED, EXIT_INTERRUPTED, EXIT_OK
+
+HELP = "enumerate distinct concrete scenarios (all-SMT) into a JSONL library"
+
+EPILOG = (
+    "Exit status: 0 ok; 1 some models failed the verifier or the scene monitor and "
+    "were dropped (their number is printed; the library holds only verified scenarios, "
+    "but completeness is not established); 2 bad input or unsatisfiable; 3 the first "
+    "check timed out; 130 interrupted."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``tscenv sample``."""
+    parser.add_argument("scenario", help="abstract scenario YAML file")
+    parser.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")
+    parser.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
+    parser.add_argument(
+        "--slices",
+        type=slice_span,
+        default=None,
+        metavar="N|LO..HI",
+        help="exactly N slices, or the fewest from LO to HI that admit a scenario "
+        "(default: the YAML's time.slices)",
+    )
+    parser.add_argument(
+        "--feature",
+        action="append",
+        metavar="FEATURE",
+        help="class-key feature, repeatable, replaces the spec's coverage: scenes, "
+        "headings(ACTOR), reverse(ACTOR), lane(ACTOR)@T, 'EXPR in LO:HI:WIDTH'",
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="keep the library's scenarios and add to them"
+    )
+    parser.add_argument(
+        "--timeout", type=positive_float, default=60.0, help="seconds per solver call"
+    )
+    parser.add_argument(
+        "--recenter",
+        action="store_true",
+        help="move each model into the interior of its class (slower; no boundary-only samples)",
+    )
+    parser.add_argument(
+        "--quick-checks",
+        action="store_true",
+        help="faster checks (no bound propagation, under a work budget): about 1.4x the rate, "
+        "as complete, but other models: a seed's library differs from the default search's",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Enumerate into ``args.output`` and say what was found and whether it is all."""
+    from pathlib import Path
+
+    from tscenv.solve.enumerate import sample_library
+    from tscenv.spec.config import SolverConfig
+    from tscenv.spec.loader import load_scenario
+
+    spec, slices = with_slices(load_scenario(args.scenario), args.slices)
+    features = parse_features(spec, args.feature)
+    out = Path(args.output)
+    stats = sample_library(
+        spec,
+        out,
+        args.n,
+        features=features,
+        config=SolverConfig(seed=args.seed, timeout=args.timeout, quick_checks=args.quick_checks),
+        slices=slices,
+        resume=args.resume,
+        progress=not args.quiet,
+        recenter=args.recenter,
+    )
+    total = stats.found + stats.resumed
+    rate = stats.found / stats.seconds if stats.seconds > 0 else 0.0
+    print(
+        f"{spec.name}: {stats.found} new scenarios ({total} in {out}) with N = {stats.n_slices} "
+        f"in {stats.seconds:.1f} s ({rate:.1f}/s), each verified and monitored"
+    )
+    if stats.rejected:
+        _report_dropped(stats)
+    return _report_end(stats, total, args.n, spec.actors[0].name)
+
+
+def _report_dropped(stats: Any) -> None:
+    """Say that models were dropped, and that completeness is therefore not established."""
+    # A dropped model is a soundness bug (the encoding let through what the verifier or
+    # the monitor refuses); its class was blocked with it, so other scenarios of that
+    # class may exist: the enumeration is not known to be complete.
+    found_all = "the solver found no further class, but " if stats.complete else ""
+    print(
+        f"error: {stats.rejected} {plural(stats.rejected, 'model')} failed the verifier or "
+        f"the scene monitor and {plural(stats.rejected, 'was', 'were')} dropped; "
+        f"{found_all}completeness is not established (their classes were blocked without "
+        "a scenario in the library)",
+        file=sys.stderr,
+    )
+
+
+def _report_end(stats: Any, total: int, wanted: int, actor: str) -> int:
+    """Say how the enumeration ended (complete, interrupted, timed out); return the status."""
+    if stats.proved_complete:
+        print(f"all {total} classes enumerated (complete): no further class exists at this N")
+        if total < wanted:
+            print(
+                f"for more than {total} distinct scenarios, tell more of them apart: finer or "
+                "more features (a coverage: list in the YAML, or --feature, e.g. "
+                f"--feature '{actor}.v@0 in 0:30:1'; docs/scenario-language.md), "
+                "or other slice counts (--slices LO..HI)"
+            )
+    elif stats.stopped_by == "interrupted":
+        print("stopped: interrupted; the classes found are not known to be all")
+        print("tscenv: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    elif stats.stopped_by == "timeout":
+        print("stopped: the solver timed out; the classes found are not known to be all")
+    return EXIT_CHECK_FAILED if stats.rejected else EXIT_OK
