@@ -33,7 +33,7 @@ BENCHMARKS = (
 """ In the order they run """
 QUICK_ARGS: dict[str, list[str]] = {
     "solve_paper": ["--seeds", "3"],
-    "enumerate": ["-n", "200"],
+    "enumerate": ["-n", "100"],
     "peers": ["--quick"],
     "scaling": ["--quick"],
     "tracking": ["--quick"],

@@ -29,7 +29,7 @@ from benchmarks.common import median, write_json
 
 ENVS = ("TSCOvertake-v0", "highway-fast-v0")
 TARGET_RATIO = 3.0
-""" The issue's target: TSCOvertake-v0 at least 3 times as many steps per second """
+""" The target: TSCOvertake-v0 at least 3 times as many steps per second """
 
 
 def steps_per_second(env: Any, steps: int, seed: int) -> float:
@@ -115,9 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1000, help="env steps per run")
     parser.add_argument("--runs", type=int, default=5, help="runs per env (median)")
-    parser.add_argument("--quick", action="store_true", help="200 steps, 3 runs")
+    parser.add_argument("--quick", action="store_true", help="100 steps, 3 runs")
     args = parser.parse_args(argv)
-    steps, runs = (200, 3) if args.quick else (args.steps, args.runs)
+    steps, runs = (100, 3) if args.quick else (args.steps, args.runs)
     r = run(steps, runs)
     for name, value in r["median_steps_per_second"].items():
         print(f"{name:>16}: {value:7.1f} env steps/s (median of {runs} runs of {steps} steps)")

@@ -73,7 +73,7 @@ def measure(name: str, yaml: str, seeds: int, models: int) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     """Run every variant, print the table, write JSON and the plot."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="1 seed, 10 models, fewer variants")
+    parser.add_argument("--quick", action="store_true", help="1 seed, 10 models, no variant over 3 vehicles, 2 intervals or 20 slices")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--models", type=int, default=50)
     args = parser.parse_args(argv)
@@ -82,8 +82,12 @@ def main(argv: list[str] | None = None) -> int:
         "slices": [
             (f"N={n}", variant(slices=n)) for n in ((10, 20) if args.quick else (10, 20, 30, 40))
         ],
-        "vehicles": [(f"{v} vehicles", variant(vehicles=v)) for v in (2, 3, 4)],
-        "intervals": [(f"{i} intervals", variant(intervals=i)) for i in (2, 4)],
+        "vehicles": [
+            (f"{v} vehicles", variant(vehicles=v)) for v in ((2, 3) if args.quick else (2, 3, 4))
+        ],
+        "intervals": [
+            (f"{i} intervals", variant(intervals=i)) for i in ((2,) if args.quick else (2, 4))
+        ],
     }
     rows: dict[str, list[dict[str, Any]]] = {}
     print(f"{'variant':<14} {'first s':>8} {'models/s':>9}")
