@@ -31,7 +31,7 @@ METRICS = ("lateral", "longitudinal", "heading_deg", "bounds")
 PAPER = {"lateral": 4.0, "longitudinal": 14.9, "heading_deg": 1.7, "bounds": 14.9}
 """ The paper's Table 3 maxima over its scenarios (CARLA, custom PID): cm, cm, deg, cm """
 TARGET = {"lateral": 1.0, "longitudinal": 2.0, "heading_deg": 0.2, "bounds": 3.0}
-""" The issue's targets: cm, cm, deg, cm """
+""" The targets of the follower's errors: cm, cm, deg, cm """
 
 
 def replay_errors(sc: ConcreteScenario) -> dict[str, dict[str, Any]]:
@@ -108,7 +108,7 @@ def table(r: dict[str, Any]) -> str:
     cells = [f"{PAPER[m]:.1f} {units[m]}" for m in METRICS]
     lines.append("| paper (CARLA), max | | " + " | ".join(cells) + " |")
     cells = [f"<= {TARGET[m]:g} {units[m]}" for m in METRICS]
-    lines.append("| target (issue 5) | | " + " | ".join(cells) + " |")
+    lines.append("| target | | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
