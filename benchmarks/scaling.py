@@ -73,7 +73,11 @@ def measure(name: str, yaml: str, seeds: int, models: int) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     """Run every variant, print the table, write JSON and the plot."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="1 seed, 10 models, no variant over 3 vehicles, 2 intervals or 20 slices")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="1 seed, 10 models, no variant over 3 vehicles, 2 intervals or 20 slices",
+    )
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--models", type=int, default=50)
     args = parser.parse_args(argv)
