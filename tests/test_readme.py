@@ -74,3 +74,17 @@ def test_the_readme_lists_every_extra() -> None:
     for extra in extras:
         assert f"`{extra}`" in listed, extra
     assert "commonroad" in extras
+
+
+def test_the_quick_checks_speed_is_one_measured_figure(capsys: pytest.CaptureFixture[str]) -> None:
+    from tscenv.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["sample", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    said = help_text[help_text.index("--quick-checks") :].split(" -q,")[0]
+    prose = README[README.index("`--quick-checks` runs") :].split("\n\n")[0]
+    figure = re.compile(r"\d(\.\d+)? ?(x|times)\b")
+    assert not figure.search(said) and not figure.search(prose)  # they point to Performance
+    measured = [line for line in _section("Performance").splitlines() if "--quick-checks" in line]
+    assert len(measured) == 1 and figure.search(measured[0])

@@ -55,8 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--quick-checks",
         action="store_true",
-        help="faster checks (no bound propagation, under a work budget): about 1.4x the rate, "
-        "as complete, but other models: a seed's library differs from the default search's",
+        help="checks without bound propagation, under a work budget: as complete, but other "
+        "models (a seed's library differs from the default search's); its rate against the "
+        "default's: the README's Performance section",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
