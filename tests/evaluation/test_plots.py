@@ -163,3 +163,12 @@ def test_a_one_axis_sweep_is_a_strip_of_bordered_cells_with_units(
     assert borders == [4.0, 6.0, 8.0, 10.0]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert legend == ["SAT (verified witness)", "UNSAT (proved)"]  # no UNKNOWN: none occurs
+
+
+def test_empty_bins_are_filled_between_finite_ones_beside_open_outer_bins() -> None:
+    from collections import Counter
+
+    from tscenv.evaluation.stats import FeatureStats
+
+    f = FeatureStats("gap@0 in 0:20:5", Counter({"[-inf, 0)": 2, "[0, 5)": 1, "[15, 20)": 3}))
+    assert [k for k, _ in f.items()] == ["[-inf, 0)", "[0, 5)", "[5, 10)", "[10, 15)", "[15, 20)"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from collections import Counter
 from collections.abc import Sequence
@@ -33,7 +34,7 @@ class FeatureStats:
         """The counts with the empty bins between the lowest and the highest one as zeros."""
         m = re.fullmatch(r".* in (-?[\d.]+):(-?[\d.]+):([\d.]+)", self.name)
         edges = [_order(item)[0] for item in self.counts.items()]
-        finite = [e for e in edges if e != float("inf") and e == e]
+        finite = [e for e in edges if math.isfinite(e)]
         if m is None or not finite or self.per_slice:
             return self.counts
         width = float(m.group(3))
