@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import nullcontext as _no_raise
 from pathlib import Path
 from typing import Any
 
@@ -183,3 +184,38 @@ def test_an_unknown_check_reads_as_interrupt_or_timeout_by_its_own_duration(
     assert says in captured.out
     assert "(complete)" not in captured.out
     assert len(read_library(out)) == 3
+
+
+def test_sample_on_two_workers_writes_the_one_worker_library_and_says_it_is_all(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = tmp_path / "small.yaml"
+    spec.write_text(SMALL)
+    out = {k: tmp_path / f"w{k}.jsonl" for k in (1, 2)}
+    for k, path in out.items():
+        argv = ["sample", str(spec), "-n", "50", "-o", str(path), "--workers", str(k)]
+        assert main([*argv, "--cubes", "3", "-q"]) == 0
+    assert out[1].read_bytes() == out[2].read_bytes()
+    library = read_library(out[2])
+    assert len({sc.class_key for sc in library}) == len(library) == 11
+    assert "all 11 classes enumerated (complete)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--cubes", "40"], "at most 17 cubes"),
+        (["--backend", "ray"], "need --workers"),
+        (["--workers", "0"], "workers"),
+    ],
+)
+def test_sample_refuses_a_bad_parallel_run_before_any_work(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = tmp_path / "small.yaml"
+    spec.write_text(SMALL)
+    with pytest.raises(SystemExit) if argv[0] == "--workers" else _no_raise():
+        code = main(["sample", str(spec), "-o", str(tmp_path / "l.jsonl"), *argv, "-q"])
+        assert code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "l.jsonl").exists()

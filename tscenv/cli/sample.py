@@ -6,7 +6,13 @@ import argparse
 import sys
 from typing import Any
 
-from tscenv.arguments import non_negative_int, positive_float, positive_int, slice_span
+from tscenv.arguments import (
+    non_negative_int,
+    positive_float,
+    positive_int,
+    slice_span,
+    worker_count,
+)
 from tscenv.cli.common import parse_features, plural, with_slices
 from tscenv.cli.status import EXIT_CHECK_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
@@ -59,7 +65,59 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "models (a seed's library differs from the default search's); its rate against the "
         "default's: the README's Performance section",
     )
+    parser.add_argument(
+        "--workers",
+        type=worker_count,
+        default=None,
+        metavar="K",
+        help="enumerate the class space's cubes on K parallel workers; the library is the "
+        "same for every K and backend (it depends on --cubes), not the one-solver library",
+    )
+    parser.add_argument(
+        "--cubes",
+        type=positive_int,
+        default=None,
+        metavar="C",
+        help="cubes of a parallel run (default 4 with --workers): split by the bins of the "
+        "class key's binned features, each cube its own solver",
+    )
+    parser.add_argument(
+        "--backend",
+        choices=("process", "ray"),
+        default="process",
+        help="where the workers run: local processes, or Ray (tscenv[distributed])",
+    )
+    parser.add_argument(
+        "--address", default=None, help="Ray cluster address (default: a local Ray instance)"
+    )
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def parallel_of(args: argparse.Namespace) -> Any:
+    """The ``Parallel`` of ``--workers``/``--cubes``/``--backend``/``--address`` (None: one solver).
+
+    Raises:
+        SpecError: ``--backend ray`` without Ray installed (said before any work).
+    """
+    from tscenv.errors import SpecError
+    from tscenv.parallel import ray_available
+    from tscenv.solve.cube import DEFAULT_CUBES
+    from tscenv.solve.enumerate import Parallel
+
+    if args.workers is None and args.cubes is None:
+        if args.backend != "process" or args.address:
+            raise SpecError("--backend and --address need --workers K (a parallel run)")
+        return None
+    if args.backend == "ray" and not ray_available():
+        raise SpecError(
+            "--backend ray needs Ray: pip install 'tscenv[distributed]' (or --backend process)"
+        )
+    return Parallel(
+        cubes=args.cubes or DEFAULT_CUBES,
+        workers=args.workers or 1,
+        backend=args.backend,
+        address=args.address,
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,6 +130,11 @@ def run(args: argparse.Namespace) -> int:
 
     spec, slices = with_slices(load_scenario(args.scenario), args.slices)
     features = parse_features(spec, args.feature)
+    parallel = parallel_of(args)
+    if parallel is not None:
+        from tscenv.solve.cube import cube_split
+
+        cube_split(features or spec.features(), parallel.cubes)  # a bad --cubes, before work
     out = Path(args.output)
     stats = sample_library(
         spec,
@@ -83,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=not args.quiet,
         recenter=args.recenter,
+        parallel=parallel,
     )
     total = stats.found + stats.resumed
     rate = stats.found / stats.seconds if stats.seconds > 0 else 0.0

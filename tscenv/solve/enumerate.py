@@ -625,6 +625,7 @@ def _sample_locked(
     else:
         from tscenv.solve.workers import run_cubes
 
+        stats.resumed = len(existing)
         models = run_cubes(
             spec,
             wanted,
