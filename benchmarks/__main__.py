@@ -23,6 +23,7 @@ from benchmarks.common import RESULTS, replace_section, training_summary
 BENCHMARKS = (
     "solve_paper",
     "enumerate",
+    "workers",
     "peers",
     "scaling",
     "tracking",
@@ -31,9 +32,12 @@ BENCHMARKS = (
     "agents",
 )
 """ In the order they run """
+QUICK_SKIP = frozenset({"workers"})
+""" Not run by ``--quick`` (it would take the run past three minutes; its figures stay) """
 QUICK_ARGS: dict[str, list[str]] = {
     "solve_paper": ["--seeds", "3"],
     "enumerate": ["-n", "100"],
+    "workers": [],
     "peers": ["--quick"],
     "scaling": ["--quick"],
     "tracking": ["--quick"],
@@ -99,6 +103,9 @@ def render() -> str:
                 f"end / at 50: {_f(q['time_per_model_end_over_50'])}.",
                 "",
             ]
+    d = _load("workers")
+    if d:
+        out += _workers_section(d)
     d = _load("peers")
     if d:
         out += _peers_section(d)
@@ -302,6 +309,45 @@ def _peers_grid_key(g: dict[str, Any] | None, budget: Any, feasible: Any) -> lis
     return out
 
 
+def _workers_section(d: dict[str, Any]) -> list[str]:
+    """The parallel enumeration's table and its scaling model."""
+    out = [
+        f"Parallel enumeration (`python -m benchmarks.workers`): {d['n']} overtakings, medians "
+        f"of {d['repeats']} runs, each run beside a bare z3 loop of the project's encoding and "
+        "blocking clauses (no steering, extraction or verification) measured in the same repeat:",
+        "",
+        "| run | s | scenarios / s | time / bare loop |",
+        "|---|---|---|---|",
+    ]
+    out += [
+        f"| {r['run']} | {_f(r['seconds'], 1)} | {_f(r['per_second'], 1)} | "
+        f"{_f(r['time_over_bare'])} |"
+        for r in d["rows"]
+    ]
+    sp = d["speedup"]
+    same = "yes" if d["same_library_for_1_and_2_workers"] else "NO"
+    m = d["model"]
+    out += [
+        "",
+        f"2 workers against 1 worker: {_f(sp['2_workers_over_1'])}x; against one solver: "
+        f"{_f(sp['2_workers_over_one_solver'])}x; the same library on 1 and 2 workers: {same}. "
+        f"Scaling model, fitted on {m['cubes']} cubes ({m['models']} models on one worker): "
+        f"first model of a cube {_f(m['first_model_s'])} s, then "
+        f"{1000 * m['per_model_s']:.0f} ms per model, merge {1000 * m['merge_per_model_s']:.1f} "
+        "ms per model; predicted wall time on K workers with K cubes (assumptions in the "
+        "module doc):",
+        "",
+        "| workers | 300 models s | 1000 models s | 10000 models s |",
+        "|---|---|---|---|",
+    ]
+    out += [
+        f"| {k} | " + " | ".join(_f(t, 1) for t in by_n.values()) + " |"
+        for k, by_n in m["predicted_seconds"].items()
+    ]
+    out.append("")
+    return out
+
+
 def update_readme(path: Path = README) -> bool:
     """Replace the README's performance section (or append one); return whether it changed."""
     return replace_section(path, START, END, render(), append=True)
@@ -316,6 +362,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     failed = []
     for name in args.only or BENCHMARKS:
+        if args.quick and not args.only and name in QUICK_SKIP:
+            continue
         print(f"== {name}", flush=True)
         start = time.perf_counter()
         # Each benchmark in its own process: clean peak-memory figures, no shared caches.
