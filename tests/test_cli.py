@@ -20,7 +20,7 @@ from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCur
 from tscenv.spec.vehicle import VehicleParams
 
 ROOT = Path(__file__).resolve().parents[1]
-OVERTAKE = ROOT / "configs" / "scenarios" / "overtake.yaml"
+OVERTAKE = ROOT / "tscenv" / "data" / "scenarios" / "overtake.yaml"
 
 
 def straight_scenario(*, abstract: str = "overtake", ego: str = "ego") -> ConcreteScenario:

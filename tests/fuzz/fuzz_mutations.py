@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
-SPECS = ROOT / "configs" / "scenarios"
+SPECS = ROOT / "tscenv" / "data" / "scenarios"
 LIBRARIES = ROOT / "tscenv" / "data" / "libraries"
 
 SPEC_NAMES = ("overtake", "parking", "left_turn")

@@ -11,6 +11,7 @@ import pytest
 
 import tscenv.verify.monitor as monitor_module
 import tscenv.verify.semantics as semantics_module
+from tscenv.data import bundled_scenario
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.solve.scenario import solve_scenario
 from tscenv.spec.loader import load_scenario
@@ -29,13 +30,12 @@ from tscenv.verify.semantics import (
     road_margin,
 )
 
-CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
 PARAMS = VehicleParams()
 L, F, G, W = PARAMS.wheelbase, PARAMS.front_overhang, PARAMS.rear_overhang, PARAMS.width
 
 
 def spec_of(name: str) -> ScenarioSpec:
-    return load_scenario(CONFIGS / f"{name}.yaml")
+    return load_scenario(bundled_scenario(name))
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 """The scenarios bundled with tscenv (the paper's four demonstrations), found in a wheel too.
 
-``configs/scenarios/*.yaml`` in a checkout are links to these files.
+They are the only copy: in a checkout, ``tscenv/data/scenarios/*.yaml``.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ the size of every file read is bounded here, in one place. A value over a limit 
 :class:`~tscenv.errors.SpecError` (abstract scenarios, command-line arguments) or a
 :class:`~tscenv.errors.FormatError` (concrete scenarios) naming the file, line or key and the
 limit, so the command line exits with status 2. The limits are far above what any scenario of
-the paper or of ``configs/scenarios`` uses; raise one here if a real scenario needs more.
+the paper or of ``tscenv/data/scenarios`` uses; raise one here if a real scenario needs more.
 """
 
 from __future__ import annotations

@@ -629,7 +629,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
         raise r.error(
             root,
             "a scenario must be a mapping with keys road, time, actors, scenes, ... "
-            f"(see configs/scenarios/), got {_kind(root.value)}",
+            f"(see tscenv/data/scenarios/), got {_kind(root.value)}",
         )
     m = r.mapping(root, allowed, {"road", "time", "scenes"})
     if "actors" in m and "vehicles" in m:
@@ -832,7 +832,7 @@ def _compose(text: str, source: str) -> Node:
         ) from None
     if root is None:
         raise SpecError(
-            "the scenario file is empty; see configs/scenarios/ for examples", file=source
+            "the scenario file is empty; see tscenv/data/scenarios/ for examples", file=source
         )
     return _Composer(source).convert(root, "", root.start_mark.line + 1, 0)
 

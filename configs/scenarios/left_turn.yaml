@@ -1,1 +1,0 @@
-../../tscenv/data/scenarios/left_turn.yaml

@@ -1,1 +1,0 @@
-../../tscenv/data/scenarios/overtake.yaml

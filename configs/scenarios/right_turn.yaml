@@ -1,1 +1,0 @@
-../../tscenv/data/scenarios/right_turn.yaml
