@@ -46,7 +46,7 @@ from tscenv.errors import SolverTimeout, TscenvError, UnsatisfiableError
 from tscenv.evaluation.falsify import binned, play_scenario
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import Feature
+from tscenv.spec.coverage import BinsFeature, Feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
@@ -160,11 +160,10 @@ def run_library(agent: str, budget: float, seed: int, spec: ScenarioSpec) -> Met
     return result
 
 
-def box_spec(spec: ScenarioSpec, box: Mapping[Feature, tuple[float, float]]) -> ScenarioSpec:
+def box_spec(spec: ScenarioSpec, box: Mapping[BinsFeature, tuple[float, float]]) -> ScenarioSpec:
     """Return ``spec`` with every feature of ``box`` held in its range (lo <= value <= hi)."""
     extra: list[Linear] = []
     for f, (lo, hi) in box.items():
-        assert f.expr is not None
         terms, constant = f.expr.terms, f.expr.constant
         extra.append(Linear(terms, constant - lo, ">=", f"{f.text} >= {lo:g}"))
         extra.append(Linear(terms, constant - hi, "<=", f"{f.text} <= {hi:g}"))

@@ -23,7 +23,7 @@ from tscenv.encoding.expr import const
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError
 from tscenv.spec.classkey import class_key, number
-from tscenv.spec.coverage import Feature
+from tscenv.spec.coverage import BinsFeature, Feature, LaneFeature, LanesFeature
 from tscenv.spec.scene import Linear, Term
 
 
@@ -86,7 +86,6 @@ class FeatureEncoding:
             names = tuple(s.name for s in enc.spec.scenes)
             return EncodedFeature(f, tuple(Position(names, tuple(enc.active[i])) for i in range(n)))
         if f.kind in ("headings", "reverse"):
-            assert f.actor is not None
             actor = enc.actors[f.actor]
             if f.kind == "headings":
                 labels = tuple(str(j) for j in range(len(actor.constants)))
@@ -100,12 +99,10 @@ class FeatureEncoding:
                 ),
             )
         if f.kind == "lane":
-            assert f.actor is not None and f.time is not None
             x = self.enc.point_value(_single(f.actor, "x", f.time))
             y = self.enc.point_value(_single(f.actor, "y", f.time))
             return EncodedFeature(f, (self._lane_at(f, x, y, f.text),))
         if f.kind == "lanes":
-            assert f.actor is not None
             points = self._boundary_points(f.actor)
             return EncodedFeature(
                 f,
@@ -128,7 +125,9 @@ class FeatureEncoding:
         self.definitions.append(b == definition)
         return b
 
-    def _lane_at(self, f: Feature, x: z3.ArithRef, y: z3.ArithRef, name: str) -> Position:
+    def _lane_at(
+        self, f: LaneFeature | LanesFeature, x: z3.ArithRef, y: z3.ArithRef, name: str
+    ) -> Position:
         """The position "which regions hold the point (x, y)" (a point on a border: several)."""
         regions = self.enc.spec.road.regions()
         names = self.enc.spec.road.lane_regions()
@@ -148,8 +147,7 @@ class FeatureEncoding:
         outside = self._fresh(f"feature.{name}.none", z3.Not(z3.Or(literals)))
         return Position((*names, "none"), (*literals, outside))
 
-    def _bins(self, f: Feature) -> EncodedFeature:
-        assert f.expr is not None
+    def _bins(self, f: BinsFeature) -> EncodedFeature:
         e = self.enc.point_value(f.expr)
         edges = [Fraction(v) for v in f.edges()]
         labels: list[str] = []

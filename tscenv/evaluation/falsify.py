@@ -33,7 +33,7 @@ from typing import Any, Literal
 from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import Feature, parse_feature
+from tscenv.spec.coverage import BinsFeature, Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
@@ -116,9 +116,9 @@ def failure_mode(info: Mapping[str, Any]) -> FailureMode | None:
     return "scene"
 
 
-def binned(spec: ScenarioSpec, features: Sequence[Feature]) -> list[Feature]:
+def binned(spec: ScenarioSpec, features: Sequence[Feature]) -> list[BinsFeature]:
     """The binned features of a projection (those a neighbourhood constrains)."""
-    return [f for f in features if f.kind == "bins" and f.expr is not None]
+    return [f for f in features if isinstance(f, BinsFeature)]
 
 
 def neighbourhood(
@@ -137,7 +137,6 @@ def neighbourhood(
             continue
         lo = f.lo - f.width if value[0] is None else float(value[0]) - width * f.width
         hi = f.hi + f.width if value[1] is None else float(value[1]) + width * f.width
-        assert f.expr is not None
         expr = f.expr
         extra.append(Linear(expr.terms, expr.constant - lo, ">=", f"{f.text} >= {lo:g}"))
         extra.append(Linear(expr.terms, expr.constant - hi, "<=", f"{f.text} <= {hi:g}"))

@@ -28,13 +28,11 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 from tscenv.errors import SpecError
 from tscenv.spec.limits import MAX_BINS, MAX_MAGNITUDE, over_limit
 from tscenv.spec.scene import Linear, parse_atom, slice_boundary
-
-FeatureKind = Literal["scenes", "headings", "reverse", "lane", "lanes", "bins"]
 
 _ACTOR_FEATURE = re.compile(r"\s*(headings|reverse|lanes)\s*\(\s*([A-Za-z_]\w*)\s*\)\s*\Z")
 _LANE_FEATURE = re.compile(r"\s*lane\s*\(\s*([A-Za-z_]\w*)\s*\)\s*@\s*(\S+)\s*\Z")
@@ -48,28 +46,89 @@ FORMS = (
 
 
 @dataclass(frozen=True, slots=True)
-class Feature:
-    """One coverage feature (module doc)."""
+class ScenesFeature:
+    """``scenes``: the scene of every slice."""
 
-    kind: FeatureKind
+    text: str = "scenes"
+    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
+    kind: ClassVar[Literal["scenes"]] = "scenes"
+
+
+@dataclass(frozen=True, slots=True)
+class HeadingsFeature:
+    """``headings(ACTOR)``: the heading interval of ACTOR on every slice."""
+
     text: str
     """ The feature as written (normalised spaces); its name in class keys and ``features`` """
-    actor: str | None = None
-    """ The actor of ``headings``, ``reverse``, ``lanes`` and ``lane`` """
-    time: float | None = None
-    """ Time of ``lane`` [s] (``math.inf``: the end) """
-    expr: Linear | None = None
-    """ The expression of ``bins``: ``sum(terms) + constant`` """
-    lo: float = 0.0
-    """ Lower end of the first bin of ``bins`` """
-    hi: float = 0.0
-    """ Upper end of the last bin of ``bins`` """
-    width: float = 0.0
-    """ Bin width of ``bins`` """
+    actor: str
+    kind: ClassVar[Literal["headings"]] = "headings"
+
+
+@dataclass(frozen=True, slots=True)
+class ReverseFeature:
+    """``reverse(ACTOR)``: ACTOR's driving direction on every slice."""
+
+    text: str
+    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
+    actor: str
+    kind: ClassVar[Literal["reverse"]] = "reverse"
+
+
+@dataclass(frozen=True, slots=True)
+class LanesFeature:
+    """``lanes(ACTOR)``: the lanes or regions containing ACTOR at every slice boundary."""
+
+    text: str
+    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
+    actor: str
+    kind: ClassVar[Literal["lanes"]] = "lanes"
+
+
+@dataclass(frozen=True, slots=True)
+class LaneFeature:
+    """``lane(ACTOR)@T``: the lanes or regions containing ACTOR at one time."""
+
+    text: str
+    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
+    actor: str
+    time: float
+    """ The time [s] (``math.inf``: the end) """
+    kind: ClassVar[Literal["lane"]] = "lane"
+
+
+@dataclass(frozen=True, slots=True)
+class BinsFeature:
+    """``EXPR in LO:HI:WIDTH``: a linear expression at given times, in bins."""
+
+    text: str
+    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
+    expr: Linear
+    """ The expression: ``sum(terms) + constant`` """
+    lo: float
+    """ Lower end of the first bin """
+    hi: float
+    """ Upper end of the last bin """
+    width: float
+    """ Bin width """
+    kind: ClassVar[Literal["bins"]] = "bins"
 
     def edges(self) -> list[float]:
-        """Return the bin edges lo, lo + width, ..., hi of a ``bins`` feature."""
+        """Return the bin edges lo, lo + width, ..., hi."""
         return range_edges(self.lo, self.hi, self.width)
+
+
+Feature = (
+    ScenesFeature | HeadingsFeature | ReverseFeature | LanesFeature | LaneFeature | BinsFeature
+)
+""" One coverage feature (module doc): a class per kind, told apart by ``kind`` """
+
+
+_ACTOR_FEATURES: dict[str, type[HeadingsFeature | ReverseFeature | LanesFeature]] = {
+    "headings": HeadingsFeature,
+    "reverse": ReverseFeature,
+    "lanes": LanesFeature,
+}
+""" The features of one actor, by the name they are written with """
 
 
 def range_edges(lo: float, hi: float, step: float) -> list[float]:
@@ -169,11 +228,10 @@ def parse_feature(
             )
 
     if norm == "scenes":
-        return Feature("scenes", norm)
+        return ScenesFeature(norm)
     m = _ACTOR_FEATURE.match(norm)
     if m:
-        kind: FeatureKind = m.group(1)  # type: ignore[assignment]
-        return Feature(kind, norm, actor=known(m.group(2)))
+        return _ACTOR_FEATURES[m.group(1)](norm, known(m.group(2)))
     m = _LANE_FEATURE.match(norm)
     if m:
         stamp = m.group(2)
@@ -186,7 +244,7 @@ def parse_feature(
         if t < 0 or math.isnan(t):
             raise SpecError(f"time {stamp!r} in feature {norm!r} must be >= 0")
         check_time(t)
-        return Feature("lane", norm, actor=known(m.group(1)), time=t)
+        return LaneFeature(norm, known(m.group(1)), t)
     m = _BINS.match(norm)
     if m:
         expr = parse_expression(m.group(1), quantities)
@@ -195,7 +253,7 @@ def parse_feature(
             if term.time is not None:
                 check_time(term.time)
         lo, hi, width = parse_range(m.group(2))
-        return Feature("bins", norm, expr=expr, lo=lo, hi=hi, width=width)
+        return BinsFeature(norm, expr, lo, hi, width)
     raise SpecError(f"{norm!r} is not a feature; features are {FORMS}")
 
 
@@ -236,9 +294,9 @@ def default_features(inputs: DefaultInputs) -> tuple[Feature, ...]:
     of every pair of moving actors that no named quantity already measures (one that subtracts
     one actor's x, front or rear from the other's), in :data:`GAP_BIN` bins.
     """
-    out = [Feature("scenes", "scenes")]
-    out += [Feature("lanes", f"lanes({a})", actor=a) for a in inputs.moving]
-    out += [Feature("reverse", f"reverse({a})", actor=a) for a in inputs.reversing]
+    out: list[Feature] = [ScenesFeature()]
+    out += [LanesFeature(f"lanes({a})", a) for a in inputs.moving]
+    out += [ReverseFeature(f"reverse({a})", a) for a in inputs.reversing]
     texts: list[str] = []
     for a in inputs.moving:
         lo, hi = inputs.speed_ranges[a]

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import Feature
+from tscenv.spec.coverage import BinsFeature, Feature
 from tscenv.spec.road import Box
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
@@ -64,7 +64,6 @@ class FeatureReader:
         if f.kind == "scenes":
             return (None if self.scenes is None else list(self.scenes)), []
         if f.kind in ("headings", "reverse"):
-            assert f.actor is not None
             if self.bounds[f.actor].static:
                 return None, [KeyFailure(check="key_input", message=f"{f.text}: static actor")]
             if f.kind == "reverse":
@@ -74,11 +73,9 @@ class FeatureReader:
                 return None, []  # a heading_label failure names the slice
             return labels, []
         if f.kind == "lane":
-            assert f.actor is not None and f.time is not None
             i, k = self._place(f.time)
             return self._lanes(f.actor, self.bounds[f.actor].points[i, k][None, :])[0], []
         if f.kind == "lanes":
-            assert f.actor is not None
             points = self.bounds[f.actor].points
             return self._lanes(f.actor, np.concatenate([points[:, 0, :], points[-1:, -1, :]])), []
         return self._bin(f)
@@ -128,9 +125,8 @@ class FeatureReader:
             total += term.coefficient * (float(lo) + float(hi)) / 2
         return total
 
-    def _bin(self, f: Feature) -> tuple[list[float | None], list[KeyFailure]]:
+    def _bin(self, f: BinsFeature) -> tuple[list[float | None], list[KeyFailure]]:
         """The bin of the point value (:func:`bin_of`), and a failure if it lies in a band."""
-        assert f.expr is not None
         e = self.point_value(f.expr)
         cell, edge = bin_of(e, f.edges(), self.margin)
         if edge is None:
