@@ -40,6 +40,8 @@ from tscenv.spec.scene import Linear
 FailureMode = Literal["collision", "offroad", "always", "scene"]
 AgentFactory = Callable[[Any, int], Any]
 """ ``(env, seed) -> policy`` with SB3's ``predict``: how the agent under test is made """
+FalsifyStop = Literal["", "budget", "max_evaluations", "complete", "timeout", "interrupted"]
+""" Why a falsification run stopped (``""`` while it runs) """
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -89,7 +91,7 @@ class FalsifyReport:
     exhausted: list[dict[str, tuple[float, float]]] = field(default_factory=list)
     """ Neighbourhoods the solver proved to hold no further scenario: feature text -> range """
     seconds: float = 0.0
-    stopped_by: str = ""
+    stopped_by: FalsifyStop = ""
     """ ``budget``, ``max_evaluations``, ``complete`` (no scenario left to explore),
     ``timeout`` (the explore enumeration's solver gave up) or ``interrupted`` (Ctrl-C) """
 
@@ -219,7 +221,9 @@ class Falsifier:
             self.report.seconds = time.perf_counter() - start
         return self.report
 
-    def _loop(self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None) -> str:
+    def _loop(
+        self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None
+    ) -> FalsifyStop:
         """Alternate explore and exploit steps (module doc); return why the search stopped."""
         from tscenv.solve.enumerate import Enumerator
         from tscenv.spec.config import SolverConfig
@@ -250,7 +254,7 @@ class Falsifier:
                 return "complete" if explore.stats.complete else "timeout"
             self._record(sc, "explore", on_outcome)
 
-    def _stop(self, start: float) -> str:
+    def _stop(self, start: float) -> FalsifyStop:
         """Why the search must stop now (``interrupted``, ``budget``, ...), or ``""``."""
         cfg = self.config
         if self._should_stop is not None and self._should_stop():

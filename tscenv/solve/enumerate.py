@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import z3
 
@@ -39,6 +39,9 @@ from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
+
+StoppedBy = Literal["", "count", "complete", "timeout", "interrupted"]
+""" Why an enumeration stopped (``""`` while it runs) """
 
 
 @dataclass
@@ -60,8 +63,8 @@ class EnumerationStats:
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
     """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
-    stopped_by: str = ""
-    """ ``count``, ``complete``, ``timeout`` or ``interrupted`` """
+    stopped_by: StoppedBy = ""
+    """ ``count``, ``complete``, ``timeout`` or ``interrupted`` (``""``: still running) """
     seconds: float = 0.0
     """ Wall time so far [s] """
     times: list[float] = field(default_factory=list)
