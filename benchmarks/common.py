@@ -6,10 +6,11 @@ import json
 import os
 import platform
 import statistics
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from tscenv.scenario.io import atomic_write
 
 RESULTS = Path(__file__).parent / "results"
 """ Where every benchmark writes its JSON """
@@ -52,9 +53,7 @@ def replace_section(path: Path, start: str, end: str, section: str, *, append: b
         return False
     if new == text:
         return False
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(new, encoding="utf-8")
-    tmp.replace(path)
+    atomic_write(path, new)
     return True
 
 
@@ -73,9 +72,5 @@ def write_json(name: str, data: dict[str, Any], directory: Path | None = None) -
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"{name}.json"
     payload = {"benchmark": name, "machine": machine(), **data}
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{name}.", suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8") as fh:
-        json.dump(payload, fh, indent=1)
-        fh.write("\n")
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(payload, indent=1) + "\n")
     return path

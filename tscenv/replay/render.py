@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from tscenv.errors import FormatError
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import atomic_path
 
 Frame = NDArray[np.uint8]
 
@@ -96,15 +97,11 @@ def write_frames(frames: list[Frame], out: str | Path, *, fps: float = 5.0) -> P
         )
     if suffix in (".gif", ".mp4"):
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(f".{path.name}.partial{suffix}")
-        try:
+        with atomic_path(path) as partial:
             if suffix == ".gif":
                 _write_gif(frames, partial, fps)
             else:
                 _write_mp4(frames, partial, fps)
-            os.replace(partial, path)
-        finally:
-            partial.unlink(missing_ok=True)
         return path
     from PIL import Image
 

@@ -14,7 +14,6 @@ emitted; one that fails (which would be a soundness bug) is blocked and counted,
 from __future__ import annotations
 
 import dataclasses
-import os
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -30,6 +29,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import atomic_write_bytes
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import QuickChecker, give_up_reason, make_solver, rlimit_count
@@ -534,6 +534,4 @@ def _rewrite_prefix(path: Path, keep: int) -> None:
             count += 1
     text = b"".join(out)
     if text != data:
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_bytes(text)
-        os.replace(tmp, path)
+        atomic_write_bytes(path, text)

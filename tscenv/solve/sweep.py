@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import itertools
 import json
-import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -30,7 +29,7 @@ from tscenv.encoding.expr import const
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SpecError
 from tscenv.parallel import ray_map
-from tscenv.scenario.io import dumps_scenario
+from tscenv.scenario.io import atomic_path, atomic_write, dumps_scenario
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import give_up_reason, make_solver, unsat_core
 from tscenv.spec.config import SolverConfig
@@ -368,7 +367,7 @@ def write_sweep(
         path = ""
         if r.witness is not None:
             target = witnesses / f"cell_{name}.json"
-            _atomic_write(target, r.witness + "\n")
+            atomic_write(target, r.witness + "\n")
             written.add(target.name)
             path = str(target.relative_to(out))
         row: dict[str, Any] = {}
@@ -386,12 +385,10 @@ def write_sweep(
         if rates is not None:
             row[f"{agent} success"] = rates.get(r.index, "")
         rows.append(row)
-    tmp = out / ".cells.csv.tmp"
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+    with atomic_path(out / "cells.csv") as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    os.replace(tmp, out / "cells.csv")
     # An earlier sweep into this folder (another grid, or a cell now UNSAT) may have left
     # witnesses that this one's cells.csv does not name: they are not this sweep's.
     for stale in witnesses.glob("cell_*.json"):
@@ -411,14 +408,8 @@ def write_sweep(
     if plot is not None and 1 <= len(axes) <= 2:
         heatmap = plot(results, axes, spec.name, out / "heatmap.png", rates=rates, agent=agent)
         summary["heatmap"] = heatmap.name
-    _atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     return summary
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
 
 
 __all__ = [
