@@ -151,8 +151,7 @@ class _RearAxleIDM(IDMVehicle):  # type: ignore[misc]
         heading_ref = future_heading + np.clip(heading_command, -np.pi / 4, np.pi / 4)
         rate = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
         steering = math.atan(self.params.wheelbase * rate / utils.not_zero(self.speed))
-        limit = self.params.max_steering
-        return float(min(max(steering, -limit), limit))
+        return self.params.clip_steering(steering)
 
 
 class IDMAgent:

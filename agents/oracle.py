@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tscenv.replay.frame import wrap_angle
+from tscenv.geometry.rotation import wrap_angle
 from tscenv.replay.vehicle import TrackingGains
 from tscenv.scenario.state import actor_state
 

@@ -31,6 +31,7 @@ from agents.baselines import AgentError, IdleAgent, IDMAgent, RandomAgent
 from agents.oracle import OracleAgent
 from agents.overtaker import OvertakerAgent
 from agents.policy import Policy
+from tscenv.replay.ego import continuous_action
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.vehicle import VehicleParams
 
@@ -67,16 +68,6 @@ def model_warning(path: str | Path) -> str:
 
 _LOADED: dict[tuple[str, int, int, str], Policy] = {}
 """ Models loaded by this process: (real path, size, mtime, algorithm) -> model """
-
-
-def continuous_action(params: VehicleParams) -> dict[str, Any]:
-    """Return the ``ContinuousAction`` config for an ego with these limits (as the env's own)."""
-    a = max(-params.a_min, params.a_max)
-    return {
-        "type": "ContinuousAction",
-        "acceleration_range": (-a, a),
-        "steering_range": (-params.max_steering, params.max_steering),
-    }
 
 
 def _ego_params(spec: ScenarioSpec) -> VehicleParams:

@@ -74,10 +74,7 @@ def body_corners(params: VehicleParams) -> FloatArray:
         Array of shape (4, 2): front-left, rear-left, rear-right, front-right; x along the heading,
         y to the left, relative to the centre of the rear axle [m].
     """
-    front = params.wheelbase + params.front_overhang
-    rear = -params.rear_overhang
-    half = params.width / 2
-    return np.array([[front, half], [rear, half], [rear, -half], [front, -half]], dtype=np.float64)
+    return np.array(params.corners(), dtype=np.float64)
 
 
 def body_polygon(params: VehicleParams, x: float, y: float, theta: float) -> FloatArray:
@@ -92,9 +89,7 @@ def body_polygon(params: VehicleParams, x: float, y: float, theta: float) -> Flo
     Returns:
         Array of shape (4, 2) in the corner order of :func:`body_corners` [m].
     """
-    c, s = math.cos(theta), math.sin(theta)
-    rotation = np.array([[c, -s], [s, c]], dtype=np.float64)
-    return np.asarray(body_corners(params) @ rotation.T + np.array([x, y]), dtype=np.float64)
+    return np.array(params.corners(x, y, theta), dtype=np.float64)
 
 
 def axis_aligned_box(params: VehicleParams, theta: float) -> BoxExtremes:

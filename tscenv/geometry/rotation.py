@@ -13,6 +13,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+Angle = TypeVar("Angle", float, NDArray[np.float64])
 
 ROTATION_TOLERANCE = 1e-7
 """ Largest difference between a requested angle and its rational rotation [rad] """
@@ -62,8 +68,11 @@ def _from_half_tangent(t: Fraction) -> RationalRotation:
     return RationalRotation(cos=(1 - t * t) / denominator, sin=2 * t / denominator)
 
 
-def _wrap(angle: float) -> float:
-    """Return ``angle`` shifted by a multiple of 2 pi into [-pi, pi)."""
+def wrap_angle(angle: Angle) -> Angle:
+    """Return ``angle`` (a float or an array) shifted by a multiple of 2 pi into [-pi, pi).
+
+    The one angle wrap outside the verifier, which keeps its own.
+    """
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
@@ -91,7 +100,7 @@ def rational_rotation(theta: float, *, tolerance: float = ROTATION_TOLERANCE) ->
         raise ValueError(f"angle must be finite, got {theta!r}")
     if not tolerance > 0:
         raise ValueError(f"tolerance must be positive, got {tolerance!r}")
-    theta = _wrap(theta)
+    theta = wrap_angle(theta)
     quarters = round(theta / _HALF_PI)
     remainder = theta - quarters * _HALF_PI
     if remainder == 0:
@@ -101,7 +110,7 @@ def rational_rotation(theta: float, *, tolerance: float = ROTATION_TOLERANCE) ->
     while True:
         t = exact_t if bound > _LAST_DENOMINATOR else exact_t.limit_denominator(bound)
         rotation = _from_half_tangent(t).quarter_turn(quarters)
-        if bound > _LAST_DENOMINATOR or abs(_wrap(rotation.angle - theta)) <= tolerance:
+        if bound > _LAST_DENOMINATOR or abs(wrap_angle(rotation.angle - theta)) <= tolerance:
             return rotation
         bound *= 10
 

@@ -22,7 +22,7 @@ from highway_env.road.road import Road
 from highway_env.vehicle.controller import MDPVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
-from tscenv.replay.frame import body_length, pose_to_hw
+from tscenv.replay.frame import pose_to_hw
 from tscenv.replay.vehicle import RearAxleBody
 from tscenv.spec.vehicle import VehicleParams
 
@@ -39,7 +39,7 @@ def _advance(vehicle: Any, body: RearAxleBody, reverse: bool, dt: float) -> int:
     else:
         steering = -float(action["steering"])
         accel = float(action["acceleration"])
-    steering = min(max(steering, -p.max_steering), p.max_steering)
+    steering = p.clip_steering(steering)
     v_low = -p.v_max_reverse if reverse else 0.0
     breach = 0
     h = dt / SUBSTEPS
@@ -94,7 +94,7 @@ class EgoVehicle(Vehicle):  # type: ignore[misc]
         speed: float,
         reverse: bool = False,
     ) -> None:
-        self.LENGTH = body_length(params)
+        self.LENGTH = params.length
         self.WIDTH = params.width
         self.body = RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed)
         """ The rear-axle state, scenario frame """
@@ -139,7 +139,7 @@ class EgoMDPVehicle(MDPVehicle):  # type: ignore[misc]
         speed: float,
         target_speeds: Any,
     ) -> None:
-        self.LENGTH = body_length(params)
+        self.LENGTH = params.length
         self.WIDTH = params.width
         self.body = RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed)
         """ The rear-axle state, scenario frame """
@@ -161,12 +161,25 @@ class EgoMDPVehicle(MDPVehicle):  # type: ignore[misc]
         heading_ref = future_heading + np.clip(heading_command, -np.pi / 4, np.pi / 4)
         rate = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
         steering = math.atan(self.body.params.wheelbase * rate / utils.not_zero(self.speed))
-        limit = self.body.params.max_steering
-        return float(min(max(steering, -limit), limit))
+        return self.body.params.clip_steering(steering)
 
     def step(self, dt: float) -> None:
         """Integrate the rear-axle model under the controllers' action (module doc)."""
         self.lat_acc_breaches += _advance(self, self.body, False, dt)
 
 
-__all__ = ["SUBSTEPS", "EgoMDPVehicle", "EgoVehicle"]
+def continuous_action(params: VehicleParams) -> dict[str, Any]:
+    """Return the ``ContinuousAction`` config of an ego with these limits.
+
+    Acceleration in +-max(-a_min, a_max), steering in +-max_steering: the env's own action for
+    a scenario that reverses, and the one the oracle agent asks for.
+    """
+    a = max(-params.a_min, params.a_max)
+    return {
+        "type": "ContinuousAction",
+        "acceleration_range": (-a, a),
+        "steering_range": (-params.max_steering, params.max_steering),
+    }
+
+
+__all__ = ["SUBSTEPS", "EgoMDPVehicle", "EgoVehicle", "continuous_action"]

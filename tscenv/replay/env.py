@@ -16,7 +16,7 @@ from highway_env.vehicle.graphics import VehicleGraphics
 
 from tscenv.data import bundled_names, bundled_scenario
 from tscenv.errors import SpecError
-from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle
+from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle, continuous_action
 from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.reactive import ReactiveVehicle
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
@@ -197,13 +197,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
     def _action_config(self, reverse: bool) -> dict[str, Any]:
         if not reverse:
             return {"type": "DiscreteMetaAction"}
-        p = self.scenarios[0].actors["ego"].params
-        a = max(-p.a_min, p.a_max)
-        return {
-            "type": "ContinuousAction",
-            "acceleration_range": (-a, a),
-            "steering_range": (-p.max_steering, p.max_steering),
-        }
+        return continuous_action(self.scenarios[0].actors["ego"].params)
 
     def _load_library(self, config: dict[str, Any]) -> Library:
         library = config["library"]

@@ -8,7 +8,8 @@ its heading in one frame moves along its heading in the other).
 
 The scenario references a vehicle by its rear-axle centre, highway-env by the centre of its body;
 the body spans [-rear_overhang, wheelbase + front_overhang] along the heading, so its centre lies
-(wheelbase + front_overhang - rear_overhang) / 2 ahead of the rear axle.
+(wheelbase + front_overhang - rear_overhang) / 2 ahead of the rear axle
+(``VehicleParams.center_offset``).
 """
 
 from __future__ import annotations
@@ -21,16 +22,6 @@ from numpy.typing import NDArray
 from tscenv.spec.vehicle import VehicleParams
 
 FloatArray = NDArray[np.float64]
-
-
-def body_length(params: VehicleParams) -> float:
-    """Return the body length rear_overhang + wheelbase + front_overhang [m]."""
-    return params.rear_overhang + params.wheelbase + params.front_overhang
-
-
-def centre_offset(params: VehicleParams) -> float:
-    """Return how far the body centre lies ahead of the rear axle [m]."""
-    return body_length(params) / 2.0 - params.rear_overhang
 
 
 def to_hw(x: float, y: float) -> FloatArray:
@@ -47,7 +38,7 @@ def pose_to_hw(
     x: float, y: float, heading: float, params: VehicleParams
 ) -> tuple[FloatArray, float]:
     """Return the highway-env body centre and heading of a rear-axle pose in the scenario frame."""
-    d = centre_offset(params)
+    d = params.center_offset
     return to_hw(x + d * math.cos(heading), y + d * math.sin(heading)), -heading
 
 
@@ -56,22 +47,14 @@ def pose_from_hw(
 ) -> tuple[float, float, float]:
     """Return the scenario rear-axle pose (x, y, heading) of a highway-env body centre."""
     heading = -heading_hw
-    d = centre_offset(params)
+    d = params.center_offset
     cx, cy = from_hw(position)
     return cx - d * math.cos(heading), cy - d * math.sin(heading), heading
 
 
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 __all__ = [
-    "body_length",
-    "centre_offset",
     "from_hw",
     "pose_from_hw",
     "pose_to_hw",
     "to_hw",
-    "wrap_angle",
 ]

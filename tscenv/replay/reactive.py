@@ -141,8 +141,7 @@ class ReactiveVehicle(TrajectoryVehicle):
             steering = math.atan(p.wheelbase * omega / v)
         else:
             steering = dr
-        steering = min(max(steering, -p.max_steering), p.max_steering)
-        body.advance(steering, min(max(a_cmd, p.a_min), p.a_max), h)
+        body.advance(p.clip_steering(steering), min(max(a_cmd, p.a_min), p.a_max), h)
         self.tau, self.pace = tau, pace
         self.time += h
 

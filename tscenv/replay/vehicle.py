@@ -32,7 +32,8 @@ from highway_env.road.road import Road
 from highway_env.vehicle.kinematics import Vehicle
 from numpy.typing import NDArray
 
-from tscenv.replay.frame import body_length, pose_to_hw, wrap_angle
+from tscenv.geometry.rotation import wrap_angle
+from tscenv.replay.frame import pose_to_hw
 from tscenv.scenario.concrete import ActorTrajectory
 from tscenv.scenario.state import actor_state
 from tscenv.spec.vehicle import VehicleParams
@@ -129,21 +130,12 @@ class RearAxleBody:
 
     def corners(self) -> FloatArray:
         """Return the body's corners, shape (4, 2), scenario frame."""
-        return body_corners(self.x, self.y, self.heading, self.params)
+        return np.array(self.params.corners(self.x, self.y, self.heading), dtype=np.float64)
 
     def sync(self, vehicle: Vehicle) -> None:
         """Write this state into the highway-env vehicle (body centre, mirrored heading, speed)."""
         vehicle.position, vehicle.heading = pose_to_hw(self.x, self.y, self.heading, self.params)
         vehicle.speed = self.speed
-
-
-def body_corners(x: float, y: float, heading: float, params: VehicleParams) -> FloatArray:
-    """Return the four body corners of a rear-axle pose, shape (4, 2)."""
-    back, front = -params.rear_overhang, params.wheelbase + params.front_overhang
-    along = np.array([back, front, front, back])
-    across = np.array([-1.0, -1.0, 1.0, 1.0]) * params.width / 2.0
-    c, s = math.cos(heading), math.sin(heading)
-    return np.stack([x + along * c - across * s, y + along * s + across * c], axis=-1)
 
 
 @dataclass(frozen=True, slots=True)
@@ -203,7 +195,7 @@ class TrajectoryVehicle(Vehicle):  # type: ignore[misc]
         name: str = "",
         gains: TrackingGains | None = None,
     ) -> None:
-        self.LENGTH = body_length(traj.params) - COLLISION_TOLERANCE
+        self.LENGTH = traj.params.length - COLLISION_TOLERANCE
         self.WIDTH = traj.params.width - COLLISION_TOLERANCE
         self.traj = traj
         """ The planned trajectory """
@@ -273,8 +265,7 @@ class TrajectoryVehicle(Vehicle):  # type: ignore[misc]
             steering = math.atan(p.wheelbase * omega / v)
         else:
             steering = dr
-        steering = min(max(steering, -p.max_steering), p.max_steering)
-        body.advance(steering, accel, h)
+        body.advance(p.clip_steering(steering), accel, h)
         self.time += h
         self._record(self._reference_at(self.time))
 
@@ -333,5 +324,4 @@ __all__ = [
     "TrackingErrors",
     "TrackingGains",
     "TrajectoryVehicle",
-    "body_corners",
 ]

@@ -78,13 +78,7 @@ class Track:
         """The scene attribute ``name`` (x, y, v, front, rear, left, right) at sample ``k``."""
         if name in ("x", "y", "v"):
             return float({"x": self.x, "y": self.y, "v": self.speed}[name][k])
-        p = self.params
-        c, s = math.cos(self.heading[k]), math.sin(self.heading[k])
-        corners = [
-            (self.x[k] + a * c - b * s, self.y[k] + a * s + b * c)
-            for a in (-p.rear_overhang, p.wheelbase + p.front_overhang)
-            for b in (-p.width / 2, p.width / 2)
-        ]
+        corners = self.params.corners(self.x[k], self.y[k], self.heading[k])
         xs, ys = [q[0] for q in corners], [q[1] for q in corners]
         return float({"front": max(xs), "rear": min(xs), "left": max(ys), "right": min(ys)}[name])
 

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tscenv.geometry.bezier import derivative, evaluate
+from tscenv.geometry.rotation import wrap_angle
 from tscenv.scenario.concrete import ActorTrajectory, SliceCurve
 
 FloatArray = NDArray[np.float64]
@@ -240,7 +241,7 @@ def _standstill_direction(points: FloatArray, s: FloatArray, fallback: float) ->
 
 def _wrap(angle: FloatArray) -> FloatArray:
     """Wrap angles into (-pi, pi]."""
-    wrapped = np.mod(angle + math.pi, 2.0 * math.pi) - math.pi
+    wrapped = wrap_angle(angle)
     return np.where(wrapped == -math.pi, math.pi, wrapped)
 
 

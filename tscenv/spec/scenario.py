@@ -270,11 +270,8 @@ class ScenarioSpec:
 def _corners(actor: ActorSpec) -> list[tuple[float, float]]:
     """The corners of a static actor's body in the road frame (``tscenv.geometry.body``)."""
     assert actor.static is not None
-    p, pose = actor.params, actor.static
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    front, rear, half = p.wheelbase + p.front_overhang, -p.rear_overhang, p.width / 2
-    local = [(front, half), (rear, half), (rear, -half), (front, -half)]
-    return [(pose.x + u * c - v * s, pose.y + u * s + v * c) for u, v in local]
+    pose = actor.static
+    return actor.params.corners(pose.x, pose.y, pose.heading)
 
 
 def _reach(actor: ActorSpec) -> float:

@@ -101,6 +101,29 @@ class VehicleParams:
         """Distance from the rear axle forward to the body centre, (L + F - G) / 2 [m]."""
         return (self.wheelbase + self.front_overhang - self.rear_overhang) / 2.0
 
+    def corners(
+        self, x: float = 0.0, y: float = 0.0, heading: float = 0.0
+    ) -> list[tuple[float, float]]:
+        """Return the body's corners for the rear-axle pose (x, y, heading) [m, m, rad].
+
+        Counter-clockwise from front-left: front-left, rear-left, rear-right, front-right; at the
+        default pose, in the vehicle frame (x along the heading, y to the left). The one
+        computation of the body outside the verifier (``tscenv.geometry.body``, the replay, the
+        static actors' check), which keeps its own.
+        """
+        front, rear, half = (
+            self.wheelbase + self.front_overhang,
+            -self.rear_overhang,
+            self.width / 2,
+        )
+        c, s = math.cos(heading), math.sin(heading)
+        local = ((front, half), (rear, half), (rear, -half), (front, -half))
+        return [(x + u * c - v * s, y + u * s + v * c) for u, v in local]
+
+    def clip_steering(self, steering: float) -> float:
+        """Return ``steering`` clipped to +-max_steering [rad]."""
+        return min(max(steering, -self.max_steering), self.max_steering)
+
     @property
     def max_curvature(self) -> float:
         """Largest curvature the steering allows, tan(delta_max) / L [1/m]."""

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from tscenv.scenario.concrete import ActorTrajectory
 from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.overlap import body_corners
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -102,13 +103,8 @@ class BodyBox:
 
 def aabb(params: VehicleParams, theta: FloatArray) -> FloatArray:
     """Return the body's box (xmin, xmax, ymin, ymax) at each heading ``theta``, shape (m, 4)."""
-    along = np.array([params.wheelbase + params.front_overhang, -params.rear_overhang])
-    across = np.array([params.width / 2, -params.width / 2])
-    a = np.repeat(along, 2)  # the four corners: (a, b) for a in along, b in across
-    b = np.tile(across, 2)
-    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    x = a * c - b * s
-    y = a * s + b * c
+    corners = body_corners(np.zeros((len(theta), 2)), theta, params)
+    x, y = corners[..., 0], corners[..., 1]
     return np.stack([x.min(axis=1), x.max(axis=1), y.min(axis=1), y.max(axis=1)], axis=1)
 
 

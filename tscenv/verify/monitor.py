@@ -31,6 +31,7 @@ from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCur
 from tscenv.spec.scenario import ScenarioSpec, SceneSpec
 from tscenv.spec.scene import Formula, Linear
 from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.sampling import wrap_angle
 from tscenv.verify.semantics import (
     DEFAULT_TOL,
     BoolArray,
@@ -155,7 +156,7 @@ def sample_slice(
     elif np.any(stopped):
         nearest = np.abs(s[stopped][:, None] - s[moving][None, :]).argmin(axis=1)
         heading[stopped] = heading[moving[nearest]]
-    heading = centre + np.mod(heading - centre + math.pi, 2.0 * math.pi) - math.pi
+    heading = centre + wrap_angle(heading - centre)
     return SampledActor(
         params=params,
         t=start + s * duration,

@@ -45,6 +45,7 @@ from tscenv.spec.scene import (
     atoms_of,
 )
 from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.overlap import body_corners
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -123,14 +124,7 @@ class SampledActor:
 
     def corners(self) -> FloatArray:
         """Return the body's corners, shape (m, 4, 2), counter-clockwise from rear right."""
-        p = self.params
-        back, front = -p.rear_overhang, p.wheelbase + p.front_overhang
-        along = np.array([back, front, front, back])
-        across = np.array([-1.0, -1.0, 1.0, 1.0]) * p.width / 2.0
-        c, s = np.cos(self.heading)[:, None], np.sin(self.heading)[:, None]
-        cx = self.x[:, None] + along * c - across * s
-        cy = self.y[:, None] + along * s + across * c
-        return np.stack([cx, cy], axis=-1)
+        return body_corners(np.stack([self.x, self.y], axis=-1), self.heading, self.params)
 
 
 def attribute(actor: SampledActor, name: str) -> FloatArray:
