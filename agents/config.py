@@ -11,8 +11,12 @@ import yaml
 
 from tscenv.errors import SpecError
 
-ALGOS = ("ppo", "dqn")
-""" Algorithms ``agents.train`` trains """
+ALGOS: Mapping[str, bool] = {"ppo": True, "dqn": True, "a2c": False, "sac": False, "td3": False}
+""" The stable-baselines3 algorithms a model file may hold (``agents.registry`` loads any), each
+with whether ``agents.train`` trains it """
+
+TRAINABLE = tuple(name for name, trained in ALGOS.items() if trained)
+""" The algorithms ``agents.train`` trains (``ppo``, ``dqn``) """
 
 _KEYS = (
     "algo",
@@ -54,9 +58,9 @@ class TrainConfig:
     """ Seed of the algorithm and of the envs """
 
     def __post_init__(self) -> None:
-        if self.algo not in ALGOS:
+        if self.algo not in TRAINABLE:
             raise SpecError(
-                f"algo must be one of {', '.join(ALGOS)}, got {self.algo!r}", key="algo"
+                f"algo must be one of {', '.join(TRAINABLE)}, got {self.algo!r}", key="algo"
             )
         for name in ("total_timesteps", "n_envs", "checkpoint_every"):
             value = getattr(self, name)
@@ -121,4 +125,4 @@ def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
         raise SpecError(str(exc), file=str(path)) from None
 
 
-__all__ = ["ALGOS", "TrainConfig", "load_train_config"]
+__all__ = ["ALGOS", "TRAINABLE", "TrainConfig", "load_train_config"]

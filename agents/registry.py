@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import AgentError, IdleAgent, IDMAgent, RandomAgent
+from agents.config import ALGOS
 from agents.oracle import OracleAgent
 from agents.overtaker import OvertakerAgent
 from agents.policy import Policy
@@ -37,9 +38,6 @@ from tscenv.spec.vehicle import VehicleParams
 
 BASELINES = ("random", "idle", "idm", "overtaker", "oracle")
 """ Names of the scripted agents """
-
-ALGOS = ("ppo", "dqn", "a2c", "sac", "td3")
-""" stable-baselines3 algorithms a model file may hold """
 
 META_FILE = "meta.json"
 """ File beside a trained model: algorithm, seed, env id and env kwargs (agents.train) """

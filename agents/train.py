@@ -21,7 +21,7 @@ from typing import Any
 
 import yaml
 
-from agents.config import ALGOS, TrainConfig, load_train_config
+from agents.config import TRAINABLE, TrainConfig, load_train_config
 from agents.registry import META_FILE, SPACE_KEYS
 from tscenv.errors import TscenvError
 
@@ -165,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--config", required=True, help="training config YAML (configs/agents/)")
     parser.add_argument("--env", default=None, help="environment id (default: the config's)")
-    parser.add_argument("--algo", choices=ALGOS, default=None, help="default: the config's")
+    parser.add_argument("--algo", choices=TRAINABLE, default=None, help="default: the config's")
     parser.add_argument("--steps", type=int, default=None, help="environment steps")
     parser.add_argument("--seed", type=int, default=None, help="seed of algorithm and envs")
     parser.add_argument("--n-envs", type=int, default=None, help="vectorised environments")

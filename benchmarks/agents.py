@@ -28,7 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.config import load_train_config
+from agents.config import TRAINABLE, load_train_config
 from agents.train import MODEL_FILE, train
 from benchmarks.common import RESULTS, replace_section, training_summary, write_json
 from tscenv.cli import main as tscenv_main
@@ -173,7 +173,7 @@ _KEYS = ("success", "collision", "offroad", "mean_scenes_reached", "mean_return"
 
 def _model(text: str) -> tuple[str, Path]:
     label, sep, path = text.partition("=")
-    if not sep or label not in ("ppo", "dqn") or not path:
+    if not sep or label not in TRAINABLE or not path:
         raise argparse.ArgumentTypeError(f"expected ppo=PATH or dqn=PATH, got {text!r}")
     return label, Path(path)
 
@@ -185,7 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--traffic", choices=("replay", "reactive"), default="replay")
     parser.add_argument("--episodes", type=int, default=None, help="per agent (200; quick 20)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
-    parser.add_argument("--algos", nargs="+", choices=("ppo", "dqn"), default=["ppo"])
+    parser.add_argument("--algos", nargs="+", choices=TRAINABLE, default=["ppo"])
     parser.add_argument(
         "--model", type=_model, action="append", default=[], help="LABEL=PATH: skip its training"
     )
