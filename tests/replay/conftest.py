@@ -1,13 +1,9 @@
 from __future__ import annotations
 
-import os
-
 import pytest
 
 from tscenv.envs.library import default_library
 from tscenv.scenario.concrete import ConcreteScenario
-
-os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 NAMES = ("overtake", "left_turn", "right_turn", "parking")
 LIBRARY_SIZE = 3

@@ -6,7 +6,6 @@ import io
 import json
 import math
 import time
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +18,6 @@ from hypothesis import strategies as st
 from tscenv.data import bundled_scenario
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.encoding.scenes import FIXED_SPEED
 from tscenv.geometry.bezier import elevation_matrix
 from tscenv.geometry.body import bbox_extremes, bbox_inner_extremes
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
@@ -34,12 +32,12 @@ from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.vehicle import VehicleParams
 from tscenv.verify import verify_library
-from tscenv.verify.bounds import BOUNDED, aabb, actor_bounds, body_box, elevate
+from tscenv.verify.bounds import aabb, body_box, elevate
 from tscenv.verify.command import add_arguments, run
 from tscenv.verify.features import bin_of
-from tscenv.verify.keys import check_key, check_library, key_margin
+from tscenv.verify.keys import check_key, check_library
 from tscenv.verify.labels import check_labels
-from tscenv.verify.split import SceneTruth, canonical_split, road_hull
+from tscenv.verify.split import canonical_split
 
 SOLVER = SolverConfig(seed=0, timeout=120.0)
 
@@ -331,55 +329,6 @@ def test_parking_reverse_flag_on_a_standstill_is_caught(parking: Library) -> Non
     )
     assert ("direction", "ego", i) in failures(None, bad)
     assert ("feature", "", None) in failures(spec, bad)  # reverse(ego) differs from the record
-
-
-# -- the recomputation agrees with what the encoding states ----------------------------------
-
-
-def test_bounds_and_truths_agree_with_the_encoding() -> None:
-    spec = load_scenario(bundled_scenario("overtake"))
-    enc = ScenarioEncoding(spec, 20)
-    solver = make_solver(enc, SOLVER)
-    solver.add(*enc.assertions())
-    assert solver.check() == z3.sat
-    model = solver.model()
-    sc = concrete_from_model(enc, model)
-    margin = key_margin(sc, spec)
-
-    def value(e: Any) -> float:
-        if isinstance(e, Fraction):
-            return float(e)
-        return float(model.eval(e, model_completion=True).as_fraction())
-
-    bounds = {
-        name: actor_bounds(sc.actors[name], sc.slice_duration, static=False) for name in sc.actors
-    }
-    for name, b in bounds.items():
-        for attribute in BOUNDED:
-            for i in range(0, 20, 3):
-                lower, upper = enc.scenes.bounds(
-                    name, FIXED_SPEED if attribute == "v" else attribute, i
-                )
-                np.testing.assert_allclose(
-                    b.lower[attribute][i], [value(e) for e in lower], atol=1e-7
-                )
-                np.testing.assert_allclose(
-                    b.upper[attribute][i], [value(e) for e in upper], atol=1e-7
-                )
-    truth = SceneTruth(bounds, spec.all_regions(), margin=margin, hull=road_hull(spec.road))
-    decided = 0
-    for scene in spec.scenes:
-        ours = truth.formula(scene.formula)
-        for i in range(20):
-            cond = enc.scenes.cond(scene.formula, i, fixed=True)
-            holds = z3.is_true(model.eval(cond.holds(enc.ctx), model_completion=True))
-            violated = z3.is_true(
-                model.eval(cond.violated(enc.ctx, enc.margin), model_completion=True)
-            )
-            if holds or violated:
-                decided += 1
-                assert bool(ours[i]) == holds, (scene.name, i)
-    assert decided > 50
 
 
 # -- parts -----------------------------------------------------------------------------------

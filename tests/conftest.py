@@ -1,3 +1,5 @@
+"""Every test renders headless (pygame's dummy video driver)."""
+
 from __future__ import annotations
 
 import os

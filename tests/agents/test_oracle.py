@@ -44,6 +44,7 @@ def test_oracle_realises_held_out_scenarios(env_id: str, name: str) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.expensive
 @pytest.mark.parametrize(("env_id", "name"), BUNDLED)
 def test_oracle_realises_100_held_out_scenarios(env_id: str, name: str) -> None:
     assert _oracle_failures(env_id, name, None, FULL) == []  # on the shipped library

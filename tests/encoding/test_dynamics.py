@@ -1,4 +1,4 @@
-"""Known answers at the limits of the vehicle model (issue: tightness cases)."""
+"""The dynamics encoding (Construction 2): known answers at the limits of the vehicle model."""
 
 from __future__ import annotations
 
