@@ -27,6 +27,7 @@ from tscenv.solve.scenario import solve_scenario
 from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
+from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
 
@@ -42,22 +43,39 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
     out.mkdir(parents=True, exist_ok=True)
     spec = load_scenario(bundled_scenario("overtake"))
     lines = [f"# tscenv demo: {spec.name}", ""]
-    failed = False
 
     start = time.perf_counter()
+    sc, solved_ok, solved = _solve_once(spec, out, seed)
+    lines += solved
+    library = out / "library.jsonl"
+    scenarios, library_ok, sampled = _sample(spec, library, out, n, seed)
+    lines += sampled
+    lines += _sweep(spec, out, seed)
+    replay = _replay(scenarios[0] if scenarios else sc, out)
+    lines += ["## Replay in highway-env", "", replay, ""]
+    lines += _evaluate(library, out, seed)
+    report = out / "report.md"
+    report.write_text("\n".join(lines), encoding="utf-8")
+    print(f"wrote {report} ({time.perf_counter() - start:.0f} s in all)")
+    return 0 if solved_ok and library_ok else 1
+
+
+def _solve_once(
+    spec: ScenarioSpec, out: Path, seed: int
+) -> tuple[ConcreteScenario, bool, list[str]]:
+    """Solve, write and plot one scenario; return it, whether it passes, and its report part."""
     result = solve_scenario(spec, SolverConfig(seed=seed))
     # Its own id: the library's first scenario is overtake-0000000.
     sc = dataclasses.replace(result.scenario, id=f"{spec.name}-solved")
     write_scenario(out / "overtake.json", sc)
     plot_scenario(sc, out / "overtake.png")
     ok = verify_scenario(sc).ok and monitor_scenario(spec, sc).ok
-    failed |= not ok
     print(
         f"solved {spec.name}: N = {sc.n_slices} slices of {sc.slice_duration:g} s in "
         f"{result.seconds:.2f} s ({result.variables} variables, {result.assertions} assertions); "
         f"verifier and scene monitor: {'PASS' if ok else 'FAIL'}"
     )
-    lines += [
+    lines = [
         "## One solution",
         "",
         f"Solved in {result.seconds:.2f} s with N = {sc.n_slices} slices of "
@@ -68,12 +86,16 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
         "[overtake.json](overtake.json) (format `tscenv.concrete/1`)",
         "",
     ]
+    return sc, ok, lines
 
-    library = out / "library.jsonl"
+
+def _sample(
+    spec: ScenarioSpec, library: Path, out: Path, n: int, seed: int
+) -> tuple[list[ConcreteScenario], bool, list[str]]:
+    """Enumerate the library and plot it; return it, whether all pass, and its report part."""
     stats = sample_library(spec, library, n, config=SolverConfig(seed=seed), progress=False)
     scenarios = read_library(library)
     passed = sum(verify_scenario(s).ok and monitor_scenario(spec, s).ok for s in scenarios)
-    failed |= passed != len(scenarios)
     summary = library_stats(scenarios)
     plot_stats(summary, out / "library_features.png")
     plot_spread(scenarios, out / "library_spread.png", quantities=spec.quantities)
@@ -85,7 +107,7 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
         f"{summary.classes} classes, {behaviours} distinct behaviours; {passed} pass the "
         "verifier and the scene monitor"
     )
-    lines += [
+    lines = [
         "## A library of distinct scenarios (all-SMT)",
         "",
         f"{len(scenarios)} scenarios with {summary.classes} distinct class keys in "
@@ -101,7 +123,11 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
         *[f"![scenario {k}](library_{k}.png)" for k in range(min(3, len(scenarios)))],
         "",
     ]
+    return scenarios, passed == len(scenarios), lines
 
+
+def _sweep(spec: ScenarioSpec, out: Path, seed: int) -> list[str]:
+    """Decide the demo's coverage grid; return its report part."""
     axes = [parse_axis(text, spec) for text in SWEEP]
     cells = run_sweep(spec, axes, config=SolverConfig(seed=seed, timeout=60.0), workers=2)
     sweep = write_sweep(cells, axes, spec, out / "sweep", plot=plot_sweep)
@@ -109,7 +135,7 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
         f"sweep over {', '.join(SWEEP)}: {sweep['SAT']} SAT, {sweep['UNSAT']} UNSAT (proved), "
         f"{sweep['UNKNOWN']} UNKNOWN"
     )
-    lines += [
+    return [
         "## Coverage sweep",
         "",
         f"Grid {', '.join(SWEEP)}: {sweep['SAT']} cells feasible (verified witness), "
@@ -119,13 +145,6 @@ def run_demo(output: str | Path, *, seed: int = 0, n: int = LIBRARY_SIZE) -> int
         "![sweep](sweep/heatmap.png)",
         "",
     ]
-    replay = _replay(scenarios[0] if scenarios else sc, out)
-    lines += ["## Replay in highway-env", "", replay, ""]
-    lines += _evaluate(library, out, seed)
-    report = out / "report.md"
-    report.write_text("\n".join(lines), encoding="utf-8")
-    print(f"wrote {report} ({time.perf_counter() - start:.0f} s in all)")
-    return 1 if failed else 0
 
 
 EVAL_AGENTS = ("oracle", "idm", "idle")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from tscenv.solve.sweep import Axis, CellResult
@@ -33,7 +33,6 @@ def plot_sweep(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch, Rectangle
 
     ax_x = axes[0]
     ax_y = axes[1] if len(axes) > 1 else None
@@ -42,35 +41,7 @@ def plot_sweep(
     fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), max(3.0, 1.4 + 0.45 * ny)))
     cmap = plt.get_cmap("RdYlGn")
     for r in results:
-        (x0, x1) = r.bounds[0]
-        (y0, y1) = r.bounds[1] if ax_y else (0.0, 1.0)
-        if r.verdict == "SAT":
-            rate = None if rates is None else rates.get(r.index)
-            color = "#27ae60" if rate is None else cmap(rate)
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=color, lw=0))
-            if rate is not None:
-                ax.text(
-                    (x0 + x1) / 2,
-                    (y0 + y1) / 2,
-                    f"{100 * rate:.0f}",
-                    ha="center",
-                    va="center",
-                    fontsize=6,
-                )
-        elif r.verdict == "UNSAT":
-            ax.add_patch(
-                Rectangle(
-                    (x0, y0),
-                    x1 - x0,
-                    y1 - y0,
-                    facecolor="#7f8c8d",
-                    hatch="xx",
-                    edgecolor="white",
-                    lw=0,
-                )
-            )
-        else:
-            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#ecf0f1", lw=0))
+        _draw_cell(ax, r, ax_y is not None, None if rates is None else rates.get(r.index), cmap)
     ax.set_xlim(ax_x.lo, ax_x.hi)
     ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
     ax.set_xlabel(ax_x.text)
@@ -83,16 +54,61 @@ def plot_sweep(
     ax.tick_params(labelsize=7)
     what = f"{agent} success [%] per feasible cell" if rates is not None else "feasibility"
     ax.set_title(f"{title}: {what}", fontsize=9)
-    verdicts = {r.verdict for r in results}
-    handles = []
-    if "SAT" in verdicts:  # the legend lists what the map shows
-        handles.append(
-            Patch(
-                color="#27ae60" if rates is None else cmap(1.0),
-                label="SAT (verified witness)" if rates is None else f"SAT, {agent} succeeds",
+    handles = _legend({r.verdict for r in results}, rates is not None, agent, cmap)
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _draw_cell(ax: Any, r: CellResult, two_axes: bool, rate: float | None, cmap: Any) -> None:
+    """One cell: green (or shaded by the agent's success ``rate``), hatched grey, or pale."""
+    from matplotlib.patches import Rectangle
+
+    (x0, x1) = r.bounds[0]
+    (y0, y1) = r.bounds[1] if two_axes else (0.0, 1.0)
+    if r.verdict == "SAT":
+        color = "#27ae60" if rate is None else cmap(rate)
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=color, lw=0))
+        if rate is not None:
+            ax.text(
+                (x0 + x1) / 2,
+                (y0 + y1) / 2,
+                f"{100 * rate:.0f}",
+                ha="center",
+                va="center",
+                fontsize=6,
+            )
+    elif r.verdict == "UNSAT":
+        ax.add_patch(
+            Rectangle(
+                (x0, y0),
+                x1 - x0,
+                y1 - y0,
+                facecolor="#7f8c8d",
+                hatch="xx",
+                edgecolor="white",
+                lw=0,
             )
         )
-        if rates is not None:
+    else:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#ecf0f1", lw=0))
+
+
+def _legend(verdicts: set[str], with_rates: bool, agent: str, cmap: Any) -> list[Any]:
+    """The legend's entries: only the verdicts the map shows."""
+    from matplotlib.patches import Patch
+
+    handles = []
+    if "SAT" in verdicts:
+        handles.append(
+            Patch(
+                color="#27ae60" if not with_rates else cmap(1.0),
+                label="SAT (verified witness)" if not with_rates else f"SAT, {agent} succeeds",
+            )
+        )
+        if with_rates:
             handles.append(Patch(color=cmap(0.0), label=f"SAT, {agent} fails"))
     if "UNSAT" in verdicts:
         handles.append(
@@ -100,11 +116,7 @@ def plot_sweep(
         )
     if "UNKNOWN" in verdicts:
         handles.append(Patch(color="#ecf0f1", label="UNKNOWN (timeout)"))
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return handles
 
 
 __all__ = ["plot_sweep"]

@@ -284,41 +284,53 @@ def lanelet_network(road: RoadSpec) -> Any:
     """
     lanelet_module = require("commonroad.scenario.lanelet", "commonroad")
     builder = _Lanelets(lanelet_module)
-    w = road.lane_width
     if road.kind in ("straight", "parking"):
-        x0, x1 = road.x_start, road.x_start + road.length
-        ids = []
-        for k in range(road.lanes):
-            outer_left, outer_right = k == road.lanes - 1, k == 0
-            ids.append(
-                builder.straight(
-                    (x0, (k - 0.5) * w),
-                    (x1, (k - 0.5) * w),
-                    w,
-                    types={"mainCarriageWay"},
-                    left_solid=outer_left,
-                    right_solid=outer_right,
-                )
+        _straight_lanelets(builder, road)
+    else:
+        _crossing_lanelets(builder, road)
+    return builder.network()
+
+
+def _straight_lanelets(builder: _Lanelets, road: RoadSpec) -> None:
+    """The lanes of a straight or parking road, and the parking bays (:func:`lanelet_network`)."""
+    w = road.lane_width
+    x0, x1 = road.x_start, road.x_start + road.length
+    ids = []
+    for k in range(road.lanes):
+        outer_left, outer_right = k == road.lanes - 1, k == 0
+        ids.append(
+            builder.straight(
+                (x0, (k - 0.5) * w),
+                (x1, (k - 0.5) * w),
+                w,
+                types={"mainCarriageWay"},
+                left_solid=outer_left,
+                right_solid=outer_right,
             )
-        for k in range(road.lanes - 1):
-            builder.adjacent(ids[k], left=ids[k + 1])
-        if road.kind == "parking":
-            y = -w - road.bay_width / 2.0
-            previous = None
-            for j in range(road.bays):
-                a = road.bays_start + j * road.bay_length
-                bay = builder.straight(
-                    (a, y),
-                    (a + road.bay_length, y),
-                    road.bay_width,
-                    types={"parking"},
-                    left_solid=True,
-                    right_solid=True,
-                )
-                if previous is not None:
-                    builder.link(previous, bay)
-                previous = bay
-        return builder.network()
+        )
+    for k in range(road.lanes - 1):
+        builder.adjacent(ids[k], left=ids[k + 1])
+    if road.kind == "parking":
+        y = -w - road.bay_width / 2.0
+        previous = None
+        for j in range(road.bays):
+            a = road.bays_start + j * road.bay_length
+            bay = builder.straight(
+                (a, y),
+                (a + road.bay_length, y),
+                road.bay_width,
+                types={"parking"},
+                left_solid=True,
+                right_solid=True,
+            )
+            if previous is not None:
+                builder.link(previous, bay)
+            previous = bay
+
+
+def _crossing_lanelets(builder: _Lanelets, road: RoadSpec) -> None:
+    """The arms of a crossing and the lanelets inside it (:func:`lanelet_network`)."""
+    w = road.lane_width
     h, r = road.half_width, road.corner_radius
     far = h + road.arm_length
     if road.arm_length <= r:
@@ -326,41 +338,7 @@ def lanelet_network(road: RoadSpec) -> Any:
             f"crossing arms of {road.arm_length} m are not longer than the corner radius {r} m"
         )
     edge = h + r
-    incoming: list[list[int]] = []
-    outgoing: list[list[int]] = []
-    # Arm k (west, south, east, north) is the west arm turned by k * 90 deg.
-    for k in range(4):
-        rot = k * math.pi / 2.0
-        inc, out = [], []
-        for j in range(road.lanes):
-            y_in = -h + (j + 0.5) * w
-            inc.append(
-                builder.straight(
-                    _rotate((-far, y_in), rot),
-                    _rotate((-edge, y_in), rot),
-                    w,
-                    types={"urban"},
-                    left_solid=False,
-                    right_solid=j == 0,
-                )
-            )
-            y_out = h - (j + 0.5) * w
-            out.append(
-                builder.straight(
-                    _rotate((-edge, y_out), rot),
-                    _rotate((-far, y_out), rot),
-                    w,
-                    types={"urban"},
-                    left_solid=False,
-                    right_solid=j == 0,
-                )
-            )
-        for j in range(road.lanes - 1):
-            builder.adjacent(inc[j], left=inc[j + 1])
-            builder.adjacent(out[j], left=out[j + 1])
-        builder.opposite(inc[-1], out[-1])
-        incoming.append(inc)
-        outgoing.append(out)
+    incoming, outgoing = _crossing_arms(builder, road, edge, far)
     for k in range(4):
         rot = k * math.pi / 2.0
         through = []
@@ -396,7 +374,49 @@ def lanelet_network(road: RoadSpec) -> Any:
         )
         builder.link(incoming[k][-1], left)
         builder.link(left, outgoing[(k + 3) % 4][-1])
-    return builder.network()
+
+
+def _crossing_arms(
+    builder: _Lanelets, road: RoadSpec, edge: float, far: float
+) -> tuple[list[list[int]], list[list[int]]]:
+    """Per arm, the incoming and the outgoing lanelets, from its end to the corners' start."""
+    w, h = road.lane_width, road.half_width
+    incoming: list[list[int]] = []
+    outgoing: list[list[int]] = []
+    # Arm k (west, south, east, north) is the west arm turned by k * 90 deg.
+    for k in range(4):
+        rot = k * math.pi / 2.0
+        inc, out = [], []
+        for j in range(road.lanes):
+            y_in = -h + (j + 0.5) * w
+            inc.append(
+                builder.straight(
+                    _rotate((-far, y_in), rot),
+                    _rotate((-edge, y_in), rot),
+                    w,
+                    types={"urban"},
+                    left_solid=False,
+                    right_solid=j == 0,
+                )
+            )
+            y_out = h - (j + 0.5) * w
+            out.append(
+                builder.straight(
+                    _rotate((-edge, y_out), rot),
+                    _rotate((-far, y_out), rot),
+                    w,
+                    types={"urban"},
+                    left_solid=False,
+                    right_solid=j == 0,
+                )
+            )
+        for j in range(road.lanes - 1):
+            builder.adjacent(inc[j], left=inc[j + 1])
+            builder.adjacent(out[j], left=out[j + 1])
+        builder.opposite(inc[-1], out[-1])
+        incoming.append(inc)
+        outgoing.append(out)
+    return incoming, outgoing
 
 
 class _Lanelets:

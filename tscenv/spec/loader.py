@@ -645,73 +645,17 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     time = r.time(m["time"])
     user_regions = r.user_regions(m["regions"], road.regions()) if "regions" in m else {}
     r.regions, r.road_kind = {**road.regions(), **user_regions}, road.kind
-    actors_node = m["actors"] if "actors" in m else m["vehicles"]
-    actors_map = r.named(actors_node, "an actor (heading_intervals_deg, params, ...)")
-    if not actors_map:
-        raise r.error(
-            actors_node, "needs at least one actor, e.g. ego: {heading_intervals_deg: ...}"
-        )
-    r.count(actors_node, actors_map, MAX_ACTORS, "actors", "MAX_ACTORS")
-    actors = tuple(r.actor(n, v) for n, v in actors_map.items())
-    if all(a.static is not None for a in actors):
-        raise r.error(
-            actors_node, "needs at least one moving actor (one with heading_intervals_deg)"
-        )
+    actors = _actors(r, m["actors"] if "actors" in m else m["vehicles"])
     r.actor_names = tuple(a.name for a in actors)
     if "quantities" in m:
         r.quantities = r.quantity_defs(m["quantities"])
-    encoding = EncodingConfig()
-    if "encoding" in m:
-        e = r.mapping(
-            m["encoding"],
-            {"degree", "acc_bound", "continuity", "steering_rate_max_deg", "turn_speed_min"},
-        )
-        degree = (
-            r.integer(e["degree"], minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))
-            if "degree" in e
-            else 2
-        )
-        acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
-        if acc not in ("paper", "tight"):
-            raise r.error(e["acc_bound"], f"must be 'paper' or 'tight', got {acc!r}")
-        cont = r.string(e["continuity"]) if "continuity" in e else "C1"
-        if cont not in ("C1", "C2"):
-            raise r.error(e["continuity"], f"must be 'C1' or 'C2', got {cont!r}")
-        rate = (
-            math.radians(r.number(e["steering_rate_max_deg"], positive=True))
-            if "steering_rate_max_deg" in e
-            else None
-        )
-        turn_min = r.number(e["turn_speed_min"], positive=True) if "turn_speed_min" in e else 2.0
-        encoding = r.wrap(
-            m["encoding"],
-            lambda: EncodingConfig(
-                degree=degree,
-                acc_bound=acc,  # type: ignore[arg-type]
-                continuity=cont,  # type: ignore[arg-type]
-                steering_rate_max=rate,
-                turn_speed_min=turn_min,
-            ),
-        )
+    encoding = _encoding(r, m["encoding"]) if "encoding" in m else EncodingConfig()
     on_road, collisions = True, False
     if "options" in m:
         o = r.mapping(m["options"], {"on_road", "collisions"})
         on_road = r.boolean(o["on_road"]) if "on_road" in o else True
         collisions = r.boolean(o["collisions"]) if "collisions" in o else False
-    scene_nodes = r.sequence(m["scenes"])
-    if not scene_nodes:
-        raise r.error(m["scenes"], "needs at least one scene, e.g. - {name: drive, all: [...]}")
-    r.count(m["scenes"], scene_nodes, MAX_SCENES, "scenes", "MAX_SCENES")
-    scenes = tuple(r.scene(s) for s in scene_nodes)
-    first: dict[str, int] = {}
-    for node, scene in zip(scene_nodes, scenes, strict=True):
-        if scene.name in first:
-            raise r.error(
-                node.value["name"],
-                f"scene name {scene.name!r} is already used at line {first[scene.name]}; "
-                "give every scene its own name",
-            )
-        first[scene.name] = node.line
+    scenes = _scenes(r, m["scenes"])
     if time.max_slices < len(scenes):
         node = (
             m["time"].value.get("slices", m["time"])
@@ -752,6 +696,71 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             source=source,
         ),
     )
+
+
+def _actors(r: _Reader, node: Node) -> tuple[ActorSpec, ...]:
+    """The ``actors`` (or ``vehicles``) mapping: at least one actor, one of them moving."""
+    actors_map = r.named(node, "an actor (heading_intervals_deg, params, ...)")
+    if not actors_map:
+        raise r.error(node, "needs at least one actor, e.g. ego: {heading_intervals_deg: ...}")
+    r.count(node, actors_map, MAX_ACTORS, "actors", "MAX_ACTORS")
+    actors = tuple(r.actor(n, v) for n, v in actors_map.items())
+    if all(a.static is not None for a in actors):
+        raise r.error(node, "needs at least one moving actor (one with heading_intervals_deg)")
+    return actors
+
+
+def _encoding(r: _Reader, node: Node) -> EncodingConfig:
+    """The ``encoding`` section, with the defaults of :class:`EncodingConfig`'s YAML keys."""
+    e = r.mapping(
+        node, {"degree", "acc_bound", "continuity", "steering_rate_max_deg", "turn_speed_min"}
+    )
+    degree = (
+        r.integer(e["degree"], minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))
+        if "degree" in e
+        else 2
+    )
+    acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
+    if acc not in ("paper", "tight"):
+        raise r.error(e["acc_bound"], f"must be 'paper' or 'tight', got {acc!r}")
+    cont = r.string(e["continuity"]) if "continuity" in e else "C1"
+    if cont not in ("C1", "C2"):
+        raise r.error(e["continuity"], f"must be 'C1' or 'C2', got {cont!r}")
+    rate = (
+        math.radians(r.number(e["steering_rate_max_deg"], positive=True))
+        if "steering_rate_max_deg" in e
+        else None
+    )
+    turn_min = r.number(e["turn_speed_min"], positive=True) if "turn_speed_min" in e else 2.0
+    return r.wrap(
+        node,
+        lambda: EncodingConfig(
+            degree=degree,
+            acc_bound=acc,  # type: ignore[arg-type]
+            continuity=cont,  # type: ignore[arg-type]
+            steering_rate_max=rate,
+            turn_speed_min=turn_min,
+        ),
+    )
+
+
+def _scenes(r: _Reader, node: Node) -> tuple[SceneSpec, ...]:
+    """The ``scenes`` list: at least one, each name once."""
+    scene_nodes = r.sequence(node)
+    if not scene_nodes:
+        raise r.error(node, "needs at least one scene, e.g. - {name: drive, all: [...]}")
+    r.count(node, scene_nodes, MAX_SCENES, "scenes", "MAX_SCENES")
+    scenes = tuple(r.scene(s) for s in scene_nodes)
+    first: dict[str, int] = {}
+    for scene_node, scene in zip(scene_nodes, scenes, strict=True):
+        if scene.name in first:
+            raise r.error(
+                scene_node.value["name"],
+                f"scene name {scene.name!r} is already used at line {first[scene.name]}; "
+                "give every scene its own name",
+            )
+        first[scene.name] = scene_node.line
+    return scenes
 
 
 def _items(r: _Reader, m: dict[str, Node], key: str) -> list[Node]:

@@ -118,25 +118,11 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     except TscenvError as exc:
         print(f"tscenv verify: error: --samples {exc}", file=err)
         return EXIT_UNREADABLE
-    spec = None
-    if getattr(args, "spec", None) is not None:
-        from tscenv.spec.loader import load_scenario
-
-        try:
-            spec = load_scenario(args.spec)
-        except (TscenvError, OSError) as exc:
-            print(f"tscenv verify: error: --spec {exc}", file=err)
-            return EXIT_UNREADABLE
-    texts = getattr(args, "feature", None)
-    if texts:
-        if spec is None:
-            print("tscenv verify: error: --feature needs --spec", file=err)
-            return EXIT_UNREADABLE
-        try:
-            spec = with_features(spec, texts)
-        except TscenvError as exc:
-            print(f"tscenv verify: error: --feature {exc}", file=err)
-            return EXIT_UNREADABLE
+    try:
+        spec = _spec_of(args)
+    except _BadOption as exc:
+        print(f"tscenv verify: error: {exc}", file=err)
+        return EXIT_UNREADABLE
     unreadable = 0
     monitor_failed = 0
     reports: list[VerifyReport] = []
@@ -192,6 +178,35 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     if unreadable:
         return EXIT_UNREADABLE
     return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
+
+
+class _BadOption(Exception):
+    """A ``--spec`` or ``--feature`` that cannot be used (the message names it)."""
+
+
+def _spec_of(args: argparse.Namespace) -> ScenarioSpec | None:
+    """The ``--spec`` scenario with the ``--feature`` coverage, if given.
+
+    Raises:
+        _BadOption: The spec cannot be read, or a feature is bad or given without a spec.
+    """
+    spec = None
+    if getattr(args, "spec", None) is not None:
+        from tscenv.spec.loader import load_scenario
+
+        try:
+            spec = load_scenario(args.spec)
+        except (TscenvError, OSError) as exc:
+            raise _BadOption(f"--spec {exc}") from None
+    texts = getattr(args, "feature", None)
+    if texts:
+        if spec is None:
+            raise _BadOption("--feature needs --spec")
+        try:
+            spec = with_features(spec, texts)
+        except TscenvError as exc:
+            raise _BadOption(f"--feature {exc}") from None
+    return spec
 
 
 def with_features(spec: ScenarioSpec, texts: Sequence[str]) -> ScenarioSpec:

@@ -233,16 +233,37 @@ def monitor_scenario(
     vtol = tol if speed_tol is None else speed_tol
     m = samples_per_slice
     actors = sample_scenario(sc, m, speed_tol=vtol)
-    scenes = {s.name: s for s in spec.scenes}
     failures = _order_failures(spec, sc)
     margins: dict[str, float] = {}
+    failures += _constraint_failures(spec, sc, tol, vtol, margins)
+    failures += _slice_failures(spec, sc, actors, m, tol, vtol, margins)
+    realised = tuple(
+        name
+        for k, name in enumerate(sc.scene_of_slice)
+        if k == 0 or sc.scene_of_slice[k - 1] != name
+    )
+    return MonitorReport(
+        scenario_id=sc.id,
+        failures=tuple(failures),
+        scenes_realised=realised,
+        min_margin=margins,
+        samples_per_slice=m,
+    )
 
-    def note(kind: str, margin: FloatArray) -> None:
-        margins[kind] = min(margins.get(kind, math.inf), float(np.min(margin)))
 
+def _note(margins: dict[str, float], kind: str, margin: FloatArray) -> None:
+    """Keep the least margin seen of each kind of check."""
+    margins[kind] = min(margins.get(kind, math.inf), float(np.min(margin)))
+
+
+def _constraint_failures(
+    spec: ScenarioSpec, sc: ConcreteScenario, tol: float, vtol: float, margins: dict[str, float]
+) -> list[MonitorFailure]:
+    """The spec's constraints that fail on ``sc``'s recorded values (margins noted)."""
+    failures = []
     for c in spec.constraints:
         value = _constraint_margin(c, sc, vtol)
-        note("constraint", np.array([value]))
+        _note(margins, "constraint", np.array([value]))
         if value < -tol:
             involved = tuple(dict.fromkeys(t.actor for t in c.terms))
             failures.append(
@@ -254,12 +275,27 @@ def monitor_scenario(
                     message=f"constraint {c.text!r} fails",
                 )
             )
+    return failures
+
+
+def _slice_failures(
+    spec: ScenarioSpec,
+    sc: ConcreteScenario,
+    actors: Mapping[str, SampledActor],
+    m: int,
+    tol: float,
+    vtol: float,
+    margins: dict[str, float],
+) -> list[MonitorFailure]:
+    """Every slice's checks on its ``m`` samples that fail somewhere (margins noted)."""
+    scenes = {s.name: s for s in spec.scenes}
+    failures = []
     for i in range(sc.n_slices):
         window = {name: a.window(i * m, (i + 1) * m) for name, a in actors.items()}
         scene = sc.scene_of_slice[i] if i < len(sc.scene_of_slice) else ""
         for check in _slice_checks(spec, window, scenes.get(scene), tol, vtol):
             kind, holds, margin = check.kind, check.holds, check.margin
-            note(kind, margin)
+            _note(margins, kind, margin)
             if holds.all():
                 continue
             first = int(np.argmax(~holds))
@@ -275,18 +311,7 @@ def monitor_scenario(
                     message=f"{check.message} at {int((~holds).sum())} of {m} samples",
                 )
             )
-    realised = tuple(
-        name
-        for k, name in enumerate(sc.scene_of_slice)
-        if k == 0 or sc.scene_of_slice[k - 1] != name
-    )
-    return MonitorReport(
-        scenario_id=sc.id,
-        failures=tuple(failures),
-        scenes_realised=realised,
-        min_margin=margins,
-        samples_per_slice=m,
-    )
+    return failures
 
 
 @dataclass(frozen=True, slots=True)
