@@ -46,62 +46,58 @@ FORMS = (
 
 
 @dataclass(frozen=True, slots=True)
-class ScenesFeature:
+class _Named:
+    text: str
+    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
+
+
+@dataclass(frozen=True, slots=True)
+class _OfActor(_Named):
+    actor: str
+    """ The actor it is about """
+
+
+@dataclass(frozen=True, slots=True)
+class ScenesFeature(_Named):
     """``scenes``: the scene of every slice."""
 
-    text: str = "scenes"
-    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
     kind: ClassVar[Literal["scenes"]] = "scenes"
 
 
 @dataclass(frozen=True, slots=True)
-class HeadingsFeature:
+class HeadingsFeature(_OfActor):
     """``headings(ACTOR)``: the heading interval of ACTOR on every slice."""
 
-    text: str
-    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
-    actor: str
     kind: ClassVar[Literal["headings"]] = "headings"
 
 
 @dataclass(frozen=True, slots=True)
-class ReverseFeature:
+class ReverseFeature(_OfActor):
     """``reverse(ACTOR)``: ACTOR's driving direction on every slice."""
 
-    text: str
-    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
-    actor: str
     kind: ClassVar[Literal["reverse"]] = "reverse"
 
 
 @dataclass(frozen=True, slots=True)
-class LanesFeature:
+class LanesFeature(_OfActor):
     """``lanes(ACTOR)``: the lanes or regions containing ACTOR at every slice boundary."""
 
-    text: str
-    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
-    actor: str
     kind: ClassVar[Literal["lanes"]] = "lanes"
 
 
 @dataclass(frozen=True, slots=True)
-class LaneFeature:
+class LaneFeature(_OfActor):
     """``lane(ACTOR)@T``: the lanes or regions containing ACTOR at one time."""
 
-    text: str
-    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
-    actor: str
     time: float
     """ The time [s] (``math.inf``: the end) """
     kind: ClassVar[Literal["lane"]] = "lane"
 
 
 @dataclass(frozen=True, slots=True)
-class BinsFeature:
+class BinsFeature(_Named):
     """``EXPR in LO:HI:WIDTH``: a linear expression at given times, in bins."""
 
-    text: str
-    """ The feature as written (normalised spaces); its name in class keys and ``features`` """
     expr: Linear
     """ The expression: ``sum(terms) + constant`` """
     lo: float
@@ -294,7 +290,7 @@ def default_features(inputs: DefaultInputs) -> tuple[Feature, ...]:
     of every pair of moving actors that no named quantity already measures (one that subtracts
     one actor's x, front or rear from the other's), in :data:`GAP_BIN` bins.
     """
-    out: list[Feature] = [ScenesFeature()]
+    out: list[Feature] = [ScenesFeature("scenes")]
     out += [LanesFeature(f"lanes({a})", a) for a in inputs.moving]
     out += [ReverseFeature(f"reverse({a})", a) for a in inputs.reversing]
     texts: list[str] = []
