@@ -224,36 +224,29 @@ def outer_box_rational(params: VehicleParams, lo: float, hi: float) -> RationalB
     Raises:
         ValueError: If a bound is not finite or ``hi < lo``.
     """
-    box, scale = bbox_extremes(params, lo, hi), _radius(params)
-    return (
-        round_down(box.xmin, scale=scale),
-        round_up(box.xmax, scale=scale),
-        round_down(box.ymin, scale=scale),
-        round_up(box.ymax, scale=scale),
-    )
+    return _rounded(bbox_extremes(params, lo, hi), _radius(params), round_down, round_up)
 
 
 def inner_box_rational(params: VehicleParams, lo: float, hi: float) -> RationalBox:
     """Return rationals (xmin, xmax, ymin, ymax) of a box the AABB reaches at every heading in I.
 
     The safe direction is inward: xmin and ymin are rounded up, xmax and ymax down, so the AABB
-    at every heading in [lo, hi] contains the box (for "surely overlaps" atoms).
-
-    Args:
-        params: The vehicle's dimensions.
-        lo: Lower heading bound [rad].
-        hi: Upper heading bound [rad].
-
-    Returns:
-        The box relative to the reference point [m], on the 1e-9 grid.
-
-    Raises:
-        ValueError: If a bound is not finite or ``hi < lo``.
+    at every heading in [lo, hi] contains the box (for "surely overlaps" atoms). Arguments,
+    result and errors as for :func:`outer_box_rational`.
     """
-    box, scale = bbox_inner_extremes(params, lo, hi), _radius(params)
+    return _rounded(bbox_inner_extremes(params, lo, hi), _radius(params), round_up, round_down)
+
+
+def _rounded(
+    box: BoxExtremes,
+    scale: float,
+    low: Callable[..., Fraction],
+    high: Callable[..., Fraction],
+) -> RationalBox:
+    """(xmin, ymin rounded by ``low``; xmax, ymax by ``high``), as rationals on the grid."""
     return (
-        round_up(box.xmin, scale=scale),
-        round_down(box.xmax, scale=scale),
-        round_up(box.ymin, scale=scale),
-        round_down(box.ymax, scale=scale),
+        low(box.xmin, scale=scale),
+        high(box.xmax, scale=scale),
+        low(box.ymin, scale=scale),
+        high(box.ymax, scale=scale),
     )

@@ -70,6 +70,19 @@ def _advance(vehicle: Any, body: RearAxleBody, reverse: bool, dt: float) -> int:
     return breach
 
 
+def _take_body(
+    vehicle: Vehicle, params: VehicleParams, x: float, y: float, heading: float, speed: float
+) -> tuple[RearAxleBody, int]:
+    """Size ``vehicle`` as the scenario's ego; return its rear-axle state and breach count.
+
+    The state is the ego's rear-axle pose in the scenario frame; the count, of simulation steps
+    with lateral acceleration above a_lat_max, starts at 0.
+    """
+    vehicle.LENGTH = params.length
+    vehicle.WIDTH = params.width
+    return RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed), 0
+
+
 class EgoVehicle(Vehicle):  # type: ignore[misc]
     """The agent's vehicle under continuous actions (acceleration, steering).
 
@@ -94,14 +107,9 @@ class EgoVehicle(Vehicle):  # type: ignore[misc]
         speed: float,
         reverse: bool = False,
     ) -> None:
-        self.LENGTH = params.length
-        self.WIDTH = params.width
-        self.body = RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed)
-        """ The rear-axle state, scenario frame """
+        self.body, self.lat_acc_breaches = _take_body(self, params, x, y, heading, speed)
         self.reverse = reverse
         """ Whether negative speeds are allowed """
-        self.lat_acc_breaches = 0
-        """ Simulation steps with lateral acceleration above a_lat_max """
         position, heading_hw = pose_to_hw(x, y, heading, params)
         super().__init__(road, position, heading_hw, speed)
         self.MIN_SPEED = -params.v_max_reverse if reverse else 0.0
@@ -139,12 +147,7 @@ class EgoMDPVehicle(MDPVehicle):  # type: ignore[misc]
         speed: float,
         target_speeds: Any,
     ) -> None:
-        self.LENGTH = params.length
-        self.WIDTH = params.width
-        self.body = RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed)
-        """ The rear-axle state, scenario frame """
-        self.lat_acc_breaches = 0
-        """ Simulation steps with lateral acceleration above a_lat_max """
+        self.body, self.lat_acc_breaches = _take_body(self, params, x, y, heading, speed)
         self.MAX_STEERING_ANGLE = params.max_steering
         position, heading_hw = pose_to_hw(x, y, heading, params)
         super().__init__(

@@ -197,24 +197,8 @@ def actor_bounds(traj: ActorTrajectory, slice_duration: float, *, static: bool) 
         speed_lo = fwd / slice_duration
         speed_hi = sec * fwd / slice_duration
     x, y = points[..., 0], points[..., 1]
-    lower = {
-        "x": x,
-        "y": y,
-        "rear": x + outer[:, 0:1],
-        "front": x + inner[:, 1:2],
-        "right": y + outer[:, 2:3],
-        "left": y + inner[:, 3:4],
-        "v": elevate(speed_lo),
-    }
-    upper = {
-        "x": x,
-        "y": y,
-        "rear": x + inner[:, 0:1],
-        "front": x + outer[:, 1:2],
-        "right": y + inner[:, 2:3],
-        "left": y + outer[:, 3:4],
-        "v": elevate(speed_hi),
-    }
+    lower = _attributes(x, y, outer, inner, speed_lo)
+    upper = _attributes(x, y, inner, outer, speed_hi)
     return ActorBounds(
         points=points,
         reverse=reverse,
@@ -224,6 +208,25 @@ def actor_bounds(traj: ActorTrajectory, slice_duration: float, *, static: bool) 
         speed_lo=np.asarray(speed_lo, dtype=np.float64),
         speed_hi=np.asarray(speed_hi, dtype=np.float64),
     )
+
+
+def _attributes(
+    x: FloatArray, y: FloatArray, near: FloatArray, far: FloatArray, speed: FloatArray
+) -> dict[str, FloatArray]:
+    """One side's control points of every attribute of :data:`BOUNDED`.
+
+    Rear and right take ``near``'s xmin and ymin columns, front and left ``far``'s xmax and ymax:
+    the lower bounds take (outer, inner) boxes, the upper bounds (inner, outer).
+    """
+    return {
+        "x": x,
+        "y": y,
+        "rear": x + near[:, 0:1],
+        "front": x + far[:, 1:2],
+        "right": y + near[:, 2:3],
+        "left": y + far[:, 3:4],
+        "v": elevate(speed),
+    }
 
 
 __all__ = [
