@@ -621,23 +621,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     """Parse an abstract scenario from YAML text (see :func:`load_scenario`)."""
     root = _compose(text, source)
     r = _Reader(source)
-    allowed = {
-        "name", "description", "road", "time", "encoding", "actors", "vehicles",
-        "regions", "options", "quantities", "always", "constraints", "scenes", "coverage",
-    }  # fmt: skip
-    if not isinstance(root.value, dict):
-        raise r.error(
-            root,
-            "a scenario must be a mapping with keys road, time, actors, scenes, ... "
-            f"(see tscenv/data/scenarios/), got {_kind(root.value)}",
-        )
-    m = r.mapping(root, allowed, {"road", "time", "scenes"})
-    if "actors" in m and "vehicles" in m:
-        raise r.error(
-            m["vehicles"], "give either 'actors' or 'vehicles' (they are synonyms), not both"
-        )
-    if "actors" not in m and "vehicles" not in m:
-        raise r.error(root, "missing key 'actors' (the vehicles and obstacles, by name)")
+    m = _top_level(r, root)
     spec_name = r.scenario_name(m["name"]) if "name" in m else name
     if "description" in m:
         r.string(m["description"])
@@ -650,20 +634,11 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     if "quantities" in m:
         r.quantities = r.quantity_defs(m["quantities"])
     encoding = _encoding(r, m["encoding"]) if "encoding" in m else EncodingConfig()
-    on_road, collisions = True, False
-    if "options" in m:
-        o = r.mapping(m["options"], {"on_road", "collisions"})
-        on_road = r.boolean(o["on_road"]) if "on_road" in o else True
-        collisions = r.boolean(o["collisions"]) if "collisions" in o else False
+    on_road, collisions = _options(r, m["options"]) if "options" in m else (True, False)
     scenes = _scenes(r, m["scenes"])
     if time.max_slices < len(scenes):
-        node = (
-            m["time"].value.get("slices", m["time"])
-            if isinstance(m["time"].value, dict)
-            else m["time"]
-        )
         raise r.error(
-            node,
+            _slices_node(m["time"]),
             f"allows at most {time.max_slices} slices, fewer than the {len(scenes)} scenes: "
             "every scene needs at least one slice",
         )
@@ -673,10 +648,7 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     n_atoms += len(constraints)
     if n_atoms > MAX_FORMULA_ATOMS:
         raise r.error(root, over_limit(f"{n_atoms} atoms", MAX_FORMULA_ATOMS, "MAX_FORMULA_ATOMS"))
-    coverage_nodes = _items(r, m, "coverage")
-    if coverage_nodes:
-        r.count(m["coverage"], coverage_nodes, MAX_FEATURES, "features", "MAX_FEATURES")
-    coverage = tuple(r.feature(c, time) for c in coverage_nodes)
+    coverage = _coverage(r, m, time)
     return r.wrap(
         root,
         lambda: ScenarioSpec(
@@ -696,6 +668,49 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             source=source,
         ),
     )
+
+
+def _top_level(r: _Reader, root: Node) -> dict[str, Node]:
+    """The scenario's top-level mapping: known keys, the required ones, actors or vehicles."""
+    allowed = {
+        "name", "description", "road", "time", "encoding", "actors", "vehicles",
+        "regions", "options", "quantities", "always", "constraints", "scenes", "coverage",
+    }  # fmt: skip
+    if not isinstance(root.value, dict):
+        raise r.error(
+            root,
+            "a scenario must be a mapping with keys road, time, actors, scenes, ... "
+            f"(see tscenv/data/scenarios/), got {_kind(root.value)}",
+        )
+    m = r.mapping(root, allowed, {"road", "time", "scenes"})
+    if "actors" in m and "vehicles" in m:
+        raise r.error(
+            m["vehicles"], "give either 'actors' or 'vehicles' (they are synonyms), not both"
+        )
+    if "actors" not in m and "vehicles" not in m:
+        raise r.error(root, "missing key 'actors' (the vehicles and obstacles, by name)")
+    return m
+
+
+def _coverage(r: _Reader, m: dict[str, Node], time: TimeSpec) -> tuple[Feature, ...]:
+    """The ``coverage`` list of features (at most MAX_FEATURES)."""
+    coverage_nodes = _items(r, m, "coverage")
+    if coverage_nodes:
+        r.count(m["coverage"], coverage_nodes, MAX_FEATURES, "features", "MAX_FEATURES")
+    return tuple(r.feature(c, time) for c in coverage_nodes)
+
+
+def _options(r: _Reader, node: Node) -> tuple[bool, bool]:
+    """The ``options`` section: (on_road, collisions), by default (True, False)."""
+    o = r.mapping(node, {"on_road", "collisions"})
+    on_road = r.boolean(o["on_road"]) if "on_road" in o else True
+    collisions = r.boolean(o["collisions"]) if "collisions" in o else False
+    return on_road, collisions
+
+
+def _slices_node(time: Node) -> Node:
+    """The node of ``time.slices`` (the whole ``time`` section when it has none)."""
+    return time.value.get("slices", time) if isinstance(time.value, dict) else time
 
 
 def _actors(r: _Reader, node: Node) -> tuple[ActorSpec, ...]:

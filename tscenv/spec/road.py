@@ -109,48 +109,27 @@ class RoadSpec:
             raise SpecError(
                 f"unknown road type {self.kind!r}; allowed: straight, crossing, parking", key="type"
             )
-        for name, most in (("lanes", MAX_LANES), ("bays", MAX_BAYS)):
-            value = getattr(self, name)
-            if not isinstance(value, numbers.Integral) or isinstance(value, bool):
-                raise SpecError(f"must be a whole number, got {value!r}", key=name)
-            if int(value) > most:
-                raise SpecError(
-                    over_limit(f"{value} {name}", most, f"MAX_{name.upper()}"), key=name
-                )
+        _check_counts(self)
         if self.lanes < 1:
             raise SpecError(f"needs at least one lane, got {self.lanes}", key="lanes")
         for name in _DIMENSIONS:
-            value = getattr(self, name)
-            if not (_is_number(value) and math.isfinite(value) and value > 0):
-                raise SpecError(f"must be a positive number, got {value!r}", key=name)
-            if value > MAX_ROAD_LENGTH:
-                raise SpecError(
-                    over_limit(f"{value:g} m", MAX_ROAD_LENGTH, "MAX_ROAD_LENGTH", "m"), key=name
-                )
-            if value < MIN_ROAD_DIMENSION:
-                raise SpecError(
-                    f"{value:g} m is below the least road dimension {MIN_ROAD_DIMENSION:g} m "
-                    "(MIN_ROAD_DIMENSION, see Limits in docs/scenario-language.md)",
-                    key=name,
-                )
+            _check_dimension(name, getattr(self, name))
         for name in ("x_start", "bays_start"):
-            value = getattr(self, name)
-            if not (_is_number(value) and math.isfinite(value)):
-                raise SpecError(f"must be a finite number, got {value!r}", key=name)
-            if abs(value) > MAX_MAGNITUDE:
-                raise SpecError(
-                    over_limit(f"|{value:g}| m", MAX_MAGNITUDE, "MAX_MAGNITUDE", "m"), key=name
-                )
+            _check_coordinate(name, getattr(self, name))
         if self.kind == "parking":
-            if self.bays < 1:
-                raise SpecError(f"needs at least one bay, got {self.bays}", key="bays")
-            end = self.bays_start + self.bays * self.bay_length
-            if self.bays_start < self.x_start or end > self.x_start + self.length:
-                raise SpecError(
-                    f"the bays [{self.bays_start}, {end}] m must lie on the road "
-                    f"[{self.x_start}, {self.x_start + self.length}] m",
-                    key="bays_start",
-                )
+            self._check_bays()
+
+    def _check_bays(self) -> None:
+        """A parking road has at least one bay, all of them on the road."""
+        if self.bays < 1:
+            raise SpecError(f"needs at least one bay, got {self.bays}", key="bays")
+        end = self.bays_start + self.bays * self.bay_length
+        if self.bays_start < self.x_start or end > self.x_start + self.length:
+            raise SpecError(
+                f"the bays [{self.bays_start}, {end}] m must lie on the road "
+                f"[{self.x_start}, {self.x_start + self.length}] m",
+                key="bays_start",
+            )
 
     @property
     def half_width(self) -> float:
@@ -300,3 +279,37 @@ class RoadSpec:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _check_counts(road: RoadSpec) -> None:
+    """``lanes`` and ``bays`` are whole numbers under their limits."""
+    for name, most in (("lanes", MAX_LANES), ("bays", MAX_BAYS)):
+        value = getattr(road, name)
+        if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+            raise SpecError(f"must be a whole number, got {value!r}", key=name)
+        if int(value) > most:
+            raise SpecError(over_limit(f"{value} {name}", most, f"MAX_{name.upper()}"), key=name)
+
+
+def _check_dimension(name: str, value: Any) -> None:
+    """A road dimension is a positive number of metres within the limits."""
+    if not (_is_number(value) and math.isfinite(value) and value > 0):
+        raise SpecError(f"must be a positive number, got {value!r}", key=name)
+    if value > MAX_ROAD_LENGTH:
+        raise SpecError(
+            over_limit(f"{value:g} m", MAX_ROAD_LENGTH, "MAX_ROAD_LENGTH", "m"), key=name
+        )
+    if value < MIN_ROAD_DIMENSION:
+        raise SpecError(
+            f"{value:g} m is below the least road dimension {MIN_ROAD_DIMENSION:g} m "
+            "(MIN_ROAD_DIMENSION, see Limits in docs/scenario-language.md)",
+            key=name,
+        )
+
+
+def _check_coordinate(name: str, value: Any) -> None:
+    """A road coordinate is a finite number of metres within MAX_MAGNITUDE."""
+    if not (_is_number(value) and math.isfinite(value)):
+        raise SpecError(f"must be a finite number, got {value!r}", key=name)
+    if abs(value) > MAX_MAGNITUDE:
+        raise SpecError(over_limit(f"|{value:g}| m", MAX_MAGNITUDE, "MAX_MAGNITUDE", "m"), key=name)

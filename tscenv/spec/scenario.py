@@ -191,6 +191,14 @@ class ScenarioSpec:
             raise SpecError(f"scene names must be unique, got {scene_names}", file=self.source)
         if not any(a.static is None for a in self.actors):
             raise SpecError("a scenario needs at least one moving actor", file=self.source)
+        self._check_atoms(names)
+        self._check_constraint_times()
+
+        if not self.collisions:
+            self._check_static_bodies()
+
+    def _check_atoms(self, names: list[str]) -> None:
+        """Refuse an atom that names an unknown actor, lane or region."""
         regions = self.all_regions()
         formulas: list[tuple[str, int | None, Formula]] = [
             (f"scene {s.name!r}", s.line, s.formula) for s in self.scenes
@@ -215,6 +223,9 @@ class ScenarioSpec:
                         file=self.source,
                         line=line,
                     )
+
+    def _check_constraint_times(self) -> None:
+        """Refuse a constraint's time that is no slice boundary of the shortest horizon."""
         for c in self.constraints:
             for term in c.terms:
                 if term.time is None or math.isinf(term.time):
@@ -232,9 +243,6 @@ class ScenarioSpec:
                         f"horizon ({self.time.min_slices} slices); use 'end' for the last instant",
                         file=self.source,
                     )
-
-        if not self.collisions:
-            self._check_static_bodies()
 
     def _check_static_bodies(self) -> None:
         """Refuse two static obstacles whose bodies overlap (the encoding never relates them)."""
