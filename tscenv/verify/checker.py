@@ -56,27 +56,12 @@ def verify_scenario(
     actors = [_sample(name, sc, m, spec) for name in sc.actors]
     violations: list[Violation] = []
     max_ratio: dict[str, float] = {}
-    c2 = sc.extra.get("continuity") == "C2"
-    rate_limits = [math.radians(float(sc.extra["steering_rate_max_deg"]))] if _rate(sc) else []
-    if spec is not None:
-        c2 = c2 or spec.encoding.continuity == "C2"
-        if spec.encoding.steering_rate_max is not None:
-            rate_limits.append(spec.encoding.steering_rate_max)
-    rate_limit = min(rate_limits) if rate_limits else None
+    c2, rate_limit = _smoothness(sc, spec)
     for samples in actors:
         result = check_actor(samples, config)
         violations += result.violations
-        if c2 and not samples.static:
-            violations += check_c2(samples, config)
-        if rate_limit is not None and not samples.static:
-            found, ratio = check_steering_rate(samples, rate_limit, sc.slice_duration, config)
-            violations += found
-            max_ratio["steering_rate"] = max(max_ratio.get("steering_rate", 0.0), ratio)
-        if spec is not None and not samples.static:
-            actor = next((a for a in spec.moving if a.name == samples.name), None)
-            if actor is not None:
-                interval = spec_intervals(actor, sc.actors[samples.name])
-                violations += check_spec_headings(samples, interval, config)
+        if not samples.static:
+            violations += _moving_checks(samples, sc, spec, c2, rate_limit, config, max_ratio)
         for key, value in result.max_ratio.items():
             max_ratio[key] = max(max_ratio.get(key, 0.0), value)
     min_gap = None
@@ -94,6 +79,45 @@ def verify_scenario(
         source=source,
         line=line,
     )
+
+
+def _smoothness(sc: ConcreteScenario, spec: ScenarioSpec | None) -> tuple[bool, float | None]:
+    """Whether C2 continuity applies, and the least steering-rate bound [rad/s] if any.
+
+    Both from what ``sc`` records and from what ``spec`` asks.
+    """
+    c2 = sc.extra.get("continuity") == "C2"
+    rate_limits = [math.radians(float(sc.extra["steering_rate_max_deg"]))] if _rate(sc) else []
+    if spec is not None:
+        c2 = c2 or spec.encoding.continuity == "C2"
+        if spec.encoding.steering_rate_max is not None:
+            rate_limits.append(spec.encoding.steering_rate_max)
+    return c2, min(rate_limits) if rate_limits else None
+
+
+def _moving_checks(
+    samples: ActorSamples,
+    sc: ConcreteScenario,
+    spec: ScenarioSpec | None,
+    c2: bool,
+    rate_limit: float | None,
+    config: VerifyConfig,
+    max_ratio: dict[str, float],
+) -> list[Violation]:
+    """The checks of a moving actor beyond the single-track model's (``max_ratio`` updated)."""
+    violations: list[Violation] = []
+    if c2:
+        violations += check_c2(samples, config)
+    if rate_limit is not None:
+        found, ratio = check_steering_rate(samples, rate_limit, sc.slice_duration, config)
+        violations += found
+        max_ratio["steering_rate"] = max(max_ratio.get("steering_rate", 0.0), ratio)
+    if spec is not None:
+        actor = next((a for a in spec.moving if a.name == samples.name), None)
+        if actor is not None:
+            interval = spec_intervals(actor, sc.actors[samples.name])
+            violations += check_spec_headings(samples, interval, config)
+    return violations
 
 
 def _sample(name: str, sc: ConcreteScenario, m: int, spec: ScenarioSpec | None) -> ActorSamples:

@@ -32,8 +32,9 @@ from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.classkey import class_key
 from tscenv.spec.config import EncodingConfig
 from tscenv.spec.coverage import Feature
+from tscenv.spec.road import Box
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify.bounds import actor_bounds
+from tscenv.verify.bounds import ActorBounds, actor_bounds
 from tscenv.verify.features import FeatureReader
 from tscenv.verify.labels import check_labels
 from tscenv.verify.motion import duplicate_motions
@@ -109,19 +110,12 @@ def check_key(
         for name in static
     }
     hull = road_hull(spec.road) if spec.on_road else None
-    truth = SceneTruth(bounds, spec.all_regions(), margin=margin, hull=hull)
-    split = canonical_split(np.stack([truth.formula(s.formula) for s in spec.scenes], axis=1))
-    names = [s.name for s in spec.scenes]
-    scenes = None if split is None else tuple(names[j] for j in split)
+    scenes = _canonical_scenes(spec, bounds, margin, hull)
     failures += _split_failures(sc, scenes)
     reader = FeatureReader(spec, sc, bounds, scenes=scenes, margin=margin, hull=hull)
-    record: dict[str, Any] = {}
     features = spec.features() if features is None else features
-    for f in features:
-        value, found = reader.value(f)
-        failures += found
-        if value is not None:
-            record[f.text] = value
+    record, found = _read_features(reader, features)
+    failures += found
     # A scenario that records no class (``tscenv solve``'s) has no key to disagree with; its
     # labels and split are still checked, and its recomputed key still counts for duplicates.
     keyed = bool(sc.class_key or sc.features)
@@ -146,6 +140,30 @@ def check_key(
         features=record,
         scene_of_slice=scenes,
     )
+
+
+def _canonical_scenes(
+    spec: ScenarioSpec, bounds: Mapping[str, ActorBounds], margin: float, hull: Box | None
+) -> tuple[str, ...] | None:
+    """The scene of every slice under the canonical split (None: the scenes allow no split)."""
+    truth = SceneTruth(bounds, spec.all_regions(), margin=margin, hull=hull)
+    split = canonical_split(np.stack([truth.formula(s.formula) for s in spec.scenes], axis=1))
+    names = [s.name for s in spec.scenes]
+    return None if split is None else tuple(names[j] for j in split)
+
+
+def _read_features(
+    reader: FeatureReader, features: Sequence[Feature]
+) -> tuple[dict[str, Any], list[KeyFailure]]:
+    """Every feature's recomputed value (those that can be computed), and the failures."""
+    record: dict[str, Any] = {}
+    failures: list[KeyFailure] = []
+    for f in features:
+        value, found = reader.value(f)
+        failures += found
+        if value is not None:
+            record[f.text] = value
+    return record, failures
 
 
 def check_library(
