@@ -34,44 +34,62 @@ def convex_cell(assertions: Iterable[z3.BoolRef], model: z3.ModelRef) -> list[z3
     while stack:
         e, positive = stack.pop()
         # Invariant: e evaluates to `positive` in the model.
-        if z3.is_const(e) and e.sort() == z3.BoolSort(e.ctx):
-            continue  # a Boolean variable or literal: fixed separately
-        if z3.is_not(e):
-            stack.append((e.arg(0), not positive))
-        elif z3.is_and(e) or z3.is_or(e):
-            conjunctive = z3.is_and(e) == positive
-            children = [e.arg(k) for k in range(e.num_args())]
-            if conjunctive:
-                stack += [(c, positive) for c in children]
-            else:
-                chosen = next(c for c in children if _true(model, c) == positive)
-                stack.append((chosen, positive))
-        elif z3.is_implies(e):
-            a, b = e.arg(0), e.arg(1)
-            if positive:
-                if _true(model, a):
-                    stack += [(a, True), (b, True)]
-                else:
-                    stack.append((a, False))
-            else:
-                stack += [(a, True), (b, False)]
-        elif z3.is_app_of(e, z3.Z3_OP_ITE) and e.sort() == z3.BoolSort(e.ctx):
-            c = e.arg(0)
-            branch = e.arg(1) if _true(model, c) else e.arg(2)
-            stack += [(c, _true(model, c)), (branch, positive)]
-        elif z3.is_eq(e) and e.arg(0).sort() == z3.BoolSort(e.ctx):
-            a, b = e.arg(0), e.arg(1)
-            va = _true(model, a)
-            stack += [(a, va), (b, va if positive else not va)]
-        elif (
-            z3.is_app_of(e, z3.Z3_OP_PB_EQ)
-            or z3.is_app_of(e, z3.Z3_OP_PB_LE)
-            or z3.is_app_of(e, z3.Z3_OP_PB_GE)
-        ):
-            continue  # over Booleans only: fixed
-        else:
+        children = _reasons(e, positive, model)
+        if children is None:
             out.append(e if positive else z3.Not(e))
+        else:
+            stack += children
     return out
+
+
+Reasons = list[tuple[z3.BoolRef, bool]]
+""" Sub-formulas with the truth value they take in the model """
+
+
+def _reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons | None:
+    """What makes ``e`` evaluate to ``positive`` in ``model``; None for a linear atom.
+
+    A Boolean variable, literal or pseudo-Boolean constraint rests on nothing (the Booleans are
+    fixed separately).
+    """
+    if z3.is_const(e) and e.sort() == z3.BoolSort(e.ctx):
+        return []
+    if z3.is_not(e):
+        return [(e.arg(0), not positive)]
+    if z3.is_and(e) or z3.is_or(e):
+        return _junction_reasons(e, positive, model)
+    if z3.is_implies(e):
+        return _implication_reasons(e, positive, model)
+    if z3.is_app_of(e, z3.Z3_OP_ITE) and e.sort() == z3.BoolSort(e.ctx):
+        c = e.arg(0)
+        branch = e.arg(1) if _true(model, c) else e.arg(2)
+        return [(c, _true(model, c)), (branch, positive)]
+    if z3.is_eq(e) and e.arg(0).sort() == z3.BoolSort(e.ctx):
+        a, b = e.arg(0), e.arg(1)
+        va = _true(model, a)
+        return [(a, va), (b, va if positive else not va)]
+    if any(z3.is_app_of(e, op) for op in (z3.Z3_OP_PB_EQ, z3.Z3_OP_PB_LE, z3.Z3_OP_PB_GE)):
+        return []
+    return None
+
+
+def _junction_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
+    """A true And or a false Or: every child; otherwise the first child that decides it."""
+    children = [e.arg(k) for k in range(e.num_args())]
+    if z3.is_and(e) == positive:
+        return [(c, positive) for c in children]
+    chosen = next(c for c in children if _true(model, c) == positive)
+    return [(chosen, positive)]
+
+
+def _implication_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
+    """A true a -> b: a false a alone, or a and b true; a false one: a true and b false."""
+    a, b = e.arg(0), e.arg(1)
+    if not positive:
+        return [(a, True), (b, False)]
+    if _true(model, a):
+        return [(a, True), (b, True)]
+    return [(a, False)]
 
 
 def closure(atom: z3.BoolRef) -> z3.BoolRef:
