@@ -129,22 +129,10 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     everything: list[ConcreteScenario] = []
     empty: list[RecordFailure] = []
     for path in args.files:
-        try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", TruncatedLibraryWarning)
-                numbered = load_numbered(
-                    path, allow_truncated_tail=getattr(args, "allow_truncated_tail", False)
-                )
-        except TscenvError as exc:
-            print(f"tscenv verify: error: {exc}", file=err)
+        numbered = _read(path, getattr(args, "allow_truncated_tail", False), err)
+        if numbered is None:
             unreadable += 1
             continue
-        except OSError as exc:
-            print(f"tscenv verify: error: {path}: cannot read: {exc.strerror or exc}", file=err)
-            unreadable += 1
-            continue
-        for warning in caught:
-            print(f"tscenv verify: warning: {warning.message}", file=err)
         if not numbered:
             empty.append(empty_input(str(path)))
         scenarios = [sc for _, sc in numbered]
@@ -178,6 +166,25 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     if unreadable:
         return EXIT_UNREADABLE
     return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
+
+
+def _read(
+    path: Path, allow_truncated_tail: bool, err: TextIO
+) -> list[tuple[int, ConcreteScenario]] | None:
+    """The numbered scenarios of one input file, its warnings printed; None if unreadable."""
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", TruncatedLibraryWarning)
+            numbered = load_numbered(path, allow_truncated_tail=allow_truncated_tail)
+    except TscenvError as exc:
+        print(f"tscenv verify: error: {exc}", file=err)
+        return None
+    except OSError as exc:
+        print(f"tscenv verify: error: {path}: cannot read: {exc.strerror or exc}", file=err)
+        return None
+    for warning in caught:
+        print(f"tscenv verify: warning: {warning.message}", file=err)
+    return numbered
 
 
 class _BadOption(Exception):
