@@ -343,22 +343,32 @@ def _parse_call(tokens: list[str], text: str) -> Atom:
     if len(params) > 1 and params[1] == "b" and args[0] == args[1]:
         raise SpecError(f"{name} relates two different actors, got {args[0]!r} twice in {text!r}")
 
+    return _call_atom(name, args, text)
+
+
+def _call_number(name: str, args: list[str], i: int, text: str) -> float:
+    """Argument ``i`` of call ``name``: a finite number within MAX_MAGNITUDE."""
+    param = _CALLS[name][i].rstrip("?")
+    try:
+        value = float(args[i])
+    except ValueError:
+        raise SpecError(f"{name}: {param} must be a number, got {args[i]!r} in {text!r}") from None
+    if not math.isfinite(value):
+        raise SpecError(f"{name}: {param} must be finite in {text!r}")
+    if abs(value) > MAX_MAGNITUDE:
+        raise SpecError(
+            f"{name}: {param} "
+            + over_limit(f"{value:g}", MAX_MAGNITUDE, "MAX_MAGNITUDE")
+            + f" in {text!r}"
+        )
+    return value
+
+
+def _call_atom(name: str, args: list[str], text: str) -> Atom:
+    """The atom of call ``name`` with arguments of a count already checked."""
+
     def number(i: int) -> float:
-        try:
-            value = float(args[i])
-        except ValueError:
-            raise SpecError(
-                f"{name}: {params[i].rstrip('?')} must be a number, got {args[i]!r} in {text!r}"
-            ) from None
-        if not math.isfinite(value):
-            raise SpecError(f"{name}: {params[i].rstrip('?')} must be finite in {text!r}")
-        if abs(value) > MAX_MAGNITUDE:
-            raise SpecError(
-                f"{name}: {params[i].rstrip('?')} "
-                + over_limit(f"{value:g}", MAX_MAGNITUDE, "MAX_MAGNITUDE")
-                + f" in {text!r}"
-            )
-        return value
+        return _call_number(name, args, i, text)
 
     if name in ("in_lane", "in_region"):
         return InRegion(args[0], args[1], text)
@@ -417,6 +427,27 @@ def _parse_linear(
     return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
 
 
+def _no_operator(tokens: list[str], i: int, text: str) -> SpecError:
+    """The error for a term that follows another without + or - (a hint for ``2 ego.x``)."""
+    hint = ""
+    if _is_number(tokens[i - 1]):
+        hint = f"; write {tokens[i - 1]} * {''.join(tokens[i : i + 3])} for a coefficient"
+    return SpecError(f"expected + or - before {tokens[i]!r} in {text!r}{hint}")
+
+
+def _no_attribute(
+    tokens: list[str], i: int, name: str, text: str, quantities: Mapping[str, Linear]
+) -> SpecError:
+    """The error for what is no ``actor.attribute`` (the closest quantity suggested)."""
+    at = " ".join(tokens[i:]) or "end"
+    known = ""
+    if quantities:
+        close = difflib.get_close_matches(name, list(quantities), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close and _NAME.match(name) else ""
+        known = f"{hint}; quantities: {', '.join(quantities)}"
+    return SpecError(f"expected actor.attribute (like ego.x) at {at!r} in {text!r}{known}")
+
+
 def _parse_sum(
     tokens: list[str], text: str, timed: bool, quantities: Mapping[str, Linear]
 ) -> tuple[tuple[Term, ...], float]:
@@ -434,10 +465,7 @@ def _parse_sum(
             expect_term = True
             continue
         if not expect_term:
-            hint = ""
-            if _is_number(tokens[i - 1]):
-                hint = f"; write {tokens[i - 1]} * {''.join(tokens[i : i + 3])} for a coefficient"
-            raise SpecError(f"expected + or - before {tok!r} in {text!r}{hint}")
+            raise _no_operator(tokens, i, text)
         coefficient = 1.0
         if _is_number(tok):
             if i + 1 < len(tokens) and tokens[i + 1] == "*":
@@ -459,13 +487,7 @@ def _parse_sum(
             sign, expect_term = 1.0, False
             continue
         if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
-            at = " ".join(tokens[i:]) or "end"
-            known = ""
-            if quantities:
-                close = difflib.get_close_matches(name, list(quantities), n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close and _NAME.match(name) else ""
-                known = f"{hint}; quantities: {', '.join(quantities)}"
-            raise SpecError(f"expected actor.attribute (like ego.x) at {at!r} in {text!r}{known}")
+            raise _no_attribute(tokens, i, name, text, quantities)
         actor, attribute = tokens[i], tokens[i + 2]
         if attribute not in ATTRIBUTES:
             raise SpecError(
