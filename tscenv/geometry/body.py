@@ -169,41 +169,38 @@ def bbox_extremes(params: VehicleParams, lo: float, hi: float) -> BoxExtremes:
     Raises:
         ValueError: If a bound is not finite or ``hi < lo``.
     """
-    _check_interval(lo, hi)
-    xs, ys = _sinusoids(params)
-    x_angles, y_angles = _candidates(xs, lo, hi), _candidates(ys, lo, hi)
-    return BoxExtremes(
-        xmin=_envelope(xs, x_angles, min, min),
-        xmax=_envelope(xs, x_angles, max, max),
-        ymin=_envelope(ys, y_angles, min, min),
-        ymax=_envelope(ys, y_angles, max, max),
-    )
+    return _extremes(params, lo, hi, min, max)
 
 
 def bbox_inner_extremes(params: VehicleParams, lo: float, hi: float) -> BoxExtremes:
     """Return the intersection of the body's AABBs over headings in [lo, hi].
 
-    Args:
-        params: The vehicle's dimensions.
-        lo: Lower heading bound [rad].
-        hi: Upper heading bound [rad].
+    ``max bbxmin``, ``min bbxmax``, ``max bbymin``, ``min bbymax`` over theta in [lo, hi]: the
+    box the AABB reaches at every such heading. It always holds the reference point, which lies
+    on the body. Arguments and errors as for :func:`bbox_extremes`.
+    """
+    return _extremes(params, lo, hi, max, min)
 
-    Returns:
-        ``max bbxmin``, ``min bbxmax``, ``max bbymin``, ``min bbymax`` over theta in [lo, hi]:
-        the box the AABB reaches at every such heading. It always holds the reference point,
-        which lies on the body.
 
-    Raises:
-        ValueError: If a bound is not finite or ``hi < lo``.
+def _extremes(
+    params: VehicleParams,
+    lo: float,
+    hi: float,
+    low: Callable[[Sequence[float]], float],
+    high: Callable[[Sequence[float]], float],
+) -> BoxExtremes:
+    """Return the box of ``low`` over the headings of xmin and ymin, ``high`` of xmax and ymax.
+
+    (min, max) gives the outer box, (max, min) the inner one.
     """
     _check_interval(lo, hi)
     xs, ys = _sinusoids(params)
     x_angles, y_angles = _candidates(xs, lo, hi), _candidates(ys, lo, hi)
     return BoxExtremes(
-        xmin=_envelope(xs, x_angles, min, max),
-        xmax=_envelope(xs, x_angles, max, min),
-        ymin=_envelope(ys, y_angles, min, max),
-        ymax=_envelope(ys, y_angles, max, min),
+        xmin=_envelope(xs, x_angles, min, low),
+        xmax=_envelope(xs, x_angles, max, high),
+        ymin=_envelope(ys, y_angles, min, low),
+        ymax=_envelope(ys, y_angles, max, high),
     )
 
 
