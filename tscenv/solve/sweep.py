@@ -363,25 +363,13 @@ def write_sweep(
     rows = []
     written = set()
     for r in results:
-        name = "_".join(str(k) for k in r.index)
         path = ""
         if r.witness is not None:
-            target = witnesses / f"cell_{name}.json"
+            target = witnesses / f"cell_{'_'.join(str(k) for k in r.index)}.json"
             atomic_write(target, r.witness + "\n")
             written.add(target.name)
             path = str(target.relative_to(out))
-        row: dict[str, Any] = {}
-        for axis, (lo, hi) in zip(axes, r.bounds, strict=True):
-            row[f"{axis.text} lo"] = lo
-            row[f"{axis.text} hi"] = hi
-        row.update(
-            verdict=r.verdict,
-            n_slices=r.n_slices,
-            seconds=round(r.seconds, 4),
-            core="; ".join(r.core),
-            reason=r.reason,
-            witness=path,
-        )
+        row = _row(r, axes, path)
         if rates is not None:
             row[f"{agent} success"] = rates.get(r.index, "")
         rows.append(row)
@@ -394,6 +382,39 @@ def write_sweep(
     for stale in witnesses.glob("cell_*.json"):
         if stale.name not in written:
             stale.unlink()
+    summary = _summary(results, axes, spec, rates, agent)
+    if plot is not None and 1 <= len(axes) <= 2:
+        heatmap = plot(results, axes, spec.name, out / "heatmap.png", rates=rates, agent=agent)
+        summary["heatmap"] = heatmap.name
+    atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    return summary
+
+
+def _row(r: CellResult, axes: Sequence[Axis], witness: str) -> dict[str, Any]:
+    """The ``cells.csv`` row of one cell: its bounds per axis, verdict, N, time, core, witness."""
+    row: dict[str, Any] = {}
+    for axis, (lo, hi) in zip(axes, r.bounds, strict=True):
+        row[f"{axis.text} lo"] = lo
+        row[f"{axis.text} hi"] = hi
+    row.update(
+        verdict=r.verdict,
+        n_slices=r.n_slices,
+        seconds=round(r.seconds, 4),
+        core="; ".join(r.core),
+        reason=r.reason,
+        witness=witness,
+    )
+    return row
+
+
+def _summary(
+    results: Sequence[CellResult],
+    axes: Sequence[Axis],
+    spec: ScenarioSpec,
+    rates: dict[tuple[int, ...], float] | None,
+    agent: str,
+) -> dict[str, Any]:
+    """The ``summary.json`` of a sweep (without the heatmap's name): counts per verdict, time."""
     counts = {v: sum(r.verdict == v for r in results) for v in ("SAT", "UNSAT", "UNKNOWN")}
     summary: dict[str, Any] = {
         "scenario": spec.name,
@@ -405,10 +426,6 @@ def write_sweep(
     if rates is not None:
         summary["agent"] = agent
         summary["agent_mean_success"] = sum(rates.values()) / len(rates) if rates else None
-    if plot is not None and 1 <= len(axes) <= 2:
-        heatmap = plot(results, axes, spec.name, out / "heatmap.png", rates=rates, agent=agent)
-        summary["heatmap"] = heatmap.name
-    atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     return summary
 
 
