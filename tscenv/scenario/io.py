@@ -424,24 +424,7 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
     degree = _get(top, "degree", "degree", "an integer")
     n_slices = _get(top, "n_slices", "n_slices", "an integer")
     duration = _get(top, "slice_duration", "slice_duration", "a number")
-    for key, value, ok, rule in (
-        ("degree", degree, degree >= 2, "at least 2"),
-        ("n_slices", n_slices, n_slices >= 1, "at least 1"),
-        ("slice_duration", duration, duration > 0, "positive"),
-    ):
-        if not ok:
-            raise _BadField(key, f"must be {rule}, got {_describe(value)}")
-    for key, value, most, name in (
-        ("degree", degree, MAX_DEGREE, "MAX_DEGREE"),
-        ("n_slices", n_slices, MAX_SLICES, "MAX_SLICES"),
-    ):
-        if value > most:
-            raise _BadField(key, over_limit(_describe(value), most, name))
-    if n_slices * duration > MAX_DURATION:
-        raise _BadField(
-            "slice_duration",
-            over_limit(f"{n_slices} slices of {duration:g} s", MAX_DURATION, "MAX_DURATION", "s"),
-        )
+    _check_shape(degree, n_slices, duration)
     scenes = _get(top, "scene_of_slice", "scene_of_slice", "an array", [])
     scenes = [_check(name, f"scene_of_slice[{i}]", "a string") for i, name in enumerate(scenes)]
     if scenes and len(scenes) != n_slices:
@@ -458,18 +441,7 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
         _check_name(name, f"actors.{name}", actor_name_problem)
     road = _get(top, "road", "road", "an object", {})
     if road:
-        try:
-            RoadSpec.from_json_dict(road)
-        except FormatError as exc:
-            message = str(exc).removeprefix("the scenario's road is malformed: ")
-            raise _BadField("road", message) from None
-        regions = _get(road, "regions", "road.regions", "an object", {})
-        for name, box in regions.items():
-            where = f"road.regions.{name}"
-            if len(_check(box, where, "an array")) != 4:
-                raise _BadField(where, "must be [xlo, xhi, ylo, yhi] in metres")
-            for value in box:
-                _check(value, where, "a number")
+        _check_road(road)
     try:
         return ConcreteScenario(
             id=scenario_id,
@@ -491,6 +463,44 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
         )
     except FormatError as exc:
         raise _BadField("<top level>", str(exc)) from None
+
+
+def _check_shape(degree: int, n_slices: int, duration: float) -> None:
+    """Degree, slice count and slice duration are in range, the whole duration too."""
+    for key, value, ok, rule in (
+        ("degree", degree, degree >= 2, "at least 2"),
+        ("n_slices", n_slices, n_slices >= 1, "at least 1"),
+        ("slice_duration", duration, duration > 0, "positive"),
+    ):
+        if not ok:
+            raise _BadField(key, f"must be {rule}, got {_describe(value)}")
+    for key, value, most, name in (
+        ("degree", degree, MAX_DEGREE, "MAX_DEGREE"),
+        ("n_slices", n_slices, MAX_SLICES, "MAX_SLICES"),
+    ):
+        if value > most:
+            raise _BadField(key, over_limit(_describe(value), most, name))
+    if n_slices * duration > MAX_DURATION:
+        raise _BadField(
+            "slice_duration",
+            over_limit(f"{n_slices} slices of {duration:g} s", MAX_DURATION, "MAX_DURATION", "s"),
+        )
+
+
+def _check_road(road: dict[str, Any]) -> None:
+    """The road is a RoadSpec's JSON, its regions boxes of four numbers."""
+    try:
+        RoadSpec.from_json_dict(road)
+    except FormatError as exc:
+        message = str(exc).removeprefix("the scenario's road is malformed: ")
+        raise _BadField("road", message) from None
+    regions = _get(road, "regions", "road.regions", "an object", {})
+    for name, box in regions.items():
+        where = f"road.regions.{name}"
+        if len(_check(box, where, "an array")) != 4:
+            raise _BadField(where, "must be [xlo, xhi, ylo, yhi] in metres")
+        for value in box:
+            _check(value, where, "a number")
 
 
 def _parse_actor(value: Any, path: str, degree: int, n_slices: int) -> ActorTrajectory:

@@ -57,17 +57,7 @@ class EncodingConfig:
                 key="continuity",
             )
         if self.steering_rate_max is not None:
-            if not self.steering_rate_max > 0 or not math.isfinite(self.steering_rate_max):
-                raise SpecError(
-                    f"must be a positive number, got {self.steering_rate_max!r}",
-                    key="steering_rate_max_deg",
-                )
-            if self.continuity != "C2":
-                raise SpecError(
-                    "a steering-rate bound needs 'continuity: C2' (with C1 the steering angle "
-                    "jumps at slice boundaries, an infinite rate)",
-                    key="steering_rate_max_deg",
-                )
+            self._check_steering_rate(self.steering_rate_max)
         if not self.turn_speed_min > 0 or not math.isfinite(self.turn_speed_min):
             raise SpecError(
                 f"must be a positive number, got {self.turn_speed_min!r}", key="turn_speed_min"
@@ -76,6 +66,17 @@ class EncodingConfig:
             raise SpecError(
                 f"must be a number in (0, {MAX_KEY_MARGIN:g}], got {self.key_margin!r}",
                 key="key_margin",
+            )
+
+    def _check_steering_rate(self, rate: float) -> None:
+        """A steering-rate bound is a positive number, and needs C2 continuity."""
+        if not rate > 0 or not math.isfinite(rate):
+            raise SpecError(f"must be a positive number, got {rate!r}", key="steering_rate_max_deg")
+        if self.continuity != "C2":
+            raise SpecError(
+                "a steering-rate bound needs 'continuity: C2' (with C1 the steering angle "
+                "jumps at slice boundaries, an infinite rate)",
+                key="steering_rate_max_deg",
             )
 
 
