@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.state import actor_state
 from tscenv.spec.coverage import gap_pair
-from tscenv.spec.road import RoadSpec
+from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scene import Linear
 from tscenv.spec.vehicle import VehicleParams
 
@@ -120,20 +120,30 @@ def behaviour(
     """
     regions = road.regions()
     names = road.lane_regions()
-    lanes = []
-    for actor, track in tracks.items():
-        samples = []
-        signed = track.speed if track.signed_speed is None else track.signed_speed
-        for x, y, v in zip(track.x, track.y, signed, strict=True):
-            inside = [
-                n
-                for n in names
-                if regions[n].xlo - EDGE_TOL <= x <= regions[n].xhi + EDGE_TOL
-                and regions[n].ylo - EDGE_TOL <= y <= regions[n].yhi + EDGE_TOL
-            ]
-            samples.append(("+".join(inside) or "none") + ("<" if v < -EDGE_TOL else ""))
-        lanes.append((actor, tuple(samples)))
+    lanes = [(actor, _lanes(track, regions, names)) for actor, track in tracks.items()]
     speeds = [(a, _bin(float(t.speed[0]), SPEED_BIN)) for a, t in tracks.items()]
+    return Behaviour(tuple(lanes), tuple(speeds), _gaps(tracks, quantities))
+
+
+def _lanes(track: Track, regions: Mapping[str, Box], names: Sequence[str]) -> tuple[str, ...]:
+    """Per sample, the lanes holding the rear axle (``+``-joined, or ``none``), ``<`` reversing."""
+    samples = []
+    signed = track.speed if track.signed_speed is None else track.signed_speed
+    for x, y, v in zip(track.x, track.y, signed, strict=True):
+        inside = [
+            n
+            for n in names
+            if regions[n].xlo - EDGE_TOL <= x <= regions[n].xhi + EDGE_TOL
+            and regions[n].ylo - EDGE_TOL <= y <= regions[n].yhi + EDGE_TOL
+        ]
+        samples.append(("+".join(inside) or "none") + ("<" if v < -EDGE_TOL else ""))
+    return tuple(samples)
+
+
+def _gaps(
+    tracks: Mapping[str, Track], quantities: Mapping[str, Linear] | None
+) -> tuple[tuple[str, int], ...]:
+    """The initial gaps in bins: each named gap, then ``B.x - A.x`` of every pair it leaves."""
     gaps: list[tuple[str, int]] = []
     measured: set[frozenset[str]] = set()
     for name, expr in (quantities or {}).items():
@@ -151,7 +161,7 @@ def behaviour(
             if frozenset((a, b)) not in measured:
                 dx = float(tracks[b].x[0] - tracks[a].x[0])
                 gaps.append((f"{b}.x-{a}.x", _bin(dx, GAP_BIN)))
-    return Behaviour(tuple(lanes), tuple(speeds), tuple(gaps))
+    return tuple(gaps)
 
 
 def scenario_behaviour(
