@@ -104,19 +104,25 @@ def check_labels(name: str, traj: ActorTrajectory, margin: float) -> list[KeyFai
             if not _outside(a, derivative[i], sign, half):
                 out.append(_relabelled(name, i, traj, j, k, "the slice lies in"))
         if curve.reverse:
-            moved = np.abs(points[i, 1:, :] - points[i, :1, :])
-            if not bool(np.any(moved >= half)):
-                out.append(
-                    KeyFailure(
-                        check="direction",
-                        message=f"reverse flag on a slice that moves at most {moved.max():.3g} m "
-                        f"(a reverse slice moves at least mu / 2 = {half:g} m; one that stands "
-                        "still drives forwards)",
-                        actor=name,
-                        slice=i,
-                    )
-                )
+            out += _standing_reverse(name, i, points[i], half)
     return out
+
+
+def _standing_reverse(name: str, i: int, points: FloatArray, half: float) -> list[KeyFailure]:
+    """The failure of a reverse slice whose control points move less than mu / 2, if it is one."""
+    moved = np.abs(points[1:, :] - points[:1, :])
+    if bool(np.any(moved >= half)):
+        return []
+    return [
+        KeyFailure(
+            check="direction",
+            message=f"reverse flag on a slice that moves at most {moved.max():.3g} m "
+            f"(a reverse slice moves at least mu / 2 = {half:g} m; one that stands "
+            "still drives forwards)",
+            actor=name,
+            slice=i,
+        )
+    ]
 
 
 def _relabelled(
