@@ -26,56 +26,72 @@ COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:b
 """ One colour per actor, in the scenario's actor order """
 
 
+_SURFACE: dict[str, Any] = {"color": "0.9", "zorder": 0, "lw": 0}
+""" Style of the road's surface """
+_MARKING: dict[str, Any] = {"color": "0.55", "lw": 1.0, "ls": (0, (6, 6)), "zorder": 1}
+""" Style of a dashed lane marking """
+
+
 def draw_road(ax: Axes, road: Mapping[str, Any], xlim: tuple[float, float]) -> None:
     """Draw the road of a concrete scenario's ``road`` object: surface, edges, markings, bays."""
     kind = road.get("type")
     regions = {k: [float(v) for v in box] for k, box in road.get("regions", {}).items()}
+    if kind in ("straight", "parking"):
+        _draw_straight(ax, road, regions, xlim)
+    elif kind == "crossing":
+        _draw_crossing(ax, road, regions)
+
+
+def _draw_straight(
+    ax: Axes, road: Mapping[str, Any], regions: Mapping[str, list[float]], xlim: tuple[float, float]
+) -> None:
+    """A straight road's surface, edges and lane markings, and a parking road's bays."""
+    kind = road.get("type")
     width = float(road.get("lane_width", 3.0))
     lanes = int(road.get("lanes", 2))
-    surface: dict[str, Any] = {"color": "0.9", "zorder": 0, "lw": 0}
-    marking: dict[str, Any] = {"color": "0.55", "lw": 1.0, "ls": (0, (6, 6)), "zorder": 1}
-    if kind in ("straight", "parking"):
-        x0, x1 = xlim if "road" not in regions else regions["road"][:2]
-        lo, hi = -width, (lanes - 1) * width
-        ax.add_patch(Rectangle((x0, lo), x1 - x0, hi - lo, **surface))
-        ax.plot([x0, x1], [hi, hi], color="0.3", lw=1.5, zorder=1)
-        for k in range(1, lanes):
-            ax.plot([x0, x1], [lo + k * width] * 2, **marking)
-        if kind == "parking":
-            bays = sorted((k, b) for k, b in regions.items() if k.startswith("bay"))
-            for name, (bx0, bx1, by0, by1) in bays:
-                ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **surface))
-                ax.add_patch(
-                    Rectangle((bx0, by0), bx1 - bx0, by1 - by0, fill=False, ec="0.5", lw=0.8)
-                )
-                ax.text((bx0 + bx1) / 2, by0 + 0.3, name, ha="center", fontsize=7, color="0.4")
-            ax.plot([x0, x1], [lo - float(road.get("bay_width", 2.5))] * 2, color="0.3", lw=1.5)
-        else:
-            ax.plot([x0, x1], [lo, lo], color="0.3", lw=1.5, zorder=1)
-        return
-    if kind == "crossing":
-        for name in ("horizontal", "vertical"):
-            bx0, bx1, by0, by1 = regions[name]
-            ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **surface))
-        h = lanes * width
-        r = float(road.get("corner_radius", 6.0))
-        arc = np.linspace(0.0, np.pi / 2, 30)
-        for sx in (-1.0, 1.0):
-            for sy in (-1.0, 1.0):
-                cx, cy = sx * (h + r), sy * (h + r)
-                # The fillet: from the corner along both edges, closed by the arc (centre cx, cy).
-                xs = cx - sx * r * np.cos(arc)
-                ys = cy - sy * r * np.sin(arc)
-                pts = np.column_stack([np.r_[sx * h, xs], np.r_[sy * h, ys]])
-                ax.add_patch(Polygon(pts, closed=True, **surface))
-                ax.plot(xs, ys, color="0.3", lw=1.5, zorder=1)
-        far = float(road.get("arm_length", 60.0)) + h
-        for sign in (-1.0, 1.0):
-            ax.plot([sign * h, sign * far], [0.0, 0.0], **marking)
-            ax.plot([0.0, 0.0], [sign * h, sign * far], **marking)
-            for e in (-1.0, 1.0):
-                ax.plot([sign * (h + r), sign * far], [e * h, e * h], color="0.3", lw=1.5)
-                ax.plot([e * h, e * h], [sign * (h + r), sign * far], color="0.3", lw=1.5)
+    x0, x1 = xlim if "road" not in regions else regions["road"][:2]
+    lo, hi = -width, (lanes - 1) * width
+    ax.add_patch(Rectangle((x0, lo), x1 - x0, hi - lo, **_SURFACE))
+    ax.plot([x0, x1], [hi, hi], color="0.3", lw=1.5, zorder=1)
+    for k in range(1, lanes):
+        ax.plot([x0, x1], [lo + k * width] * 2, **_MARKING)
+    if kind == "parking":
+        bays = sorted((k, b) for k, b in regions.items() if k.startswith("bay"))
+        for name, (bx0, bx1, by0, by1) in bays:
+            ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **_SURFACE))
+            ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, fill=False, ec="0.5", lw=0.8))
+            ax.text((bx0 + bx1) / 2, by0 + 0.3, name, ha="center", fontsize=7, color="0.4")
+        ax.plot([x0, x1], [lo - float(road.get("bay_width", 2.5))] * 2, color="0.3", lw=1.5)
+    else:
+        ax.plot([x0, x1], [lo, lo], color="0.3", lw=1.5, zorder=1)
+
+
+def _draw_crossing(ax: Axes, road: Mapping[str, Any], regions: Mapping[str, list[float]]) -> None:
+    """A crossing's two roads, its rounded corners and the centre lines of its arms."""
+    width = float(road.get("lane_width", 3.0))
+    lanes = int(road.get("lanes", 2))
+    for name in ("horizontal", "vertical"):
+        bx0, bx1, by0, by1 = regions[name]
+        ax.add_patch(Rectangle((bx0, by0), bx1 - bx0, by1 - by0, **_SURFACE))
+    h = lanes * width
+    r = float(road.get("corner_radius", 6.0))
+    arc = np.linspace(0.0, np.pi / 2, 30)
+    for sx in (-1.0, 1.0):
+        for sy in (-1.0, 1.0):
+            cx, cy = sx * (h + r), sy * (h + r)
+            # The fillet: from the corner along both edges, closed by the arc (centre cx, cy).
+            xs = cx - sx * r * np.cos(arc)
+            ys = cy - sy * r * np.sin(arc)
+            pts = np.column_stack([np.r_[sx * h, xs], np.r_[sy * h, ys]])
+            ax.add_patch(Polygon(pts, closed=True, **_SURFACE))
+            ax.plot(xs, ys, color="0.3", lw=1.5, zorder=1)
+    far = float(road.get("arm_length", 60.0)) + h
+    for sign in (-1.0, 1.0):
+        ax.plot([sign * h, sign * far], [0.0, 0.0], **_MARKING)
+        ax.plot([0.0, 0.0], [sign * h, sign * far], **_MARKING)
+        for e in (-1.0, 1.0):
+            ax.plot([sign * (h + r), sign * far], [e * h, e * h], color="0.3", lw=1.5)
+            ax.plot([e * h, e * h], [sign * (h + r), sign * far], color="0.3", lw=1.5)
 
 
 def slice_envelopes(
