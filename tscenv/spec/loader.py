@@ -388,7 +388,7 @@ class _Reader:
                 )
             name = self.region_name(m["region"], "static obstacle")
             box = self.regions[name]
-            # Centre the body in the region: the reference point sits centre_offset behind it.
+            # Centre the body in the region: the reference point sits center_offset behind it.
             cx, cy = (box.xlo + box.xhi) / 2, (box.ylo + box.yhi) / 2
             off = params.center_offset
             x, y = cx - off * math.cos(heading), cy - off * math.sin(heading)
