@@ -28,17 +28,16 @@ from pathlib import Path
 from typing import Any
 
 from agents.baselines import AgentError, IdleAgent, IDMAgent, RandomAgent
+from agents.config import ALGOS
 from agents.oracle import OracleAgent
 from agents.overtaker import OvertakerAgent
 from agents.policy import Policy
+from tscenv.replay.ego import continuous_action
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.vehicle import VehicleParams
 
 BASELINES = ("random", "idle", "idm", "overtaker", "oracle")
 """ Names of the scripted agents """
-
-ALGOS = ("ppo", "dqn", "a2c", "sac", "td3")
-""" stable-baselines3 algorithms a model file may hold """
 
 META_FILE = "meta.json"
 """ File beside a trained model: algorithm, seed, env id and env kwargs (agents.train) """
@@ -67,16 +66,6 @@ def model_warning(path: str | Path) -> str:
 
 _LOADED: dict[tuple[str, int, int, str], Policy] = {}
 """ Models loaded by this process: (real path, size, mtime, algorithm) -> model """
-
-
-def continuous_action(params: VehicleParams) -> dict[str, Any]:
-    """Return the ``ContinuousAction`` config for an ego with these limits (as the env's own)."""
-    a = max(-params.a_min, params.a_max)
-    return {
-        "type": "ContinuousAction",
-        "acceleration_range": (-a, a),
-        "steering_range": (-params.max_steering, params.max_steering),
-    }
 
 
 def _ego_params(spec: ScenarioSpec) -> VehicleParams:

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from tscenv.errors import SolverTimeout, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import Feature, parse_feature
+from tscenv.spec.coverage import BinsFeature, Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
@@ -45,6 +45,8 @@ if TYPE_CHECKING:
 FailureMode = Literal["collision", "offroad", "always", "scene"]
 AgentFactory = Callable[[Any, int], Any]
 """ ``(env, seed) -> policy`` with SB3's ``predict``: how the agent under test is made """
+FalsifyStop = Literal["", "budget", "max_evaluations", "complete", "timeout", "interrupted"]
+""" Why a falsification run stopped (``""`` while it runs) """
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -94,7 +96,7 @@ class FalsifyReport:
     exhausted: list[dict[str, tuple[float, float]]] = field(default_factory=list)
     """ Neighbourhoods the solver proved to hold no further scenario: feature text -> range """
     seconds: float = 0.0
-    stopped_by: str = ""
+    stopped_by: FalsifyStop = ""
     """ ``budget``, ``max_evaluations``, ``complete`` (no scenario left to explore),
     ``timeout`` (the explore enumeration's solver gave up) or ``interrupted`` (Ctrl-C) """
 
@@ -121,9 +123,9 @@ def failure_mode(info: Mapping[str, Any]) -> FailureMode | None:
     return "scene"
 
 
-def binned(spec: ScenarioSpec, features: Sequence[Feature]) -> list[Feature]:
+def binned(spec: ScenarioSpec, features: Sequence[Feature]) -> list[BinsFeature]:
     """The binned features of a projection (those a neighbourhood constrains)."""
-    return [f for f in features if f.kind == "bins" and f.expr is not None]
+    return [f for f in features if isinstance(f, BinsFeature)]
 
 
 def neighbourhood(
@@ -142,7 +144,6 @@ def neighbourhood(
             continue
         lo = f.lo - f.width if value[0] is None else float(value[0]) - width * f.width
         hi = f.hi + f.width if value[1] is None else float(value[1]) + width * f.width
-        assert f.expr is not None
         expr = f.expr
         extra.append(Linear(expr.terms, expr.constant - lo, ">=", f"{f.text} >= {lo:g}"))
         extra.append(Linear(expr.terms, expr.constant - hi, "<=", f"{f.text} <= {hi:g}"))
@@ -233,7 +234,9 @@ class Falsifier:
                 self._player.close()
         return self.report
 
-    def _loop(self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None) -> str:
+    def _loop(
+        self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None
+    ) -> FalsifyStop:
         """Alternate explore and exploit steps (module doc); return why the search stopped."""
         from tscenv.solve.enumerate import Enumerator
         from tscenv.spec.config import SolverConfig
@@ -261,7 +264,7 @@ class Falsifier:
                 return "complete" if explore.stats.complete else "timeout"
             self._record(sc, "explore", on_outcome)
 
-    def _stop(self, start: float) -> str:
+    def _stop(self, start: float) -> FalsifyStop:
         """Why the search must stop now (``interrupted``, ``budget``, ...), or ``""``."""
         cfg = self.config
         if self._should_stop is not None and self._should_stop():

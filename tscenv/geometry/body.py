@@ -74,10 +74,7 @@ def body_corners(params: VehicleParams) -> FloatArray:
         Array of shape (4, 2): front-left, rear-left, rear-right, front-right; x along the heading,
         y to the left, relative to the centre of the rear axle [m].
     """
-    front = params.wheelbase + params.front_overhang
-    rear = -params.rear_overhang
-    half = params.width / 2
-    return np.array([[front, half], [rear, half], [rear, -half], [front, -half]], dtype=np.float64)
+    return np.array(params.corners(), dtype=np.float64)
 
 
 def body_polygon(params: VehicleParams, x: float, y: float, theta: float) -> FloatArray:
@@ -92,9 +89,7 @@ def body_polygon(params: VehicleParams, x: float, y: float, theta: float) -> Flo
     Returns:
         Array of shape (4, 2) in the corner order of :func:`body_corners` [m].
     """
-    c, s = math.cos(theta), math.sin(theta)
-    rotation = np.array([[c, -s], [s, c]], dtype=np.float64)
-    return np.asarray(body_corners(params) @ rotation.T + np.array([x, y]), dtype=np.float64)
+    return np.array(params.corners(x, y, theta), dtype=np.float64)
 
 
 def axis_aligned_box(params: VehicleParams, theta: float) -> BoxExtremes:
@@ -174,41 +169,38 @@ def bbox_extremes(params: VehicleParams, lo: float, hi: float) -> BoxExtremes:
     Raises:
         ValueError: If a bound is not finite or ``hi < lo``.
     """
-    _check_interval(lo, hi)
-    xs, ys = _sinusoids(params)
-    x_angles, y_angles = _candidates(xs, lo, hi), _candidates(ys, lo, hi)
-    return BoxExtremes(
-        xmin=_envelope(xs, x_angles, min, min),
-        xmax=_envelope(xs, x_angles, max, max),
-        ymin=_envelope(ys, y_angles, min, min),
-        ymax=_envelope(ys, y_angles, max, max),
-    )
+    return _extremes(params, lo, hi, min, max)
 
 
 def bbox_inner_extremes(params: VehicleParams, lo: float, hi: float) -> BoxExtremes:
     """Return the intersection of the body's AABBs over headings in [lo, hi].
 
-    Args:
-        params: The vehicle's dimensions.
-        lo: Lower heading bound [rad].
-        hi: Upper heading bound [rad].
+    ``max bbxmin``, ``min bbxmax``, ``max bbymin``, ``min bbymax`` over theta in [lo, hi]: the
+    box the AABB reaches at every such heading. It always holds the reference point, which lies
+    on the body. Arguments and errors as for :func:`bbox_extremes`.
+    """
+    return _extremes(params, lo, hi, max, min)
 
-    Returns:
-        ``max bbxmin``, ``min bbxmax``, ``max bbymin``, ``min bbymax`` over theta in [lo, hi]:
-        the box the AABB reaches at every such heading. It always holds the reference point,
-        which lies on the body.
 
-    Raises:
-        ValueError: If a bound is not finite or ``hi < lo``.
+def _extremes(
+    params: VehicleParams,
+    lo: float,
+    hi: float,
+    low: Callable[[Sequence[float]], float],
+    high: Callable[[Sequence[float]], float],
+) -> BoxExtremes:
+    """Return the box of ``low`` over the headings of xmin and ymin, ``high`` of xmax and ymax.
+
+    (min, max) gives the outer box, (max, min) the inner one.
     """
     _check_interval(lo, hi)
     xs, ys = _sinusoids(params)
     x_angles, y_angles = _candidates(xs, lo, hi), _candidates(ys, lo, hi)
     return BoxExtremes(
-        xmin=_envelope(xs, x_angles, min, max),
-        xmax=_envelope(xs, x_angles, max, min),
-        ymin=_envelope(ys, y_angles, min, max),
-        ymax=_envelope(ys, y_angles, max, min),
+        xmin=_envelope(xs, x_angles, min, low),
+        xmax=_envelope(xs, x_angles, max, high),
+        ymin=_envelope(ys, y_angles, min, low),
+        ymax=_envelope(ys, y_angles, max, high),
     )
 
 
@@ -229,36 +221,29 @@ def outer_box_rational(params: VehicleParams, lo: float, hi: float) -> RationalB
     Raises:
         ValueError: If a bound is not finite or ``hi < lo``.
     """
-    box, scale = bbox_extremes(params, lo, hi), _radius(params)
-    return (
-        round_down(box.xmin, scale=scale),
-        round_up(box.xmax, scale=scale),
-        round_down(box.ymin, scale=scale),
-        round_up(box.ymax, scale=scale),
-    )
+    return _rounded(bbox_extremes(params, lo, hi), _radius(params), round_down, round_up)
 
 
 def inner_box_rational(params: VehicleParams, lo: float, hi: float) -> RationalBox:
     """Return rationals (xmin, xmax, ymin, ymax) of a box the AABB reaches at every heading in I.
 
     The safe direction is inward: xmin and ymin are rounded up, xmax and ymax down, so the AABB
-    at every heading in [lo, hi] contains the box (for "surely overlaps" atoms).
-
-    Args:
-        params: The vehicle's dimensions.
-        lo: Lower heading bound [rad].
-        hi: Upper heading bound [rad].
-
-    Returns:
-        The box relative to the reference point [m], on the 1e-9 grid.
-
-    Raises:
-        ValueError: If a bound is not finite or ``hi < lo``.
+    at every heading in [lo, hi] contains the box (for "surely overlaps" atoms). Arguments,
+    result and errors as for :func:`outer_box_rational`.
     """
-    box, scale = bbox_inner_extremes(params, lo, hi), _radius(params)
+    return _rounded(bbox_inner_extremes(params, lo, hi), _radius(params), round_up, round_down)
+
+
+def _rounded(
+    box: BoxExtremes,
+    scale: float,
+    low: Callable[..., Fraction],
+    high: Callable[..., Fraction],
+) -> RationalBox:
+    """(xmin, ymin rounded by ``low``; xmax, ymax by ``high``), as rationals on the grid."""
     return (
-        round_up(box.xmin, scale=scale),
-        round_down(box.xmax, scale=scale),
-        round_up(box.ymin, scale=scale),
-        round_down(box.ymax, scale=scale),
+        low(box.xmin, scale=scale),
+        high(box.xmax, scale=scale),
+        low(box.ymin, scale=scale),
+        high(box.ymax, scale=scale),
     )

@@ -22,7 +22,7 @@ from highway_env.road.road import Road
 from highway_env.vehicle.controller import MDPVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
-from tscenv.replay.frame import body_length, pose_to_hw
+from tscenv.replay.frame import pose_to_hw
 from tscenv.replay.vehicle import RearAxleBody
 from tscenv.spec.vehicle import VehicleParams
 
@@ -39,7 +39,7 @@ def _advance(vehicle: Any, body: RearAxleBody, reverse: bool, dt: float) -> int:
     else:
         steering = -float(action["steering"])
         accel = float(action["acceleration"])
-    steering = min(max(steering, -p.max_steering), p.max_steering)
+    steering = p.clip_steering(steering)
     v_low = -p.v_max_reverse if reverse else 0.0
     breach = 0
     h = dt / SUBSTEPS
@@ -70,6 +70,19 @@ def _advance(vehicle: Any, body: RearAxleBody, reverse: bool, dt: float) -> int:
     return breach
 
 
+def _take_body(
+    vehicle: Vehicle, params: VehicleParams, x: float, y: float, heading: float, speed: float
+) -> tuple[RearAxleBody, int]:
+    """Size ``vehicle`` as the scenario's ego; return its rear-axle state and breach count.
+
+    The state is the ego's rear-axle pose in the scenario frame; the count, of simulation steps
+    with lateral acceleration above a_lat_max, starts at 0.
+    """
+    vehicle.LENGTH = params.length
+    vehicle.WIDTH = params.width
+    return RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed), 0
+
+
 class EgoVehicle(Vehicle):  # type: ignore[misc]
     """The agent's vehicle under continuous actions (acceleration, steering).
 
@@ -94,14 +107,9 @@ class EgoVehicle(Vehicle):  # type: ignore[misc]
         speed: float,
         reverse: bool = False,
     ) -> None:
-        self.LENGTH = body_length(params)
-        self.WIDTH = params.width
-        self.body = RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed)
-        """ The rear-axle state, scenario frame """
+        self.body, self.lat_acc_breaches = _take_body(self, params, x, y, heading, speed)
         self.reverse = reverse
         """ Whether negative speeds are allowed """
-        self.lat_acc_breaches = 0
-        """ Simulation steps with lateral acceleration above a_lat_max """
         position, heading_hw = pose_to_hw(x, y, heading, params)
         super().__init__(road, position, heading_hw, speed)
         self.MIN_SPEED = -params.v_max_reverse if reverse else 0.0
@@ -139,12 +147,7 @@ class EgoMDPVehicle(MDPVehicle):  # type: ignore[misc]
         speed: float,
         target_speeds: Any,
     ) -> None:
-        self.LENGTH = body_length(params)
-        self.WIDTH = params.width
-        self.body = RearAxleBody(params=params, x=x, y=y, heading=heading, speed=speed)
-        """ The rear-axle state, scenario frame """
-        self.lat_acc_breaches = 0
-        """ Simulation steps with lateral acceleration above a_lat_max """
+        self.body, self.lat_acc_breaches = _take_body(self, params, x, y, heading, speed)
         self.MAX_STEERING_ANGLE = params.max_steering
         position, heading_hw = pose_to_hw(x, y, heading, params)
         super().__init__(
@@ -161,12 +164,25 @@ class EgoMDPVehicle(MDPVehicle):  # type: ignore[misc]
         heading_ref = future_heading + np.clip(heading_command, -np.pi / 4, np.pi / 4)
         rate = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
         steering = math.atan(self.body.params.wheelbase * rate / utils.not_zero(self.speed))
-        limit = self.body.params.max_steering
-        return float(min(max(steering, -limit), limit))
+        return self.body.params.clip_steering(steering)
 
     def step(self, dt: float) -> None:
         """Integrate the rear-axle model under the controllers' action (module doc)."""
         self.lat_acc_breaches += _advance(self, self.body, False, dt)
 
 
-__all__ = ["SUBSTEPS", "EgoMDPVehicle", "EgoVehicle"]
+def continuous_action(params: VehicleParams) -> dict[str, Any]:
+    """Return the ``ContinuousAction`` config of an ego with these limits.
+
+    Acceleration in +-max(-a_min, a_max), steering in +-max_steering: the env's own action for
+    a scenario that reverses, and the one the oracle agent asks for.
+    """
+    a = max(-params.a_min, params.a_max)
+    return {
+        "type": "ContinuousAction",
+        "acceleration_range": (-a, a),
+        "steering_range": (-params.max_steering, params.max_steering),
+    }
+
+
+__all__ = ["SUBSTEPS", "EgoMDPVehicle", "EgoVehicle", "continuous_action"]

@@ -14,14 +14,13 @@ emitted; one that fails (which would be a soundness bug) is blocked and counted,
 from __future__ import annotations
 
 import dataclasses
-import os
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import z3
 
@@ -30,6 +29,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.parallel import Backend, process_pool
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.scenario.io import atomic_write_bytes
 from tscenv.solve.cube import DEFAULT_CUBES, Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
@@ -40,6 +40,9 @@ from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
+
+StoppedBy = Literal["", "count", "complete", "timeout", "interrupted"]
+""" Why an enumeration stopped (``""`` while it runs) """
 
 
 @dataclass
@@ -61,8 +64,8 @@ class EnumerationStats:
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
     """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
-    stopped_by: str = ""
-    """ ``count``, ``complete``, ``timeout`` or ``interrupted`` """
+    stopped_by: StoppedBy = ""
+    """ ``count``, ``complete``, ``timeout`` or ``interrupted`` (``""``: still running) """
     seconds: float = 0.0
     """ Wall time so far [s] """
     times: list[float] = field(default_factory=list)
@@ -668,6 +671,4 @@ def _rewrite_prefix(path: Path, keep: int) -> None:
             count += 1
     text = b"".join(out)
     if text != data:
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_bytes(text)
-        os.replace(tmp, path)
+        atomic_write_bytes(path, text)

@@ -191,6 +191,14 @@ class ScenarioSpec:
             raise SpecError(f"scene names must be unique, got {scene_names}", file=self.source)
         if not any(a.static is None for a in self.actors):
             raise SpecError("a scenario needs at least one moving actor", file=self.source)
+        self._check_atoms(names)
+        self._check_constraint_times()
+
+        if not self.collisions:
+            self._check_static_bodies()
+
+    def _check_atoms(self, names: list[str]) -> None:
+        """Refuse an atom that names an unknown actor, lane or region."""
         regions = self.all_regions()
         formulas: list[tuple[str, int | None, Formula]] = [
             (f"scene {s.name!r}", s.line, s.formula) for s in self.scenes
@@ -215,6 +223,9 @@ class ScenarioSpec:
                         file=self.source,
                         line=line,
                     )
+
+    def _check_constraint_times(self) -> None:
+        """Refuse a constraint's time that is no slice boundary of the shortest horizon."""
         for c in self.constraints:
             for term in c.terms:
                 if term.time is None or math.isinf(term.time):
@@ -232,9 +243,6 @@ class ScenarioSpec:
                         f"horizon ({self.time.min_slices} slices); use 'end' for the last instant",
                         file=self.source,
                     )
-
-        if not self.collisions:
-            self._check_static_bodies()
 
     def _check_static_bodies(self) -> None:
         """Refuse two static obstacles whose bodies overlap (the encoding never relates them)."""
@@ -270,11 +278,8 @@ class ScenarioSpec:
 def _corners(actor: ActorSpec) -> list[tuple[float, float]]:
     """The corners of a static actor's body in the road frame (``tscenv.geometry.body``)."""
     assert actor.static is not None
-    p, pose = actor.params, actor.static
-    c, s = math.cos(pose.heading), math.sin(pose.heading)
-    front, rear, half = p.wheelbase + p.front_overhang, -p.rear_overhang, p.width / 2
-    local = [(front, half), (rear, half), (rear, -half), (front, -half)]
-    return [(pose.x + u * c - v * s, pose.y + u * s + v * c) for u, v in local]
+    pose = actor.static
+    return actor.params.corners(pose.x, pose.y, pose.heading)
 
 
 def _reach(actor: ActorSpec) -> float:
