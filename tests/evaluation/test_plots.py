@@ -143,9 +143,10 @@ def test_a_one_axis_sweep_is_a_strip_of_bordered_cells_with_units(
 ) -> None:
     from tscenv.evaluation.sweep_plot import axis_label, plot_sweep
     from tscenv.solve.sweep import CellResult, parse_axis
+    from tscenv.data import bundled_scenario
     from tscenv.spec.loader import load_scenario
 
-    spec = load_scenario(Path(__file__).resolve().parents[2] / "configs/scenarios/overtake.yaml")
+    spec = load_scenario(bundled_scenario("overtake"))
     speed = parse_axis("other.v@0=4:10:2", spec)
     assert axis_label(speed) == "other.v@0 [m/s]"
     assert axis_label(parse_axis("gap@0=0:60:10", spec)) == "gap@0 [m]"
