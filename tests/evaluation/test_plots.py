@@ -141,9 +141,9 @@ def test_feature_histograms_read_as_a_person_reads_them(tmp_path: Path) -> None:
 def test_a_one_axis_sweep_is_a_strip_of_bordered_cells_with_units(
     figure: list[Any], tmp_path: Path
 ) -> None:
+    from tscenv.data import bundled_scenario
     from tscenv.evaluation.sweep_plot import axis_label, plot_sweep
     from tscenv.solve.sweep import CellResult, parse_axis
-    from tscenv.data import bundled_scenario
     from tscenv.spec.loader import load_scenario
 
     spec = load_scenario(bundled_scenario("overtake"))
