@@ -124,7 +124,10 @@ def test_cube_counts_the_bins_cannot_make_are_refused_before_any_work(small: obj
         cube_split(features, 18)
     with pytest.raises(SpecError, match="at least 1"):
         cube_split(features, 0)
+    with pytest.raises(SpecError, match=r"at most 64 \(MAX_CUBES"):
+        cube_split(features, 10**9)
     with pytest.raises(SpecError, match="has none"):
         cube_split(features[:1], 2)
     two = (features[1], parse_feature("ego.x@0 in 0:20:5", ("ego",)))
     assert cube_split(two, 34) == [(0, 17), (1, 2)]
+    assert cube_split(two, 51) == [(0, 17), (1, 3)]

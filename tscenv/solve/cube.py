@@ -22,6 +22,7 @@ import z3
 
 from tscenv.errors import SpecError
 from tscenv.spec.coverage import Feature
+from tscenv.spec.limits import MAX_CUBES
 
 DEFAULT_CUBES = 4
 """ Cubes of a parallel run when not given: enough for 2-4 workers, and the 4 cubes of an
@@ -50,6 +51,11 @@ def cube_split(features: Sequence[Feature], count: int) -> list[tuple[int, int]]
     """
     if count < 1:
         raise SpecError(f"--cubes {count}: give at least 1 cube")
+    if count > MAX_CUBES:
+        raise SpecError(
+            f"--cubes {count}: at most {MAX_CUBES} (MAX_CUBES: each cube keeps a solver in "
+            "memory while the run lasts)"
+        )
     sizes = sorted(
         ((labels(f), i) for i, f in enumerate(features) if labels(f)), key=lambda s: (-s[0], s[1])
     )

@@ -102,6 +102,10 @@ MAX_EXPORT_SAMPLES: Final = 100_000
 MAX_WORKERS: Final = 256
 """ Most parallel workers a command starts (``--workers``) """
 
+MAX_CUBES: Final = 64
+""" Most cubes of a parallel enumeration (``--cubes``): each holds a solver (tens of MB) in its
+worker while the run lasts, all of them in one process with one worker """
+
 MAX_EPISODES: Final = 1_000_000
 """ Most episodes one command plays (``--episodes``, ``--episodes-per-cell``) """
 
@@ -152,6 +156,7 @@ __all__ = [
     "MAX_BAYS",
     "MAX_BINS",
     "MAX_CONFIG_FILE_BYTES",
+    "MAX_CUBES",
     "MAX_DEGREE",
     "MAX_DURATION",
     "MAX_EPISODES",
