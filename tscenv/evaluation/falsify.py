@@ -191,6 +191,10 @@ class Falsifier:
             )
         self.play: Callable[[ConcreteScenario], Mapping[str, Any]] = play
         self.report = FalsifyReport()
+        self._traffic_lanes = tuple(
+            f.text for f in self.features if f.kind == "lanes" and getattr(f, "actor", "") != "ego"
+        )
+        """ The traffic's lanes-over-time features: a neighbourhood keeps the failure's """
         self._waiting: list[ConcreteScenario] = []
         """ Failures whose neighbourhood is still to search """
         self._count = 0
@@ -283,7 +287,7 @@ class Falsifier:
         already, and no encoding is made afresh. A neighbourhood on which z3 gives up is left
         (neither searched nor proved empty).
         """
-        literal = explore.near(failure.features)
+        literal = explore.near(failure.features, hold=self._traffic_lanes)
         if literal is None:
             return
         _, box = neighbourhood(self.spec, failure, self.features)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -309,12 +309,15 @@ class Enumerator:
                 pool.shutdown(wait=finished, cancel_futures=True)
         self.stats.seconds = time.perf_counter() - start
 
-    def near(self, record: Mapping[str, Any], width: int = 1) -> z3.BoolRef | None:
+    def near(
+        self, record: Mapping[str, Any], width: int = 1, hold: Collection[str] = ()
+    ) -> z3.BoolRef | None:
         """A literal that, assumed, holds every binned feature within ``width`` bins of a class.
 
         ``record`` is the class's ``features`` (a scenario's): the neighbourhood of that
         scenario, searched with :meth:`next_near` on this enumerator's own solver, with every
-        class found so far blocked. None if the key has no binned feature the record gives.
+        class found so far blocked. The features named in ``hold`` (their texts) keep the
+        record's values exactly. None if the key has no binned feature the record gives.
         """
         _, proj, solver = self._open()
         binned = [i for i, ef in enumerate(proj.features) if ef.feature.kind == "bins"]
@@ -327,6 +330,9 @@ class Enumerator:
             parts.append(z3.Or(list(literals[lo : hi + 1])))
         if not parts:
             return None
+        held = [i for i, ef in enumerate(proj.features) if ef.feature.text in hold]
+        if held:
+            parts.append(proj.same_as(proj.truth_from_record(record), held))
         literal = z3.FreshBool("near", proj.ctx)
         solver.add(z3.Implies(literal, z3.And(parts)))
         self._has_model = False
