@@ -101,6 +101,7 @@ def test_two_axes_and_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     [
         ("ego.v@0", "EXPR=LO:HI:STEP"),
         ("nobody.v@0=0:10:1", "unknown actor"),
+        ("eg.v@0=0:10:1", "did you mean 'ego'"),
         ("ego.v@0=10:0:1", "LO < HI"),
         ("ego.v=0:10:1", "needs a time"),
     ],

@@ -13,6 +13,7 @@ are the same for any number of workers and either backend.
 from __future__ import annotations
 
 import csv
+import difflib
 import itertools
 import json
 import time
@@ -92,8 +93,10 @@ def parse_axis(text: str, spec: ScenarioSpec) -> Axis:
     names = {a.name for a in spec.actors}
     for term in expr.terms:
         if term.actor not in names:
+            close = difflib.get_close_matches(term.actor, sorted(names), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise SpecError(
-                f"unknown actor {term.actor!r} in grid axis {text!r}; actors: "
+                f"unknown actor {term.actor!r} in grid axis {text!r}{hint}; actors: "
                 f"{', '.join(sorted(names))}",
                 key="--grid",
             )
