@@ -344,6 +344,17 @@ def _workers_section(d: dict[str, Any]) -> list[str]:
         f"| {k} | " + " | ".join(_f(t, 1) for t in by_n.values()) + " |"
         for k, by_n in m["predicted_seconds"].items()
     ]
+    two = next((r for r in d["rows"] if r["run"].endswith(", 2 workers")), None)
+    predicted = m["predicted_seconds"].get("2", {}).get(str(d["n"]))
+    if two and predicted:
+        out += [
+            "",
+            f"Check of the model: for {d['n']} models on 2 workers it predicts "
+            f"{_f(predicted, 1)} s, against {_f(two['seconds'], 1)} s measured on "
+            f"{d['cubes']} cubes (measured / predicted {_f(two['seconds'] / predicted)}). A "
+            "cube worker verifies its own models in its process, where one solver hands them "
+            "to a verifier process on the other core: so 1 worker is slower than one solver.",
+        ]
     out.append("")
     return out
 

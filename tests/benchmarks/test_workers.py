@@ -30,6 +30,7 @@ def test_the_readme_shows_every_run_against_the_bare_loop_and_the_model() -> Non
     data = {
         "n": 300,
         "repeats": 3,
+        "cubes": 4,
         "rows": rows,
         "speedup": {"2_workers_over_1": 1.7, "2_workers_over_one_solver": 1.5},
         "same_library_for_1_and_2_workers": True,
@@ -39,3 +40,5 @@ def test_the_readme_shows_every_run_against_the_bare_loop_and_the_model() -> Non
     assert "| 4 cubes, 2 workers | 20.0 | 15.0 | 2.00 |" in text
     assert "1.70x" in text and "the same library on 1 and 2 workers: yes" in text
     assert "| 64 |" in text and "10000 models s" in text
+    predicted = data["model"]["predicted_seconds"]["2"]["300"]  # type: ignore[index]
+    assert f"predicts {predicted:.1f} s, against 20.0 s measured on 4 cubes" in text
