@@ -16,30 +16,8 @@ from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import parse_feature
 from tscenv.spec.loader import load_scenario, parse_scenario
 
-# One vehicle, one scene timing, initial speed 5..25 m/s in 2 m/s bins: 11 classes, in bins
-# [4,6) .. [24,26), the 4th to the 14th of the feature's 17 (the open bin below 0 first).
-SMALL = """
-road: {type: straight, lanes: 2, lane_width: 3.0, length: 1000.0}
-time: {slice_duration: 2.0, slices: 4}
-actors:
-  ego:
-    heading_intervals_deg: [[0, 0]]
-    initial: {x: 10, y: -1.5, heading_deg: 0}
-always:
-  - speed(ego, 5, 25)
-coverage:
-  - scenes
-  - ego.v@0 in 0:30:2
-scenes:
-  - {name: a, all: ["in_lane(ego, right)"]}
-  - {name: b, all: ["in_lane(ego, right)"]}
-"""
 SMALL_CLASSES = 11
-
-
-@pytest.fixture(scope="module")
-def small() -> object:
-    return parse_scenario(SMALL, name="small")
+""" The classes of the ``small`` spec (tests/solve/conftest.py) """
 
 
 def _bin_index(sc: object, feature: str, lo: float, width: float) -> int:
@@ -76,7 +54,7 @@ def test_cubes_with_empty_ones_find_every_class_and_prove_completeness(small: ob
     assert {sc.class_key for sc in found} == expected
     assert len(found) == SMALL_CLASSES
     assert stats.complete and stats.stopped_by == "complete" and stats.rejected == 0
-    assert stats.found == SMALL_CLASSES and stats.n_slices == 4
+    assert stats.found == SMALL_CLASSES and stats.n_slices == 5
 
 
 def test_ray_writes_the_library_the_processes_write(small: object) -> None:
@@ -109,8 +87,10 @@ def test_a_parallel_resume_completes_the_library_without_duplicates(
     assert stats.complete and stats.found == SMALL_CLASSES - 4
 
 
-def test_an_unsatisfiable_scenario_is_reported_once_every_cube_is_empty() -> None:
-    spec = parse_scenario(SMALL.replace("speed(ego, 5, 25)", "speed(ego, 40, 50)"), name="fast")
+def test_an_unsatisfiable_scenario_is_reported_once_every_cube_is_empty(small_yaml: str) -> None:
+    spec = parse_scenario(
+        small_yaml.replace("speed(ego, 5, 25)", "speed(ego, 40, 50)"), name="fast"
+    )
     # The speed limit of the default vehicle is below 40 m/s: no cube has a model.
     with pytest.raises(UnsatisfiableError, match="no scenario"):
         list(run_cubes(spec, 5, cubes=2, workers=1))

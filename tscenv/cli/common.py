@@ -67,7 +67,6 @@ def parse_features(spec: ScenarioSpec, texts: Sequence[str] | None) -> tuple[Fea
     Raises:
         SpecError: Too many features, or one that does not parse (named by ``--feature``).
     """
-    from tscenv.spec.coverage import parse_feature
     from tscenv.spec.limits import MAX_FEATURES, over_limit
 
     if not texts:
@@ -76,19 +75,10 @@ def parse_features(spec: ScenarioSpec, texts: Sequence[str] | None) -> tuple[Fea
         raise SpecError(
             over_limit(f"{len(texts)} features", MAX_FEATURES, "MAX_FEATURES"), key="--feature"
         )
-    t = spec.time
     out = []
     for text in texts:
         try:
-            out.append(
-                parse_feature(
-                    text,
-                    tuple(a.name for a in spec.actors),
-                    end_time=t.max_slices * t.slice_duration,
-                    slice_duration=t.slice_duration,
-                    quantities=spec.quantities,
-                )
-            )
+            out.append(spec.parse_feature(text))
         except SpecError as exc:
             raise SpecError(exc.message, key="--feature") from None
     return tuple(out)

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from tscenv.errors import SolverTimeout, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import BinsFeature, Feature, parse_feature
+from tscenv.spec.coverage import BinsFeature, Feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
@@ -424,14 +424,7 @@ def play_scenario(
 
 def feature_of(spec: ScenarioSpec, text: str) -> Feature:
     """Parse one class-key feature of ``spec`` (for reports)."""
-    t = spec.time
-    return parse_feature(
-        text,
-        tuple(a.name for a in spec.actors),
-        end_time=t.max_slices * t.slice_duration,
-        slice_duration=t.slice_duration,
-        quantities=spec.quantities,
-    )
+    return spec.parse_feature(text)
 
 
 __all__ = [

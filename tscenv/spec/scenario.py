@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from tscenv.errors import SpecError
 from tscenv.spec.config import EncodingConfig
-from tscenv.spec.coverage import DefaultInputs, Feature, default_features
+from tscenv.spec.coverage import DefaultInputs, Feature, default_features, parse_feature
 from tscenv.spec.limits import MAX_DURATION, MAX_SLICES, over_limit
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scene import (
@@ -148,6 +148,21 @@ class ScenarioSpec:
     """ Named linear expressions (``quantities:``), usable as ``gap`` or ``gap@0`` """
     source: str | None = None
     """ File the spec was read from """
+
+    def parse_feature(self, text: str) -> Feature:
+        """Parse one class-key feature of this scenario (its actors, times and quantities).
+
+        Raises:
+            SpecError: ``text`` is no feature of this scenario.
+        """
+        t = self.time
+        return parse_feature(
+            text,
+            tuple(a.name for a in self.actors),
+            end_time=t.max_slices * t.slice_duration,
+            slice_duration=t.slice_duration,
+            quantities=self.quantities,
+        )
 
     def features(self) -> tuple[Feature, ...]:
         """Return the coverage features: ``coverage`` if given, else the default projection."""

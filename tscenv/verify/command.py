@@ -222,19 +222,7 @@ def with_features(spec: ScenarioSpec, texts: Sequence[str]) -> ScenarioSpec:
     Raises:
         SpecError: A text is no feature of ``spec``.
     """
-    from tscenv.spec.coverage import parse_feature
-
-    t = spec.time
-    features = tuple(
-        parse_feature(
-            text,
-            tuple(a.name for a in spec.actors),
-            end_time=t.max_slices * t.slice_duration,
-            slice_duration=t.slice_duration,
-            quantities=spec.quantities,
-        )
-        for text in texts
-    )
+    features = tuple(spec.parse_feature(text) for text in texts)
     return dataclasses.replace(spec, coverage=features)
 
 
