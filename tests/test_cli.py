@@ -167,6 +167,27 @@ def test_a_missing_file_exits_2_with_its_name(
     assert "Traceback" not in err
 
 
+def test_scenario_commands_take_a_bundled_name_and_suggest_one_for_a_typo(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert main(["check", "parking"]) == 0
+    assert "valid scenario 'parking'" in capsys.readouterr().out
+    lib = tmp_path / "lib.jsonl"
+    assert main(["sample", "parking", "-n", "2", "-o", str(lib), "-q"]) == 0
+    assert main(["verify", str(lib), "--spec", "parking"]) == 0
+    assert "scene monitor (parking): PASS" in capsys.readouterr().out
+    for command in (["check", "parkin"], ["solve", "parkin", "-o", str(tmp_path / "x.json")]):
+        assert main(command) == 2
+        err = capsys.readouterr().err
+        assert "did you mean 'parking'?" in err and "bundled: left_turn, overtake" in err
+    # A file of a bundled name wins over the bundled scenario.
+    (tmp_path / "parking").write_text("road: {type: straight}\n")
+    monkeypatch.chdir(tmp_path)
+    assert main(["check", "parking"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tscenv: error: parking") and "bundled" not in err
+
+
 def test_arguments_over_their_limits_are_refused(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

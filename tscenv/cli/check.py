@@ -9,14 +9,16 @@ HELP = "validate an abstract scenario (YAML) without solving"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv check``."""
-    parser.add_argument("scenario", help="abstract scenario YAML file")
+    parser.add_argument(
+        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Load the scenario (a bad one raises SpecError: exit 2) and say what it holds."""
-    from tscenv.spec.loader import load_scenario
+    from tscenv.cli.common import read_spec
 
-    spec = load_scenario(args.scenario)
+    spec = read_spec(args.scenario)
     n = spec.time
     slices = (
         f"{n.min_slices}" if n.min_slices == n.max_slices else f"{n.min_slices}..{n.max_slices}"

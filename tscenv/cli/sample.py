@@ -28,7 +28,9 @@ EPILOG = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv sample``."""
-    parser.add_argument("scenario", help="abstract scenario YAML file")
+    parser.add_argument(
+        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
+    )
     parser.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")
     parser.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
@@ -124,11 +126,11 @@ def run(args: argparse.Namespace) -> int:
     """Enumerate into ``args.output`` and say what was found and whether it is all."""
     from pathlib import Path
 
+    from tscenv.cli.common import read_spec
     from tscenv.solve.enumerate import sample_library
     from tscenv.spec.config import SolverConfig
-    from tscenv.spec.loader import load_scenario
 
-    spec, slices = with_slices(load_scenario(args.scenario), args.slices)
+    spec, slices = with_slices(read_spec(args.scenario), args.slices)
     features = parse_features(spec, args.feature)
     parallel = parallel_of(args)
     if parallel is not None:

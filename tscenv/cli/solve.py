@@ -12,7 +12,9 @@ HELP = "find one concrete scenario of an abstract scenario"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv solve``."""
-    parser.add_argument("scenario", help="abstract scenario YAML file")
+    parser.add_argument(
+        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
+    )
     parser.add_argument(
         "-o", "--output", required=True, help="output file (tscenv.concrete/1 JSON)"
     )
@@ -31,14 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve, write, verify and monitor; return 0 if both pass, else 1."""
+    from tscenv.cli.common import read_spec
     from tscenv.scenario.io import write_scenario
     from tscenv.solve.scenario import solve_scenario
     from tscenv.spec.config import SolverConfig
-    from tscenv.spec.loader import load_scenario
     from tscenv.verify import verify_scenario
     from tscenv.verify.monitor import monitor_scenario
 
-    spec, slices = with_slices(load_scenario(args.scenario), args.slices)
+    spec, slices = with_slices(read_spec(args.scenario), args.slices)
     result = solve_scenario(spec, SolverConfig(seed=args.seed, timeout=args.timeout), slices=slices)
     sc = result.scenario
     write_scenario(args.output, sc)

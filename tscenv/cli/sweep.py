@@ -25,7 +25,9 @@ HELP = "decide every cell of a parameter grid: SAT, UNSAT, UNKNOWN"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv sweep``."""
-    parser.add_argument("scenario", help="abstract scenario YAML file")
+    parser.add_argument(
+        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
+    )
     parser.add_argument(
         "--grid",
         action="append",
@@ -69,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
     """Decide every cell (journalled for ``--resume``), write the sweep's files, summarise."""
     from pathlib import Path
 
-    from tscenv.spec.loader import load_scenario
+    from tscenv.cli.common import read_spec
 
-    spec = load_scenario(args.scenario)
+    spec = read_spec(args.scenario)
     axes = _axes(spec, args.grid)
     if args.agent is not None:  # before the sweep: an unknown agent or a missing extra
         check_agent(args.agent, args.scenario)

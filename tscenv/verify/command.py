@@ -88,9 +88,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--spec",
         type=Path,
         default=None,
-        metavar="SCENARIO.yaml",
-        help="also run the scene monitor (do the scenes of this abstract scenario hold in order?) "
-        "and recompute every class key from its trajectory",
+        metavar="SCENARIO",
+        help="also run the scene monitor (do the scenes of this abstract scenario, a YAML file "
+        "or a bundled name, hold in order?) and recompute every class key from its trajectory",
     )
     parser.add_argument(
         "--feature",
