@@ -28,8 +28,7 @@ from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify import verify_scenario
-from tscenv.verify.monitor import monitor_scenario
+from tscenv.verify import accepts
 
 LIBRARY_SIZE = 30
 """ Scenarios the demo enumerates """
@@ -69,7 +68,7 @@ def _solve_once(
     sc = dataclasses.replace(result.scenario, id=f"{spec.name}-solved")
     write_scenario(out / "overtake.json", sc)
     plot_scenario(sc, out / "overtake.png")
-    ok = verify_scenario(sc).ok and monitor_scenario(spec, sc).ok
+    ok = accepts(spec, sc)
     print(
         f"solved {spec.name}: N = {sc.n_slices} slices of {sc.slice_duration:g} s in "
         f"{result.seconds:.2f} s ({result.variables} variables, {result.assertions} assertions); "
@@ -95,7 +94,7 @@ def _sample(
     """Enumerate the library and plot it; return it, whether all pass, and its report part."""
     stats = sample_library(spec, library, n, config=SolverConfig(seed=seed), progress=False)
     scenarios = read_library(library)
-    passed = sum(verify_scenario(s).ok and monitor_scenario(spec, s).ok for s in scenarios)
+    passed = sum(accepts(spec, s) for s in scenarios)
     summary = library_stats(scenarios)
     plot_stats(summary, out / "library_features.png")
     plot_spread(scenarios, out / "library_spread.png", quantities=spec.quantities)

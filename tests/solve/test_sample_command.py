@@ -11,6 +11,7 @@ import pytest
 from tscenv.cli import main
 from tscenv.scenario.io import read_library
 from tscenv.solve import enumerate as enumerate_module
+from tscenv.verify import accept as accept_module
 from tscenv.verify import verify_scenario
 
 # Far out on a UTM-like x (5000 km) on 0.02 s slices: the float spacing of a position there
@@ -88,7 +89,7 @@ def test_dropped_models_deny_completeness_and_exit_1(
     monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    real = enumerate_module.verify_scenario
+    real = accept_module.verify_scenario
 
     class Refused:
         ok = False
@@ -98,7 +99,7 @@ def test_dropped_models_deny_completeness_and_exit_1(
         return Refused() if lo in (6.0, 12.0, 20.0) else real(sc, *args, **kwargs)
 
     # The verifier runs in a forked process: it sees the module as patched here.
-    monkeypatch.setattr(enumerate_module, "verify_scenario", refuse_some)
+    monkeypatch.setattr(accept_module, "verify_scenario", refuse_some)
     out = tmp_path / "lib.jsonl"
     code = main(["sample", str(small), "-n", "100", "-o", str(out), "-q"])
     captured = capsys.readouterr()

@@ -95,8 +95,7 @@ def check(names: Sequence[str], n: int) -> list[str]:
     scenario the verifier or the scene monitor rejects, is a problem.
     """
     from tscenv.spec.loader import load_scenario
-    from tscenv.verify import verify_scenario
-    from tscenv.verify.monitor import monitor_scenario
+    from tscenv.verify import accepts
 
     problems = []
     for name in names:
@@ -108,7 +107,7 @@ def check(names: Sequence[str], n: int) -> list[str]:
         spec = load_scenario(bundled_scenario(name))
         library = shipped_library(name)
         for sc in library:
-            if not verify_scenario(sc).ok or not monitor_scenario(spec, sc).ok:
+            if not accepts(spec, sc):
                 problems.append(f"{name}: {sc.id} fails the verifier or the scene monitor")
         if library.behaviour_digests != tuple(behaviour_digests(name, library)):
             problems.append(f"{name}: the recorded behaviour digests differ from the scenarios'")

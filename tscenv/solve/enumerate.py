@@ -38,8 +38,7 @@ from tscenv.solve.steering import CHECK_BUDGET, Group, Steering
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify import verify_scenario
-from tscenv.verify.monitor import monitor_scenario
+from tscenv.verify import accepts
 
 StoppedBy = Literal["", "count", "complete", "timeout", "interrupted"]
 """ Why an enumeration stopped (``""`` while it runs) """
@@ -526,11 +525,7 @@ class Parallel:
 
 def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
     """The verifier and the scene monitor both pass ``sc`` (runs in a worker process)."""
-    from tscenv.verify.config import VerifyConfig
-
-    if not verify_scenario(sc, VerifyConfig(samples_per_slice=samples)).ok:
-        return False
-    return monitor_scenario(spec, sc, samples_per_slice=samples).ok
+    return accepts(spec, sc, samples_per_slice=samples)
 
 
 def sample_library(

@@ -211,8 +211,7 @@ def decide_cell(
     that minimises its core; a minimisation that times out leaves the core empty with
     ``reason`` saying so.
     """
-    from tscenv.verify import verify_scenario
-    from tscenv.verify.monitor import monitor_scenario
+    from tscenv.verify import accepts
 
     bounds = tuple(axis.bins()[k] for axis, k in zip(axes, index, strict=True))
     start = time.perf_counter()
@@ -241,7 +240,7 @@ def decide_cell(
             sc = concrete_from_model(enc, model, seed=config.seed, index=0)
         finally:
             solver.pop()
-        if not (verify_scenario(sc).ok and monitor_scenario(spec, sc).ok):
+        if not accepts(spec, sc):
             # Never claim a cell on an unverified witness (a soundness bug if it happens).
             return CellResult(
                 index, bounds, "UNKNOWN", time.perf_counter() - start, n, reason="unverified"

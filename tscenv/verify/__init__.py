@@ -6,6 +6,7 @@ body rectangles and the class keys with its own code, so that a bug in the encod
 ``tscenv.geometry`` cannot hide itself.
 """
 
+from tscenv.verify.accept import accepts
 from tscenv.verify.checker import load_scenarios, verify_library, verify_scenario, with_key_checks
 from tscenv.verify.config import VerifyConfig
 from tscenv.verify.keys import KeyReport, check_key, check_library
@@ -18,6 +19,7 @@ __all__ = [
     "VerifyConfig",
     "VerifyReport",
     "Violation",
+    "accepts",
     "check_key",
     "check_library",
     "load_scenarios",
