@@ -179,7 +179,8 @@ def test_scenario_commands_take_a_bundled_name_and_suggest_one_for_a_typo(
     for command in (["check", "parkin"], ["solve", "parkin", "-o", str(tmp_path / "x.json")]):
         assert main(command) == 2
         err = capsys.readouterr().err
-        assert "did you mean 'parking'?" in err and "bundled: left_turn, overtake" in err
+        assert "did you mean 'parking'?" in err
+        assert "neither a bundled scenario (left_turn, overtake, parking, right_turn)" in err
     # A file of a bundled name wins over the bundled scenario.
     (tmp_path / "parking").write_text("road: {type: straight}\n")
     monkeypatch.chdir(tmp_path)

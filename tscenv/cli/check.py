@@ -16,9 +16,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the scenario (a bad one raises SpecError: exit 2) and say what it holds."""
-    from tscenv.cli.common import read_spec
+    from tscenv.data import load_named_scenario
 
-    spec = read_spec(args.scenario)
+    spec = load_named_scenario(args.scenario)
     n = spec.time
     slices = (
         f"{n.min_slices}" if n.min_slices == n.max_slices else f"{n.min_slices}..{n.max_slices}"

@@ -14,33 +14,6 @@ if TYPE_CHECKING:
     from tscenv.spec.scenario import ScenarioSpec
 
 
-def read_spec(text: str) -> ScenarioSpec:
-    """The abstract scenario of a YAML path, or of a bundled name (``overtake``, ...).
-
-    A file of that name wins over a bundled scenario.
-
-    Raises:
-        SpecError: Neither a file nor a bundled name (the bundled names are listed, with the
-            closest one), or a YAML that is not a valid scenario.
-    """
-    import difflib
-    from pathlib import Path
-
-    from tscenv.data import bundled_names, bundled_scenario
-    from tscenv.spec.loader import load_scenario
-
-    if Path(text).exists() or text not in bundled_names():
-        if not Path(text).exists() and "/" not in text and not text.endswith((".yaml", ".yml")):
-            close = difflib.get_close_matches(text, bundled_names(), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise SpecError(
-                f"no such scenario: {text!r} is neither a YAML file nor a bundled scenario"
-                f"{hint}; bundled: {', '.join(bundled_names())}"
-            )
-        return load_scenario(text)
-    return load_scenario(bundled_scenario(text))
-
-
 def pick_scenario(source: str, index: int, *, require_actor: str | None = None) -> ConcreteScenario:
     """The scenario of a ``.json`` file, or the ``index``-th of a library (read up to it).
 
@@ -151,7 +124,6 @@ __all__ = [
     "parse_features",
     "pick_scenario",
     "plural",
-    "read_spec",
     "spans",
     "with_slices",
 ]

@@ -126,11 +126,11 @@ def run(args: argparse.Namespace) -> int:
     """Enumerate into ``args.output`` and say what was found and whether it is all."""
     from pathlib import Path
 
-    from tscenv.cli.common import read_spec
+    from tscenv.data import load_named_scenario
     from tscenv.solve.enumerate import sample_library
     from tscenv.spec.config import SolverConfig
 
-    spec, slices = with_slices(read_spec(args.scenario), args.slices)
+    spec, slices = with_slices(load_named_scenario(args.scenario), args.slices)
     features = parse_features(spec, args.feature)
     parallel = parallel_of(args)
     if parallel is not None:

@@ -33,14 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve, write, verify and monitor; return 0 if both pass, else 1."""
-    from tscenv.cli.common import read_spec
+    from tscenv.data import load_named_scenario
     from tscenv.scenario.io import write_scenario
     from tscenv.solve.scenario import solve_scenario
     from tscenv.spec.config import SolverConfig
     from tscenv.verify import verify_scenario
     from tscenv.verify.monitor import monitor_scenario
 
-    spec, slices = with_slices(read_spec(args.scenario), args.slices)
+    spec, slices = with_slices(load_named_scenario(args.scenario), args.slices)
     result = solve_scenario(spec, SolverConfig(seed=args.seed, timeout=args.timeout), slices=slices)
     sc = result.scenario
     write_scenario(args.output, sc)

@@ -71,9 +71,9 @@ def run(args: argparse.Namespace) -> int:
     """Decide every cell (journalled for ``--resume``), write the sweep's files, summarise."""
     from pathlib import Path
 
-    from tscenv.cli.common import read_spec
+    from tscenv.data import load_named_scenario
 
-    spec = read_spec(args.scenario)
+    spec = load_named_scenario(args.scenario)
     axes = _axes(spec, args.grid)
     if args.agent is not None:  # before the sweep: an unknown agent or a missing extra
         check_agent(args.agent, args.scenario)

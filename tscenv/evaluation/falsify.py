@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from tscenv.errors import SolverTimeout, is_interrupt
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import BinsFeature, Feature
+from tscenv.spec.coverage import BinsFeature, Feature, LanesFeature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 
@@ -192,7 +192,7 @@ class Falsifier:
         self.play: Callable[[ConcreteScenario], Mapping[str, Any]] = play
         self.report = FalsifyReport()
         self._traffic_lanes = tuple(
-            f.text for f in self.features if f.kind == "lanes" and getattr(f, "actor", "") != "ego"
+            f.text for f in self.features if isinstance(f, LanesFeature) and f.actor != "ego"
         )
         """ The traffic's lanes-over-time features: a neighbourhood keeps the failure's """
         self._waiting: list[ConcreteScenario] = []

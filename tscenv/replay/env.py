@@ -14,7 +14,7 @@ from highway_env.envs.common.action import DiscreteMetaAction
 from highway_env.envs.common.observation import KinematicObservation
 from highway_env.vehicle.graphics import VehicleGraphics
 
-from tscenv.data import bundled_names, bundled_scenario
+from tscenv.data import bundled_names, load_named_scenario
 from tscenv.errors import SpecError
 from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle, continuous_action
 from tscenv.replay.observation import FastKinematicObservation
@@ -26,7 +26,6 @@ from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library
 from tscenv.scenario.library import Library
 from tscenv.scenario.state import actor_state
-from tscenv.spec.loader import load_scenario
 from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import actors_of, atoms_of
@@ -54,25 +53,12 @@ def check_keys(config: dict[str, Any], known: dict[str, Any]) -> None:
 
 
 def resolve_spec(scenario: str | Path) -> ScenarioSpec:
-    """Return the abstract scenario of a bundled name or a YAML path.
+    """Return the abstract scenario of a bundled name or a YAML path (``load_named_scenario``).
 
     Raises:
         SpecError: Neither a bundled name nor a readable YAML file.
     """
-    text = str(scenario)
-    names = bundled_names()
-    if text in names:
-        return load_scenario(bundled_scenario(text))
-    path = Path(text)
-    if not path.exists():
-        close = difflib.get_close_matches(text, names, n=1)
-        hint = f"did you mean {close[0]!r}? " if close else ""
-        raise SpecError(
-            f"{text!r} is neither a bundled scenario ({', '.join(names)}) nor a YAML file; "
-            f"{hint}give a bundled name or the path of an abstract scenario",
-            key="scenario",
-        )
-    return load_scenario(path)
+    return load_named_scenario(scenario)
 
 
 class ReplayEnv(AbstractEnv):  # type: ignore[misc]

@@ -16,6 +16,7 @@ whole scenario, found before the cubes start, so all cubes share it.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 import uuid
@@ -205,8 +206,11 @@ def run_cubes(
     opening = Opening(spec, features, config, n_slices, samples_per_slice, recenter, tuple(blocked))
     run = uuid.uuid4().hex
     count = max(1, min(workers, cubes))
-    pool = Workers(count, backend, address) if count > 1 else None
-    pool_workers: list[Worker] = pool.__enter__() if pool is not None else [_Local()]
+    parallel = count > 1
+    stack = contextlib.ExitStack()  # ends the workers with the run
+    pool_workers: list[Worker] = (
+        stack.enter_context(Workers(count, backend, address)) if parallel else [_Local()]
+    )
     states = [_Cube(Cube(c, cubes), pool_workers[c % len(pool_workers)]) for c in range(cubes)]
 
     def ask(state: _Cube, *, needed: bool = False) -> None:
@@ -233,7 +237,7 @@ def run_cubes(
 
     finished = False
     try:
-        if pool is not None:
+        if parallel:
             for state in states:
                 ask(state)
         turn = 0
@@ -248,7 +252,7 @@ def run_cubes(
             while not state.buffer and not state.exhausted:
                 ask(state, needed=True)
                 collect(state)
-            if pool is not None:
+            if parallel:
                 for other in states:  # collect what is ready, keep every worker busy
                     if other.pending is not None and other.pending.done():
                         collect(other)
@@ -265,15 +269,15 @@ def run_cubes(
             if on_found:
                 on_found(stats)
             yield dataclasses.replace(sc, id=f"{spec.name}-{index:07d}", index=index)
-            if pool is not None:
+            if parallel:
                 ask(state)
         finished = True
     finally:
         for state in states:
             if state.pending is not None:
                 state.pending.cancel()
-        if pool is not None:
-            pool.__exit__(None, None, None)
+        if parallel:
+            stack.close()
         else:
             close_run(run)
     _totals(stats, states)
