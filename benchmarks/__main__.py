@@ -173,6 +173,10 @@ def render() -> str:
 PEER_SCENARIOS = {
     "overtake": "the overtaking",
     "left_turn": "the left turn: the ego waits in its lane until the oncoming car has passed",
+    "overtake_oncoming": (
+        "the hard case (`benchmarks/scenarios/overtake_oncoming.yaml`): the ego passes a slow car "
+        "and cuts into the gap ahead of it before an oncoming car arrives"
+    ),
 }
 """ How the README names each scenario of ``benchmarks.peers`` """
 

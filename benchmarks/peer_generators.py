@@ -365,6 +365,147 @@ def gap_acceptance(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
     return _left_turn(rng, spec, reactive=True)
 
 
+def naive_oncoming(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
+    """Peer (a) of the oncoming overtaking: random states in the lanes, random inputs in the limits.
+
+    The ego and the slow car start in the right lane heading east, the oncoming car in the left
+    lane heading west, up to ``ONCOMING_FAR`` m down the road; speeds in the spec's ranges.
+    """
+    duration = spec.time.max_slices * spec.time.slice_duration
+    seconds = int(duration) + 1
+    w = spec.road.lane_width
+    other_x = 20.0 + rng.uniform(5.0, 60.0)
+    out = {}
+    for name, x0, y0, h0 in (
+        ("ego", 20.0, -w / 2, 0.0),
+        ("other", other_x, -w / 2, 0.0),
+        ("front", other_x + rng.uniform(10.0, 60.0), -w / 2, 0.0),
+        ("oncoming", other_x + rng.uniform(0.0, ONCOMING_FAR), w / 2, math.pi),
+    ):
+        p = _params(spec, name)
+        lo, hi = speed_range(spec, name)
+        steering = rng.uniform(-p.max_steering, p.max_steering, seconds)
+        acceleration = rng.uniform(p.a_min, p.a_max, seconds)
+        y0 += rng.uniform(-0.5, 0.5)
+        out[name] = simulate(
+            p, x0, y0, rng.uniform(lo, hi), steering, acceleration, duration, heading=h0
+        )
+    return out
+
+
+ONCOMING_FAR = 1000.0
+""" How far beyond the slow car the naive peer may start the oncoming car [m] """
+
+
+def _oncoming_car(
+    rng: np.random.Generator, spec: ScenarioSpec, t: FloatArray, x_meet: FloatArray
+) -> SampledActor:
+    """The oncoming car: a random constant speed from a random start in the left lane.
+
+    The start is drawn from what makes it meet the slow car (at ``x_meet(t)``) within the run,
+    60 m beyond it at the start (the follow scene's distance) at the nearest, and keeps it on the
+    road (whose west end is x = 0) to the end.
+    """
+    p = _params(spec, "oncoming")
+    lo, hi = speed_range(spec, "oncoming")
+    v = rng.uniform(lo, hi)
+    nose = p.wheelbase + p.front_overhang
+    near = max(float(x_meet[0]) + 60.0, v * float(t[-1]) + nose)
+    far = max(near, float(x_meet[-1]) + v * float(t[-1]) - 10.0)
+    x0 = rng.uniform(near, far)
+    w = spec.road.lane_width
+    return SampledActor.of(p, t=t, x=x0 - v * t, y=w / 2, heading=math.pi, speed=v)
+
+
+def strong_oncoming(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
+    """Peer (b) of the oncoming overtaking: peer (b)'s overtaking, and an oncoming car.
+
+    The overtaking as :func:`strong` draws it, with the pull-out within the run; the oncoming car
+    as :func:`_oncoming_car` draws it, independently.
+    """
+    run = strong(rng, spec)
+    run["front"] = _front_car(rng, spec, run["other"])
+    run["oncoming"] = _oncoming_car(rng, spec, run["other"].t, run["other"].x)
+    return run
+
+
+def _front_car(rng: np.random.Generator, spec: ScenarioSpec, other: SampledActor) -> SampledActor:
+    """The car ahead of the slow one: a random gap (10-60 m), as fast or up to 2 m/s faster."""
+    p = _params(spec, "front")
+    lo, hi = speed_range(spec, "front")
+    v0 = float(other.speed[0])
+    v = rng.uniform(max(lo, v0), max(lo, min(hi, v0 + 2.0)))
+    rear = float(_front_of(spec, "other", other.x)[0]) + rng.uniform(10.0, 60.0)
+    x = rear + p.rear_overhang + v * other.t
+    y = -spec.road.lane_width / 2
+    return SampledActor.of(p, t=other.t, x=x, y=y, heading=0.0, speed=v)
+
+
+def timed_oncoming(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
+    """Peer (b) of the oncoming overtaking, reactive: the ego picks its gaps in the traffic.
+
+    As :func:`strong_oncoming`, but the lane changes are placed from the other cars' runs, as a
+    Scenic user's ``require`` would: the ego pulls out at a random time while it is behind the
+    slow car and the oncoming car is more than a random distance (40-200 m) ahead, and cuts back
+    in at a random time at which its body, over the whole lane change, is clear of the slow car
+    behind and of the car ahead (a random margin of 1-10 m each), finishing before the oncoming
+    car comes within 20 m. Up to 20 draws of the cars; else the last one's overtaking.
+    """
+    w = spec.road.lane_width
+    ego_p = _params(spec, "ego")
+    run = strong(rng, spec)
+    for _ in range(20):
+        run = strong(rng, spec)
+        ego, other = run["ego"], run["other"]
+        run["front"] = front = _front_car(rng, spec, other)
+        run["oncoming"] = oncoming = _oncoming_car(rng, spec, other.t, other.x)
+        t = ego.t
+        d1, d2 = rng.uniform(2.0, 7.0), rng.uniform(2.0, 7.0)
+        k1, k2 = round(d1 / DT), round(d2 / DT)
+        ahead = oncoming.x - ego.x
+        margin = rng.uniform(1.0, 10.0)
+        rear = ego.x - ego_p.rear_overhang
+        front_end = ego.x + ego_p.wheelbase + ego_p.front_overhang
+        clear = (rear - _front_of(spec, "other", other.x) > margin) & (
+            _rear_of(spec, "front", front.x) - front_end > margin
+        )
+        starts = np.flatnonzero((ahead > rng.uniform(40.0, 200.0)) & (rear < other.x))
+        ends = [
+            k for k in range(len(t) - k2) if clear[k : k + k2 + 1].all() and ahead[k + k2] > 20.0
+        ]
+        starts = starts[starts + k1 < (ends[-1] if ends else 0)]
+        if len(starts) and ends:
+            s1 = int(rng.choice(starts))
+            later = [k for k in ends if k > s1 + k1]
+            if later:
+                t1, t2 = float(t[s1]), float(t[int(rng.choice(later))])
+                y = w * (_smoothstep((t - t1) / d1) - _smoothstep((t - t2) / d2))
+                x = _slow_to(ego, t2, float(front.speed[0]), rng.uniform(0.5, -ego_p.a_min))
+                dx, dy = np.gradient(x, DT), np.gradient(y - w / 2, DT)
+                run["ego"] = SampledActor.of(
+                    ego_p, t=t, x=x, y=y - w / 2, heading=np.arctan2(dy, dx), speed=np.hypot(dx, dy)
+                )
+                return run
+    return run
+
+
+def _slow_to(ego: SampledActor, t0: float, v: float, brake: float) -> FloatArray:
+    """The ego's x when from ``t0`` on it brakes at ``brake`` down to ``v`` (if faster) [m]."""
+    braking = np.maximum(np.minimum(ego.speed, v), ego.speed - brake * (ego.t - t0))
+    speed = np.where(ego.t < t0, ego.speed, braking)
+    steps = (speed[1:] + speed[:-1]) / 2 * DT
+    return np.asarray(ego.x[0] + np.concatenate([[0.0], np.cumsum(steps)]), dtype=np.float64)
+
+
+def _front_of(spec: ScenarioSpec, name: str, x: FloatArray) -> FloatArray:
+    p = _params(spec, name)
+    return np.asarray(x + p.wheelbase + p.front_overhang, dtype=np.float64)
+
+
+def _rear_of(spec: ScenarioSpec, name: str, x: FloatArray) -> FloatArray:
+    return np.asarray(x - _params(spec, name).rear_overhang, dtype=np.float64)
+
+
 def generators(spec: ScenarioSpec) -> dict[str, Make]:
     """Return the peers of ``spec`` (the bundled overtaking or left turn) by name.
 
@@ -380,8 +521,13 @@ def generators(spec: ScenarioSpec) -> dict[str, Make]:
             "strong": strong_left_turn,
             "gap-acceptance": gap_acceptance,
         }
+    if spec.name == "overtake_oncoming":
+        return {"naive": naive_oncoming, "strong": strong_oncoming, "timed": timed_oncoming}
     if spec.name != "overtake":
-        raise KeyError(f"no peers for scenario {spec.name!r}; they exist for: overtake, left_turn")
+        raise KeyError(
+            f"no peers for scenario {spec.name!r}; they exist for: overtake, left_turn, "
+            "overtake_oncoming"
+        )
     tuned = tuned_constants(_params(spec, "ego"), spec.road.lane_width)
     return {
         "naive": naive,

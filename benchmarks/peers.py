@@ -1,7 +1,7 @@
-"""All-SMT enumeration against rejection-sampling peers in one run, on the overtaking and left turn.
+"""All-SMT enumeration against rejection-sampling peers in one run, on three scenarios.
 
-Run: ``python -m benchmarks.peers [--scenario overtake|left_turn|both] [--attempts N] [--models N]
-[--budget S] [--quick]``.
+Run: ``python -m benchmarks.peers [--scenario overtake|left_turn|overtake_oncoming|all]
+[--attempts N] [--models N] [--budget S] [--quick]``.
 
 Every generator must produce runs that a judge accepts. The judge is the same for all, on states
 sampled every 0.1 s, generalised to any spec: it checks every moving actor's limits (speed,
@@ -75,6 +75,22 @@ and is in the north exit lane by the end of the 8 slices of 3 s):
   Scenic user would write ``wait until other passed``): as strong, but the ego moves off a random
   reaction time after the oncoming car is a random gap (10-20 m) past its stop line.
 
+Oncoming overtaking (``benchmarks/scenarios/overtake_oncoming.yaml``, the hard case: on a two-lane
+rural road the ego passes a slow car and cuts into the gap between it and the car ahead of it,
+before a car in the oncoming lane arrives, which then passes them all; 14 slices of 2 s):
+
+- Peer (a), naive: as for the overtaking, the slow car and the car ahead in the right lane, the
+  oncoming car west in the left lane up to 1000 m beyond them.
+- Peer (b), strong: peer (b)'s overtaking, the car ahead at a random gap (10-60 m) and a speed
+  up to 2 m/s above the slow car's, and the oncoming car at a random constant speed from a random
+  start drawn from what keeps it on the road and makes it meet the slow car within the run. The
+  three are drawn independently, as a parameter-variation user would, so a valid run is rare.
+- Peer (b), timed, the reactive variant (what a Scenic user's ``require`` and ``wait until``
+  would do, a planner in all but name): as strong, but the ego pulls out while the oncoming car
+  is far, cuts back in at a random time at which its whole lane change is clear of both slow
+  cars, before the oncoming car comes close, and then brakes to the car ahead's speed
+  (``peer_generators.timed_oncoming``).
+
 all-SMT is ``tscenv``'s enumerator on the spec's default class key (every model verified and
 monitored as well); its models are sampled every 0.1 s, judged like the peers' runs, and counted
 by the judge's behaviour.
@@ -103,7 +119,7 @@ cells ("never" if not within the budget), and whether the generator can tell tha
 them all (only all-SMT on the grid's features can).
 
 Writes ``benchmarks/results/peers.json``, one entry per scenario (a run of one scenario keeps the
-other's entry from the file); ``python -m benchmarks`` renders both into the README.
+other's entry from the file); ``python -m benchmarks`` renders them into the README.
 """
 
 from __future__ import annotations
@@ -113,6 +129,7 @@ import json
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from benchmarks.common import RESULTS, write_json
@@ -134,7 +151,7 @@ class Setup:
     """One scenario of the benchmark: its coverage grid and its default run sizes."""
 
     scenario: str
-    """ Bundled scenario name """
+    """ Bundled scenario name, or a file's stem under ``benchmarks/scenarios`` """
     grid: tuple[str, ...]
     """ The coverage grid's axes, ``EXPR=LO:HI:STEP`` each """
     quick_grid: tuple[str, ...]
@@ -148,6 +165,16 @@ class Setup:
     quick_models: int = 25
     """ all-SMT's models in a ``--quick`` run """
 
+    @property
+    def path(self) -> Path:
+        """The scenario's YAML file."""
+        own = SCENARIOS / f"{self.scenario}.yaml"
+        return own if own.is_file() else bundled_scenario(self.scenario)
+
+
+SCENARIOS = Path(__file__).parent / "scenarios"
+""" The benchmark's own scenarios (not bundled with tscenv) """
+
 
 SETUPS = {
     "overtake": Setup(scenario="overtake", grid=GRID, quick_grid=GRID),
@@ -158,6 +185,13 @@ SETUPS = {
         # An all-SMT left turn takes seconds (the overtaking a fraction of one).
         models=50,
         quick_models=2,
+    ),
+    "overtake_oncoming": Setup(
+        scenario="overtake_oncoming",
+        grid=("other.v@0=8:20:4", "oncoming.x@0 - other.x@0=60:660:120"),
+        quick_grid=("other.v@0=8:20:6", "oncoming.x@0 - other.x@0=60:660:300"),
+        models=300,
+        quick_models=5,
     ),
 }
 """ The benchmark's scenarios, by name """
@@ -232,7 +266,7 @@ def run_scenario(
     setup: Setup, *, attempts: int, models: int, budget: float, seed: int, quick: bool
 ) -> dict[str, Any]:
     """Run every generator on one scenario; print its tables; return its figures."""
-    spec = load_scenario(bundled_scenario(setup.scenario))
+    spec = load_scenario(setup.path)
     judge = Judge(spec)
     axes = setup.quick_grid if quick else setup.grid
     print(f"== {setup.scenario}: grid {' x '.join(axes)}", flush=True)
@@ -328,7 +362,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the generators on the chosen scenarios, print the tables, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--scenario", choices=[*SETUPS, "both"], default="both", help="scenario to run"
+        "--scenario", choices=[*SETUPS, "all"], default="all", help="scenario to run"
     )
     parser.add_argument("--attempts", type=int, help="attempts per peer (default 1000)")
     parser.add_argument("--models", type=int, help="all-SMT's models (default 1000; left turn 50)")
@@ -340,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
         help="200 attempts (30 IDM), 25 models (2 on the left turn), 2 s budget, coarse grids",
     )
     args = parser.parse_args(argv)
-    names = list(SETUPS) if args.scenario == "both" else [args.scenario]
+    names = list(SETUPS) if args.scenario == "all" else [args.scenario]
     scenarios = _previous()
     for name in names:
         setup = SETUPS[name]

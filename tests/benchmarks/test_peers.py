@@ -294,6 +294,28 @@ def test_left_turn_peers_produce_valid_distinct_runs(left_turn: ScenarioSpec) ->
             assert not any(v.reason == "road(other)" for v in verdicts)
 
 
+def test_oncoming_peers_are_deterministic_and_the_timed_one_finds_its_gaps() -> None:
+    spec = load_scenario(SETUPS["overtake_oncoming"].path)
+    assert list(generators(spec)) == ["naive", "strong", "timed"]
+    judge = Judge(spec)
+    valid: dict[str, list[str]] = {}
+    for name, make in generators(spec).items():
+        a, b = make(np.random.default_rng(3), spec), make(np.random.default_rng(3), spec)
+        assert set(a) == {"ego", "other", "front", "oncoming"}
+        for actor in a:
+            np.testing.assert_array_equal(a[actor].x, b[actor].x)
+        rng = np.random.default_rng(0)
+        verdicts = [judge.check(make(rng, spec)) for _ in range(60)]
+        valid[name] = [v.key for v in verdicts if v.valid and v.key is not None]
+        # The oncoming car is drawn to stay on the road, in its lane, heading west.
+        if name != "naive":
+            assert not any(v.reason == "road(oncoming)" for v in verdicts)
+    # Independent draws rarely make a valid run; placing the lane changes from the traffic does.
+    assert not valid["naive"]
+    assert len(valid["timed"]) > 3 * max(1, len(valid["strong"]))
+    assert len(set(valid["timed"])) == len(valid["timed"])
+
+
 def test_generators_know_only_their_scenarios() -> None:
     with pytest.raises(KeyError, match="no peers for scenario 'parking'"):
         generators(load_scenario(bundled_scenario("parking")))
