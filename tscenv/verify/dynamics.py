@@ -220,7 +220,7 @@ def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
     rtol = config.rel_tol
     acc, vel = samples.acceleration, samples.velocity
     wheelbase = samples.params.wheelbase
-    _, _, da = config.noise(samples.points, samples.duration)
+    _, dv, da = config.noise(samples.points, samples.duration)
     for i in range(samples.points.shape[0] - 1):
         time = float(samples.t[i + 1, 0])
         a_end, a_start = acc[i, -1], acc[i + 1, 0]
@@ -232,7 +232,12 @@ def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
         if speed > config.min_speed:
             left = _steering(vel[i, -1], a_end, wheelbase)
             right = _steering(vel[i + 1, 0], a_start, wheelbase)
-            if abs(left - right) > config.heading_tol + rtol:
+            # Each side's steering atan(L k) is trusted to L times its curvature's tolerance.
+            tol = wheelbase * (
+                _curvature_tol(vel[i, -1], a_end, dv[i], da[i], config)
+                + _curvature_tol(vel[i + 1, 0], a_start, dv[i + 1], da[i + 1], config)
+            )
+            if abs(left - right) > config.heading_tol + rtol + tol:
                 out.append(_boundary(samples, i, time, "steering_jump", abs(left - right), 0.0))
     return out
 
@@ -282,6 +287,16 @@ def check_steering_rate(
             )
         )
     return out, float(rate.max() / limit) if rate.size else 0.0
+
+
+def _curvature_tol(
+    v: FloatArray, a: FloatArray, vtol: float, atol: float, config: VerifyConfig
+) -> float:
+    """The tolerance of the curvature cross(v, a) / |v|^3 (``VerifyConfig``'s propagation)."""
+    speed = float(np.hypot(*v))
+    k = abs(float(v[0] * a[1] - v[1] * a[0])) / speed**3
+    acc = float(np.hypot(*a))
+    return config.curvature_tol + (acc * vtol + speed * atol) / speed**3 + 3 * k * vtol / speed
 
 
 def _steering(v: FloatArray, a: FloatArray, wheelbase: float) -> float:
