@@ -34,6 +34,11 @@ class Encoding:
         self.config = config
         self.actors: dict[str, ActorEncoding] = {}
         self.groups: dict[str, list[z3.BoolRef]] = {}
+        self.group_actors: dict[str, frozenset[str]] = {}
+        """ The actors a group constrains by name, where it is about some (``dynamics:ego``) """
+        self.bystanders: tuple[str, ...] = ()
+        """ Actors only kept clear of (no scene, formula or constraint names them): a solver may
+        place the others first (``tscenv.solve.solver.check``) """
 
     def add_actor(
         self,
@@ -60,12 +65,26 @@ class Encoding:
             reverse=reverse,
         )
         self.actors[name] = actor
-        self.add(f"dynamics:{name}", actor.constraints())
+        self.add(f"dynamics:{name}", actor.constraints(), actors=(name,))
         return actor
 
-    def add(self, group: str, constraints: Iterable[z3.BoolRef]) -> None:
-        """Append constraints to the named group."""
+    def add(
+        self, group: str, constraints: Iterable[z3.BoolRef], *, actors: Iterable[str] = ()
+    ) -> None:
+        """Append constraints to the named group (about ``actors``, if it is about some)."""
         self.groups.setdefault(group, []).extend(constraints)
+        if actors:
+            self.group_actors[group] = self.group_actors.get(group, frozenset()) | set(actors)
+
+    def without(self, actors: Iterable[str]) -> tuple[list[z3.BoolRef], list[z3.BoolRef]]:
+        """The constraints that are about none of ``actors``, and the others."""
+        names = set(actors)
+        first: list[z3.BoolRef] = []
+        rest: list[z3.BoolRef] = []
+        for group, constraints in self.groups.items():
+            about = self.group_actors.get(group, frozenset())
+            (rest if about & names else first).extend(constraints)
+        return first, rest
 
     def assertions(self) -> list[z3.BoolRef]:
         """Return every constraint, in group order."""

@@ -21,7 +21,7 @@ from tscenv.geometry.road import drivable_polygons
 from tscenv.geometry.rotation import rational_rotation
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.scene import All, Formula, Linear, Term, slice_boundary
+from tscenv.spec.scene import All, Formula, Linear, Term, actors_of, atoms_of, slice_boundary
 from tscenv.spec.scene import Any as AnyOf
 
 
@@ -80,6 +80,7 @@ class ScenarioEncoding(Encoding):
             [z3.Bool(f"scene.{s.name}.s{i}", self.ctx) for s in spec.scenes]
             for i in range(n_slices)
         ]
+        self.bystanders = _bystanders(spec)
         self._initial_states()
         self._road()
         self._collisions()
@@ -102,7 +103,7 @@ class ScenarioEncoding(Encoding):
             return []
         before = {name: len(group) for name, group in self.groups.items()}
         for name, actor in self.actors.items():
-            self.add(f"labels:{name}", actor.canonical(self.margin))
+            self.add(f"labels:{name}", actor.canonical(self.margin), actors=(name,))
         self._canonical_split()
         self.canonical = True
         return [c for name, group in self.groups.items() for c in group[before.get(name, 0) :]]
@@ -125,7 +126,7 @@ class ScenarioEncoding(Encoding):
                 out += [sv.v_lo[0] >= const(lo, ctx)]
                 out += [sv.v_hi[0] <= const(hi, ctx)]
             if out:
-                self.add(f"initial:{a.name}", out)
+                self.add(f"initial:{a.name}", out, actors=(a.name,))
 
     def _heading_at_start(self, actor: ActorEncoding, heading: float) -> z3.BoolRef:
         """The direction of p'(0) is ``heading`` (a straight interval at it, or a moving start)."""
@@ -156,6 +157,7 @@ class ScenarioEncoding(Encoding):
                     z3.Or([self.scenes.in_polygon(a.name, p, i) for p in polygons])
                     for i in range(self.n_slices)
                 ],
+                actors=(a.name,),
             )
 
     def _collisions(self) -> None:
@@ -169,6 +171,7 @@ class ScenarioEncoding(Encoding):
                 self.add(
                     f"no collision:{a}/{b}",
                     [self.scenes.no_overlap(a, b, i) for i in range(self.n_slices)],
+                    actors=(a, b),
                 )
 
     def _time_constraints(self) -> None:
@@ -373,3 +376,18 @@ def _road_hull(road: RoadSpec) -> Box:
         min(b.ylo for b in boxes),
         max(b.yhi for b in boxes),
     )
+
+
+def _bystanders(spec: ScenarioSpec) -> tuple[str, ...]:
+    """The moving actors no scene, ``always`` formula or constraint names (kept clear of only).
+
+    None when every moving actor is one (then nothing is placed first).
+    """
+    named: set[str] = set()
+    formulas = [*(s.formula for s in spec.scenes), *spec.always, *spec.constraints]
+    for f in formulas:
+        for atom in atoms_of(f):
+            named.update(actors_of(atom))
+    moving = [a.name for a in spec.moving]
+    out = tuple(a for a in moving if a not in named)
+    return out if len(out) < len(moving) else ()

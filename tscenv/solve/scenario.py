@@ -100,7 +100,9 @@ def solve_scenario(
             canonical=result.refined,
         )
     assert enc is not None
-    core = unsat_core(enc, config)  # at the largest N, still without the canonical labels
+    # At the largest N, on an encoding without the canonical labels (a first check with
+    # bystanders adds them to its encoding: ``tscenv.solve.solver.check``).
+    core = unsat_core(ScenarioEncoding(spec, tried[-1], canonical=False), config)
     if core.interrupted:
         raise SolverTimeout(
             f"{spec.name} is unsatisfiable with up to {tried[-1]} slices (proved); the core "

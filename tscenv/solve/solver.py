@@ -152,7 +152,9 @@ def check(
     constraints ``refine()`` returns added (labels that only name the model, such as the
     canonical ones of ``ScenarioEncoding.add_canonical``): its model if that is SAT, else the
     first model with ``refined`` false. An UNSAT answer and its core are the encoding's own,
-    with nothing of ``refine`` in them.
+    with nothing of ``refine`` in them. An encoding with bystanders (:func:`placed_first`)
+    gets ``refine()`` added before its first check instead (it excludes no trajectory, so an
+    UNSAT answer is still the encoding's; its groups then hold the refining constraints too).
 
     Raises:
         UnsatisfiableError: The constraints are contradictory; the message names the groups of a
@@ -161,16 +163,21 @@ def check(
             never read as unsat. Also when the core minimisation was interrupted.
     """
     solver = make_solver(encoding, config)
-    for constraint in encoding.assertions():
-        solver.add(constraint)
-    if refine is not None:
-        solver.push()  # incremental from the first check on: the refining check reuses it
     start = time.perf_counter()
-    answer = solver.check()
+    if encoding.bystanders:
+        # The refining constraints join the first check (they exclude no trajectory).
+        labelled = refine is not None
+        if refine is not None:
+            refine()
+        answer = placed_first(solver, encoding)
+    else:
+        labelled = False
+        solver.add(*encoding.assertions())
+        answer = solver.check()
     seconds = time.perf_counter() - start
     if answer == z3.sat:
         model = solver.model()
-        if refine is None:
+        if refine is None or labelled:
             return CheckResult(model=model, seconds=seconds)
         solver.add(*refine())
         refined = solver.check() == z3.sat
@@ -201,6 +208,33 @@ def check(
         core=found.names,
         n_slices=encoding.n_slices,
     )
+
+
+def placed_first(solver: z3.Solver, encoding: Encoding) -> z3.CheckSatResult:
+    """Check all of ``encoding`` on ``solver``, its bystanders placed last.
+
+    Actors that nothing but the no-collision constraints ties to the others
+    (``Encoding.bystanders``) make a first check slow: an overtaking with two such cars takes
+    about a minute at N = 20 and does not finish in minutes at N = 40. So the others'
+    constraints are checked first; if SAT, the rest is added and checked with every real of
+    that model held (one assumption literal): 1-8 s for that overtaking at N = 20 and N = 40.
+    Its SAT answer is the whole encoding's; otherwise the whole is checked as usual. An UNSAT
+    first part is a proof for the whole (it is a subset).
+    """
+    first, rest = encoding.without(encoding.bystanders)
+    solver.add(*first)
+    answer = solver.check()
+    if answer != z3.sat:
+        solver.add(*rest)
+        return answer if answer == z3.unsat else solver.check()
+    model = solver.model()
+    real = z3.RealSort(encoding.ctx)
+    held = [d() == model[d] for d in model.decls() if d.arity() == 0 and d.range() == real]
+    placed = z3.Bool("placed.first", encoding.ctx)
+    solver.add(*rest, z3.Implies(placed, z3.And(held)))
+    if solver.check(placed) == z3.sat:
+        return z3.sat
+    return solver.check()
 
 
 def unsat_core(encoding: Encoding, config: SolverConfig) -> Core:
