@@ -1,13 +1,14 @@
 """All-SMT enumeration rate on the bundled overtaking, with the default class-key features.
 
-Run: ``python -m benchmarks.enumerate [-n 1000] [--seed 0]``. Prints the time to the 10th, 50th,
-200th and n-th verified distinct scenario, the rate per block of 100, the time per model at the
-end against that at 50 (target <= 1.5), the peak resident memory and the CPU time per model of
+Run: ``python -m benchmarks.enumerate [-n 1000] [--seed 0] [--default-only]``. Prints the time to
+the 10th, 50th, 200th and n-th verified distinct scenario, the rate per block of 100, the time per
+model at the end against that at 50 (target <= 1.5), the peak resident memory (also after every
+1000 models, to show whether it grows with the library) and the CPU time per model of
 the enumerating process (less sensitive than wall time to other load on the machine); writes
 ``benchmarks/results/enumerate.json``. Every scenario is verified and monitored, as in
 ``tscenv sample``. It runs the default search and then ``--quick-checks`` (``SolverConfig``'s
-``quick_checks``: another search, so another library) in the same run, and reports their ratio;
-peak memory is the process's, so it covers both.
+``quick_checks``: another search, so another library) in the same run, and reports their ratio
+(``--default-only`` skips it); peak memory is the process's, so it covers both.
 """
 
 from __future__ import annotations
@@ -29,7 +30,12 @@ def run(n: int, seed: int, name: str = "overtake", quick: bool = False) -> dict[
     spec = load_scenario(bundled_scenario(name))
     e = Enumerator(spec, config=SolverConfig(seed=seed, quick_checks=quick))
     cpu = time.process_time()
-    keys = {sc.class_key for sc in e.run(n)}
+    keys: set[str | None] = set()
+    rss: dict[str, float] = {}
+    for sc in e.run(n):
+        keys.add(sc.class_key)
+        if len(keys) % RSS_EVERY == 0:
+            rss[str(len(keys))] = _peak_rss_mb()
     cpu = time.process_time() - cpu
     times = e.stats.times
     found = len(times)
@@ -53,10 +59,20 @@ def run(n: int, seed: int, name: str = "overtake", quick: bool = False) -> dict[
         "rate_per_block_of_100": blocks,
         "sustained_rate": sustained,
         "time_per_model_end_over_50": ratio,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_rss_mb": _peak_rss_mb(),
+        "peak_rss_mb_at": rss,
         "enumerator_cpu_ms_per_model": 1000 * cpu / found if found else None,
         "quick_check_fallbacks": getattr(getattr(e, "_checker", None), "fallbacks", None),
     }
+
+
+RSS_EVERY = 1000
+""" Models between two readings of the peak memory """
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident memory so far [MB]."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,9 +80,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-n", type=int, default=1000, help="scenarios (default 1000)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--default-only", action="store_true", help="skip the --quick-checks comparison run"
+    )
     args = parser.parse_args(argv)
     r = run(args.n, args.seed)
     _print("default search", r)
+    if args.default_only:
+        print(f"wrote {write_json('enumerate', r)}")
+        return 0
     q = run(args.n, args.seed, quick=True)
     _print("--quick-checks", q)
     r["quick_checks"] = q
@@ -92,6 +114,9 @@ def _print(label: str, r: dict[str, Any]) -> None:
     if ratio is not None:
         print(f"  time per model at the end / at 50: {ratio:.2f} (target <= 1.5)")
     print(f"  peak RSS so far: {r['peak_rss_mb']:.0f} MB")
+    if r.get("peak_rss_mb_at"):
+        marks = ", ".join(f"{k}: {v:.0f}" for k, v in r["peak_rss_mb_at"].items())
+        print(f"  peak RSS [MB] after models {marks}")
     cpu = r["enumerator_cpu_ms_per_model"]
     if cpu is not None:
         fallbacks = r["quick_check_fallbacks"]
