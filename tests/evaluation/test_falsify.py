@@ -236,7 +236,8 @@ def test_an_interrupted_run_writes_what_it_found(
     [
         (["--agent", "nope"], "unknown agent 'nope'"),
         (["--agent", "{tmp}/missing/model.zip"], "no such model file"),
-        (["--scenario", "{tmp}/missing.yaml"], "no such scenario"),
+        (["--scenario", "{tmp}/missing.yaml"], "neither a bundled scenario"),
+        (["--scenario", "overtak"], "did you mean 'overtake'?"),
         (["--scenario", "left_turn"], "straight road"),
         (["--output", "{tmp}/file.txt"], "is a file"),
     ],

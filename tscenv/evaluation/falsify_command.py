@@ -93,21 +93,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def resolve_scenario(text: str) -> ScenarioSpec:
-    """Return the abstract scenario of a bundled name or a YAML path.
+    """Return the abstract scenario of a bundled name or a YAML path (a file of that name wins).
 
     Raises:
-        SpecError: Neither a bundled name nor a file, or a YAML that is not a valid scenario.
+        SpecError: Neither a bundled name nor a file (the closest name is suggested), or a YAML
+            that is not a valid scenario.
     """
-    from tscenv.data import bundled_names
-    from tscenv.replay.env import resolve_spec
+    from tscenv.data import load_named_scenario
 
-    if text not in bundled_names() and not Path(text).is_file():
-        raise SpecError(
-            f"no such scenario: not a bundled one ({', '.join(bundled_names())}) and no such "
-            "YAML file",
-            file=text,
-        )
-    return resolve_spec(text)
+    return load_named_scenario(text)
 
 
 def check_output(out: Path) -> None:
