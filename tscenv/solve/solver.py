@@ -173,6 +173,8 @@ def check(
     else:
         labelled = False
         solver.add(*encoding.assertions())
+        if refine is not None:
+            solver.push()  # incremental from the first check on: the refining check reuses it
         answer = solver.check()
     seconds = time.perf_counter() - start
     if answer == z3.sat:
@@ -224,9 +226,9 @@ def placed_first(solver: z3.Solver, encoding: Encoding) -> z3.CheckSatResult:
     first, rest = encoding.without(encoding.bystanders)
     solver.add(*first)
     answer = solver.check()
-    if answer != z3.sat:
+    if answer != z3.sat:  # UNSAT: a proof; unknown: the whole would not do better
         solver.add(*rest)
-        return answer if answer == z3.unsat else solver.check()
+        return answer
     model = solver.model()
     real = z3.RealSort(encoding.ctx)
     held = [d() == model[d] for d in model.decls() if d.arity() == 0 and d.range() == real]
