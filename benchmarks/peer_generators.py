@@ -221,14 +221,28 @@ def horizon(spec: ScenarioSpec) -> FloatArray:
 
 def naive_left_turn(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
     """Peer (a) of the left turn: random states in the start lanes, random inputs in the limits."""
-    duration = spec.time.max_slices * spec.time.slice_duration
-    seconds = int(duration) + 1
     w, far = spec.road.lane_width, spec.road.half_width + spec.road.arm_length
-    out = {}
-    for name, x0, y0, h0 in (
+    starts = (
         ("ego", rng.uniform(-0.8 * far, -10.0), -w / 2, 0.0),
         ("other", rng.uniform(10.0, 0.8 * far), w / 2, math.pi),
-    ):
+    )
+    return _random_inputs(rng, spec, starts)
+
+
+def _random_inputs(
+    rng: np.random.Generator,
+    spec: ScenarioSpec,
+    starts: tuple[tuple[str, float, float, float], ...],
+) -> Actors:
+    """Runs of random inputs within the limits, held for 1 s each, from the start poses.
+
+    ``starts`` holds ``(name, x, y, heading)``; each y is moved by up to 0.5 m and each run
+    starts at a random speed in the spec's range.
+    """
+    duration = spec.time.max_slices * spec.time.slice_duration
+    seconds = int(duration) + 1
+    out = {}
+    for name, x0, y0, h0 in starts:
         p = _params(spec, name)
         lo, hi = speed_range(spec, name)
         steering = rng.uniform(-p.max_steering, p.max_steering, seconds)
@@ -371,26 +385,15 @@ def naive_oncoming(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
     The ego and the slow car start in the right lane heading east, the oncoming car in the left
     lane heading west, up to ``ONCOMING_FAR`` m down the road; speeds in the spec's ranges.
     """
-    duration = spec.time.max_slices * spec.time.slice_duration
-    seconds = int(duration) + 1
     w = spec.road.lane_width
     other_x = 20.0 + rng.uniform(5.0, 60.0)
-    out = {}
-    for name, x0, y0, h0 in (
+    starts = (
         ("ego", 20.0, -w / 2, 0.0),
         ("other", other_x, -w / 2, 0.0),
         ("front", other_x + rng.uniform(10.0, 60.0), -w / 2, 0.0),
         ("oncoming", other_x + rng.uniform(0.0, ONCOMING_FAR), w / 2, math.pi),
-    ):
-        p = _params(spec, name)
-        lo, hi = speed_range(spec, name)
-        steering = rng.uniform(-p.max_steering, p.max_steering, seconds)
-        acceleration = rng.uniform(p.a_min, p.a_max, seconds)
-        y0 += rng.uniform(-0.5, 0.5)
-        out[name] = simulate(
-            p, x0, y0, rng.uniform(lo, hi), steering, acceleration, duration, heading=h0
-        )
-    return out
+    )
+    return _random_inputs(rng, spec, starts)
 
 
 ONCOMING_FAR = 1000.0
