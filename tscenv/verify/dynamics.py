@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,7 +79,7 @@ def _check_samples(samples: ActorSamples, config: VerifyConfig, out: ActorCheck)
 
     cross = np.abs(vel[..., 0] * acc[..., 1] - vel[..., 1] * acc[..., 0])
     k = cross / v**3
-    k_tol = config.curvature_tol + (acc_norm * vtol + v * atol) / v**3 + 3 * k * vtol / v
+    k_tol = _curvature_tol(v, acc_norm, k, vtol, atol, config)
     _record(out, samples, "curvature", k, p.max_curvature, k_tol, moving, rtol)
 
     lat = cross / v
@@ -234,8 +235,8 @@ def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
             right = _steering(vel[i + 1, 0], a_start, wheelbase)
             # Each side's steering atan(L k) is trusted to L times its curvature's tolerance.
             tol = wheelbase * (
-                _curvature_tol(vel[i, -1], a_end, dv[i], da[i], config)
-                + _curvature_tol(vel[i + 1, 0], a_start, dv[i + 1], da[i + 1], config)
+                _side_curvature_tol(vel[i, -1], a_end, dv[i], da[i], config)
+                + _side_curvature_tol(vel[i + 1, 0], a_start, dv[i + 1], da[i + 1], config)
             )
             if abs(left - right) > config.heading_tol + rtol + tol:
                 out.append(_boundary(samples, i, time, "steering_jump", abs(left - right), 0.0))
@@ -290,13 +291,28 @@ def check_steering_rate(
 
 
 def _curvature_tol(
+    speed: FloatArray | float,
+    acc: FloatArray | float,
+    k: FloatArray | float,
+    vtol: FloatArray | float,
+    atol: FloatArray | float,
+    config: VerifyConfig,
+) -> Any:
+    """The tolerance of a curvature k = cross(v, a) / |v|^3, as ``VerifyConfig`` propagates it.
+
+    ``speed`` is |v|, ``acc`` |a|, ``vtol`` and ``atol`` the tolerances of v and a (arrays
+    broadcast, or floats).
+    """
+    return config.curvature_tol + (acc * vtol + speed * atol) / speed**3 + 3 * k * vtol / speed
+
+
+def _side_curvature_tol(
     v: FloatArray, a: FloatArray, vtol: float, atol: float, config: VerifyConfig
 ) -> float:
-    """The tolerance of the curvature cross(v, a) / |v|^3 (``VerifyConfig``'s propagation)."""
+    """:func:`_curvature_tol` at one sample's velocity ``v`` and acceleration ``a``."""
     speed = float(np.hypot(*v))
     k = abs(float(v[0] * a[1] - v[1] * a[0])) / speed**3
-    acc = float(np.hypot(*a))
-    return config.curvature_tol + (acc * vtol + speed * atol) / speed**3 + 3 * k * vtol / speed
+    return float(_curvature_tol(speed, float(np.hypot(*a)), k, vtol, atol, config))
 
 
 def _steering(v: FloatArray, a: FloatArray, wheelbase: float) -> float:
