@@ -32,10 +32,10 @@ def run(n: int, seed: int, name: str = "overtake", quick: bool = False) -> dict[
     cpu = time.process_time()
     keys: set[str | None] = set()
     rss: dict[str, float] = {}
-    for sc in e.run(n):
+    for count, sc in enumerate(e.run(n), start=1):
         keys.add(sc.class_key)
-        if len(keys) % RSS_EVERY == 0:
-            rss[str(len(keys))] = _peak_rss_mb()
+        if count % RSS_EVERY == 0:
+            rss[str(count)] = _peak_rss_mb()
     cpu = time.process_time() - cpu
     times = e.stats.times
     found = len(times)

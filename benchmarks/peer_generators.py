@@ -467,8 +467,7 @@ def timed_oncoming(rng: np.random.Generator, spec: ScenarioSpec) -> Actors:
         k1, k2 = round(d1 / DT), round(d2 / DT)
         ahead = oncoming.x - ego.x
         margin = rng.uniform(1.0, 10.0)
-        rear = ego.x - ego_p.rear_overhang
-        front_end = ego.x + ego_p.wheelbase + ego_p.front_overhang
+        rear, front_end = _rear_of(spec, "ego", ego.x), _front_of(spec, "ego", ego.x)
         clear = (rear - _front_of(spec, "other", other.x) > margin) & (
             _rear_of(spec, "front", front.x) - front_end > margin
         )

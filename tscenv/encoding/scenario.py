@@ -381,7 +381,7 @@ def _road_hull(road: RoadSpec) -> Box:
 def _bystanders(spec: ScenarioSpec) -> tuple[str, ...]:
     """The moving actors no scene, ``always`` formula or constraint names (kept clear of only).
 
-    None when every moving actor is one (then nothing is placed first).
+    Empty when every moving actor is one (then nothing is placed first).
     """
     named: set[str] = set()
     formulas = [*(s.formula for s in spec.scenes), *spec.always, *spec.constraints]

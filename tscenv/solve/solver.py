@@ -227,7 +227,6 @@ def placed_first(solver: z3.Solver, encoding: Encoding) -> z3.CheckSatResult:
     solver.add(*first)
     answer = solver.check()
     if answer != z3.sat:  # UNSAT: a proof; unknown: the whole would not do better
-        solver.add(*rest)
         return answer
     model = solver.model()
     real = z3.RealSort(encoding.ctx)
