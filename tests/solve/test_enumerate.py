@@ -211,6 +211,30 @@ def test_new_behaviours_come_before_new_scene_timings_of_old_ones() -> None:
         assert len({sc.class_key for sc in scenarios}) == len(scenarios)
 
 
+@pytest.mark.parametrize("budget", [1, 3_000])
+def test_a_repeated_behaviour_is_held_back_until_no_new_one_is_left(
+    budget: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # With a tiny work budget every steered check gives up and the enumerator falls back to
+    # asking for any new class, which may move as a model found before (here: the same speed
+    # bin, another scene timing). Such models are held back: every new behaviour comes out
+    # before the first repeat, and the run still emits every class.
+    from tscenv.solve import enumerate as enumerate_module
+
+    monkeypatch.setattr(enumerate_module, "CHECK_BUDGET", budget)
+    spec = parse_scenario(TIMED, name="timed")
+    reference = Enumerator(spec, config=SolverConfig(seed=0))
+    classes = {sc.class_key for sc in reference.run(100, verify_workers=0)}
+    for seed in range(2):
+        enumerator = Enumerator(spec, config=SolverConfig(seed=seed))
+        scenarios = list(enumerator.run(100, verify_workers=0))
+        bins = [tuple(sc.features["ego.v@0 in 5:25:5"]) for sc in scenarios]
+        assert len(set(bins[:5])) == 5  # the five bins first, whatever the budget
+        assert {sc.class_key for sc in scenarios} == classes
+        assert enumerator.stats.proved_complete and enumerator.stats.over_budget > 0
+        assert enumerator.stats.held == len(scenarios) - 5 or budget > 1
+
+
 def test_the_first_model_is_found_before_the_labels_and_features_are_added(
     small: object, monkeypatch: pytest.MonkeyPatch
 ) -> None:

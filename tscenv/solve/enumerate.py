@@ -63,6 +63,9 @@ class EnumerationStats:
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
     """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
+    held: int = 0
+    """ Models held back because their behaviour repeated one found (emitted, if the run
+    gets that far, once no new behaviour is left: ``Enumerator._next``) """
     stopped_by: StoppedBy = ""
     """ ``count``, ``complete``, ``timeout`` or ``interrupted`` (``""``: still running) """
     seconds: float = 0.0
@@ -136,6 +139,12 @@ class Enumerator:
         """ Whether the last check's unknown answer came from its work budget """
         self._check_seconds = 0.0
         """ How long the last check took [s] """
+        self._new_behaviour = True
+        """ Whether the last model's behaviour was new when it was found """
+        self._ended = False
+        """ The last check ended the search (UNSAT or a timeout): the held models come out """
+        self._held: deque[ConcreteScenario] = deque()
+        """ Models held back because their behaviour repeats one found (:meth:`_next`) """
 
     def open(self) -> int:
         """Make the first check, if not made yet; return the run's N.
@@ -376,23 +385,49 @@ class Enumerator:
         solver: z3.Solver,
         start: float,
     ) -> ConcreteScenario | None:
-        """Return the next model's scenario (its class blocked), or None when none is left."""
-        if self._has_model:
-            answer, steered = z3.sat, None
-        else:
-            answer, steered = self._steered_check(proj, solver)
-        self._has_model = False
-        self.stats.seconds = time.perf_counter() - start
-        if answer == z3.unsat:
-            self.stats.complete = True
-            self.stats.stopped_by = "complete"
-            return None
-        if answer == z3.unknown:
-            # z3 also answers unknown to a Ctrl-C it swallowed (``give_up_reason``).
-            reason = give_up_reason(solver, self._check_seconds, self.config)
-            self.stats.stopped_by = "interrupted" if is_interrupt(reason) else "timeout"
-            return None
-        return self._model_scenario(enc, proj, solver, steered=steered)
+        """Return the next model's scenario (its class blocked), or None when none is left.
+
+        A model whose behaviour repeats one found, while the solver has not proved that no new
+        behaviour is left (the fallbacks of :meth:`_steered_check` can give one), is held back
+        in :attr:`_held`; the held models come out, in the order found, once every behaviour
+        has been found or the run ends otherwise (not on an interrupt): a library shows every
+        new motion before any repeat, and every class is still emitted.
+        """
+        steering = self._steering
+        assert steering is not None
+        while True:
+            if self._held and (self._ended or not steering.new_behaviour_left):
+                return self._held.popleft()
+            if self._ended:
+                self._ended = False  # a later call checks again (as it always did)
+                return None
+            if self._has_model:
+                answer, steered = z3.sat, None
+            else:
+                answer, steered = self._steered_check(proj, solver)
+            self._has_model = False
+            self.stats.seconds = time.perf_counter() - start
+            if answer == z3.unsat:
+                self.stats.complete = True
+                self.stats.stopped_by = "complete"
+                self._ended = True
+                continue
+            if answer == z3.unknown:
+                # z3 also answers unknown to a Ctrl-C it swallowed (``give_up_reason``).
+                reason = give_up_reason(solver, self._check_seconds, self.config)
+                if is_interrupt(reason):
+                    self.stats.stopped_by = "interrupted"
+                    return None
+                self.stats.stopped_by = "timeout"
+                self._ended = True
+                continue
+            new = steering.new_behaviour_left
+            sc = self._model_scenario(enc, proj, solver, steered=steered)
+            if new and not self._new_behaviour:
+                self._held.append(sc)
+                self.stats.held += 1
+                continue
+            return sc
 
     def _model_scenario(
         self,
@@ -408,6 +443,7 @@ class Enumerator:
         truth = values.bools_of(proj.literals)
         key, features = proj.key(truth)
         assert self._steering is not None
+        self._new_behaviour = self._steering.is_new_behaviour(truth)
         solver.add(proj.blocking(truth), *self._steering.found(truth, steered=steered))
         self._last = truth
         if self.recenter:
