@@ -1,11 +1,12 @@
 """How solving scales with the scenario: slices, vehicles, heading intervals (the overtaking).
 
-Run: ``python -m benchmarks.scaling [--quick] [--models 50]``. For each variant of the bundled
-overtaking it measures the first-solution time (encoding plus first check) and the enumeration
-rate of the next models (each verified and monitored), as medians over seeds, and draws
-``benchmarks/results/scaling.png``. Variants: N = 10, 20, 30, 40 slices; 2, 3 and 4 vehicles
+Run: ``python -m benchmarks.scaling [--quick] [--models 50] [--variant NAME ...]``. For each
+variant of the bundled overtaking it measures the first-solution time (encoding plus first check)
+and the enumeration rate of the next models (each verified and monitored), as medians over seeds,
+and draws ``benchmarks/results/scaling.png``. Variants: N = 10 to 60 slices; 2 to 6 vehicles
 (extra traffic: cars in the left lane far ahead, which the ego must not hit); 2 and 4 heading
-intervals per vehicle. Writes ``benchmarks/results/scaling.json``.
+intervals per vehicle. ``--variant`` runs only the variants named (``N=60``, ``6 vehicles``) and
+keeps the other rows of the last run. Writes ``benchmarks/results/scaling.json``.
 """
 
 from __future__ import annotations
@@ -80,24 +81,42 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--models", type=int, default=50)
+    parser.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="run only this variant (repeatable), keeping the last run's other rows",
+    )
     args = parser.parse_args(argv)
     seeds, models = (1, 10) if args.quick else (args.seeds, args.models)
     groups: dict[str, list[tuple[str, str]]] = {
         "slices": [
-            (f"N={n}", variant(slices=n)) for n in ((10, 20) if args.quick else (10, 20, 30, 40))
+            (f"N={n}", variant(slices=n))
+            for n in ((10, 20) if args.quick else (10, 20, 30, 40, 50, 60))
         ],
         "vehicles": [
-            (f"{v} vehicles", variant(vehicles=v)) for v in ((2, 3) if args.quick else (2, 3, 4))
+            (f"{v} vehicles", variant(vehicles=v))
+            for v in ((2, 3) if args.quick else (2, 3, 4, 5, 6))
         ],
         "intervals": [
             (f"{i} intervals", variant(intervals=i)) for i in ((2,) if args.quick else (2, 4))
         ],
     }
+    known = {name for variants in groups.values() for name, _ in variants}
+    unknown = sorted(set(args.variant) - known)
+    if unknown:
+        parser.error(f"no variant {', '.join(unknown)}; the variants: {', '.join(sorted(known))}")
+    previous = _previous() if args.variant else {}
     rows: dict[str, list[dict[str, Any]]] = {}
     print(f"{'variant':<14} {'first s':>8} {'models/s':>9}")
     for group, variants in groups.items():
         rows[group] = []
         for name, yaml in variants:
+            if args.variant and name not in args.variant:
+                if name in previous:
+                    rows[group].append(previous[name])
+                continue
             r = measure(name, yaml, seeds, models)
             rows[group].append(r)
             print(f"{name:<14} {r['first_solution_s']:>8.2f} {r['models_per_s']:>9.1f}", flush=True)
@@ -105,6 +124,17 @@ def main(argv: list[str] | None = None) -> int:
     _plot(rows)
     print(f"wrote {path} and {RESULTS / 'scaling.png'}")
     return 0
+
+
+def _previous() -> dict[str, dict[str, Any]]:
+    """The rows of the last run's ``scaling.json`` by variant name (empty if there is none)."""
+    import json
+
+    path = RESULTS / "scaling.json"
+    if not path.is_file():
+        return {}
+    groups = json.loads(path.read_text(encoding="utf-8")).get("groups", {})
+    return {r["variant"]: r for items in groups.values() for r in items}
 
 
 def _plot(rows: dict[str, list[dict[str, Any]]]) -> None:
