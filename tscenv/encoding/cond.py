@@ -18,7 +18,7 @@ from typing import TypeAlias
 
 import z3
 
-from tscenv.encoding.expr import const
+from tscenv.encoding.expr import all_of, any_of, const
 
 Expr: TypeAlias = z3.ArithRef | Fraction
 
@@ -109,7 +109,7 @@ def _and(parts: list[z3.BoolRef], ctx: z3.Context) -> z3.BoolRef:
         return z3.BoolVal(False, ctx)
     if not kept:
         return z3.BoolVal(True, ctx)
-    return kept[0] if len(kept) == 1 else z3.And(kept)
+    return kept[0] if len(kept) == 1 else all_of(kept)
 
 
 def _or(parts: list[z3.BoolRef], ctx: z3.Context) -> z3.BoolRef:
@@ -118,7 +118,7 @@ def _or(parts: list[z3.BoolRef], ctx: z3.Context) -> z3.BoolRef:
         return z3.BoolVal(True, ctx)
     if not kept:
         return z3.BoolVal(False, ctx)
-    return kept[0] if len(kept) == 1 else z3.Or(kept)
+    return kept[0] if len(kept) == 1 else any_of(kept)
 
 
 __all__ = ["AllOf", "AnyOf", "Cond", "Lit", "Rows", "rows"]

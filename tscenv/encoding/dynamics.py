@@ -19,7 +19,7 @@ from fractions import Fraction
 import z3
 
 from tscenv.encoding.constants import IntervalConstants, interval_constants
-from tscenv.encoding.expr import apply_matrix, const, linear
+from tscenv.encoding.expr import all_of, apply_matrix, const, linear
 from tscenv.geometry.bezier import derivative_matrix
 from tscenv.geometry.rational import round_down
 from tscenv.spec.config import EncodingConfig
@@ -378,4 +378,4 @@ def _eq(a: z3.ArithRef, b: z3.ArithRef | int) -> z3.BoolRef:
     false, a disequality, which the arithmetic solver can only handle by splitting it in two;
     the negation of an inequality is a strict inequality, which it handles directly.
     """
-    return z3.And(a <= b, a >= b)
+    return all_of((a <= b, a >= b))

@@ -54,7 +54,19 @@ def _product(numeral: z3.ArithRef, expr: z3.ArithRef) -> z3.ArithRef:
     return z3.ArithRef(z3.Z3_mk_mul(numeral.ctx.ref(), 2, _array((numeral, expr))), numeral.ctx)
 
 
-def _array(exprs: Sequence[z3.ArithRef]) -> Any:
+def all_of(parts: Sequence[z3.BoolRef]) -> z3.BoolRef:
+    """``z3.And(parts)`` for one or more Boolean terms, through z3's C API (no coercion)."""
+    ctx = parts[0].ctx
+    return z3.BoolRef(z3.Z3_mk_and(ctx.ref(), len(parts), _array(parts)), ctx)
+
+
+def any_of(parts: Sequence[z3.BoolRef]) -> z3.BoolRef:
+    """``z3.Or(parts)`` for one or more Boolean terms, through z3's C API (no coercion)."""
+    ctx = parts[0].ctx
+    return z3.BoolRef(z3.Z3_mk_or(ctx.ref(), len(parts), _array(parts)), ctx)
+
+
+def _array(exprs: Sequence[z3.ExprRef]) -> Any:
     """The ASTs of ``exprs`` as a C array for z3's API."""
     return (z3.Ast * len(exprs))(*(e.as_ast() for e in exprs))
 
