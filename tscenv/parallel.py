@@ -182,6 +182,32 @@ def process_pool(workers: int) -> ProcessPoolExecutor | None:
     )
 
 
+def forked_pool(workers: int, setup: Callable[..., None], *args: Any) -> ProcessPoolExecutor | None:
+    """A pool of ``workers`` forked processes that run ``setup(*args)`` first, or None.
+
+    ``setup`` and ``args`` are inherited through the fork, not pickled (a closure or an agent
+    factory may be handed over). None where processes cannot fork (no ``fork`` on the
+    platform, or this process is a daemon): the caller then does the work itself. The
+    processes end with this one, as :func:`process_pool`'s do.
+    """
+    if workers <= 0 or multiprocessing.current_process().daemon:
+        return None
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    return ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("fork"),
+        initializer=_set_up,
+        initargs=(os.getpid(), setup, args),
+    )
+
+
+def _set_up(parent: int, setup: Callable[..., None], args: tuple[Any, ...]) -> None:
+    """A forked worker's start: end with the parent, then ``setup(*args)``."""
+    _die_with_parent(parent)
+    setup(*args)
+
+
 def _die_with_parent(parent: int) -> None:
     """Make a worker process end when its parent does, even on SIGKILL."""
     import signal

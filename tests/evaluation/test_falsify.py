@@ -54,9 +54,11 @@ def spec() -> ScenarioSpec:
 
 
 def fake_run(
-    spec: ScenarioSpec, play: Callable[[ConcreteScenario], Mapping[str, Any]] = fake_play
+    spec: ScenarioSpec,
+    play: Callable[[ConcreteScenario], Mapping[str, Any]] = fake_play,
+    workers: int = 1,
 ) -> FalsifyReport:
-    config = FalsifyConfig(budget=600.0, seed=0, max_evaluations=EVALUATIONS)
+    config = FalsifyConfig(budget=600.0, seed=0, max_evaluations=EVALUATIONS, workers=workers)
     return Falsifier(spec, no_agent, config, play=play).run()
 
 
@@ -123,6 +125,39 @@ def test_one_seed_one_run(spec: ScenarioSpec, report: FalsifyReport) -> None:
     again = fake_run(spec)
     assert trace(again) == trace(report)
     assert again.exhausted == report.exhausted
+
+
+def _pid_play(sc: ConcreteScenario) -> Mapping[str, Any]:
+    import os
+
+    return {**fake_play(sc), "pid": os.getpid()}
+
+
+def test_workers_play_batches_side_by_side_and_one_seed_and_k_give_one_run(
+    spec: ScenarioSpec, report: FalsifyReport, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    from tscenv.evaluation import falsify as falsify_module
+
+    pids: list[int] = []
+    record = falsify_module.Falsifier._record
+
+    def keep_pid(self: Any, sc: Any, phase: Any, info: Mapping[str, Any], *rest: Any) -> None:
+        pids.append(int(info["pid"]))
+        record(self, sc, phase, info, *rest)
+
+    monkeypatch.setattr(falsify_module.Falsifier, "_record", keep_pid)
+    runs = [fake_run(spec, play=_pid_play, workers=2) for _ in range(2)]
+    assert trace(runs[0]) == trace(runs[1])  # deterministic for a seed and K
+    for run in runs:
+        assert len(run.outcomes) == EVALUATIONS and run.stopped_by == "max_evaluations"
+        assert [o.scenario.index for o in run.outcomes] == list(range(EVALUATIONS))
+        assert run.failures and {o.phase for o in run.outcomes} == {"explore", "exploit"}
+    assert os.getpid() not in pids and len(set(pids)) >= 2  # played in two other processes
+    # A batch of two is chosen before either is played, so the search differs from K = 1's
+    # but stays in the same space: every scenario is a new class.
+    assert len({o.scenario.class_key for o in runs[0].outcomes}) == EVALUATIONS
 
 
 def test_ctrl_c_keeps_what_was_found(spec: ScenarioSpec) -> None:
@@ -259,6 +294,18 @@ def test_bad_input_exits_2_before_any_work(
     assert message in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "run").exists()  # nothing was started
+
+
+@pytest.mark.parametrize("workers", ["0", "-1", "100000", "two"])
+def test_workers_must_be_a_small_positive_number(
+    workers: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["falsify", "overtake", "--agent", "idle", "--budget", "5", "--workers", workers]
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "-o", str(tmp_path / "run")])
+    assert info.value.code == 2
+    assert "--workers" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
 
 
 @pytest.mark.parametrize("budget", ["0", "-5", "inf", "soon"])

@@ -26,6 +26,7 @@ answered a check with "unknown".
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -45,6 +46,8 @@ if TYPE_CHECKING:
 FailureMode = Literal["collision", "offroad", "always", "scene"]
 AgentFactory = Callable[[Any, int], Any]
 """ ``(env, seed) -> policy`` with SB3's ``predict``: how the agent under test is made """
+Phase = Literal["explore", "exploit"]
+""" How a scenario was chosen: the next of the enumeration, or near a failure (module doc) """
 FalsifyStop = Literal["", "budget", "max_evaluations", "complete", "timeout", "interrupted"]
 """ Why a falsification run stopped (``""`` while it runs) """
 
@@ -65,12 +68,14 @@ class FalsifyConfig:
     """ Scenarios enumerated per neighbourhood """
     traffic: str = "replay"
     """ The environment's traffic: ``replay`` or ``reactive`` """
+    workers: int = 1
+    """ Processes that play episodes side by side (the search depends on this number) """
 
     def __post_init__(self) -> None:
         if not self.budget > 0:
             raise ValueError(f"budget must be positive, got {self.budget!r}")
-        if self.explore_every < 1 or self.neighbourhood < 1:
-            raise ValueError("explore_every and neighbourhood must be >= 1")
+        if self.explore_every < 1 or self.neighbourhood < 1 or self.workers < 1:
+            raise ValueError("explore_every, neighbourhood and workers must be >= 1")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -85,7 +90,7 @@ class EpisodeOutcome:
     """ The violation's message, where the scene tracker gave one """
     time: float = 0.0
     """ Scenario time at the end of the episode [s] """
-    phase: Literal["explore", "exploit"] = "explore"
+    phase: Phase = "explore"
 
 
 @dataclass
@@ -197,7 +202,10 @@ class Falsifier:
         """ The traffic's lanes-over-time features: a neighbourhood keeps the failure's """
         self._waiting: list[ConcreteScenario] = []
         """ Failures whose neighbourhood is still to search """
-        self._count = 0
+        self._step = 0
+        """ Steps taken (explore steps and neighbourhoods): whose turn it is """
+        self._neighbours: Iterator[ConcreteScenario] | None = None
+        """ The neighbourhood being searched (``_search``), if any """
         self._should_stop: Callable[[], bool] | None = None
         """ The ``should_stop`` of the current :meth:`run` """
 
@@ -241,41 +249,74 @@ class Falsifier:
     def _loop(
         self, start: float, on_outcome: Callable[[EpisodeOutcome], None] | None
     ) -> FalsifyStop:
-        """Alternate explore and exploit steps (module doc); return why the search stopped."""
+        """Alternate explore and exploit steps (module doc); return why the search stopped.
+
+        The scenarios are chosen in batches of ``config.workers``, played side by side, and
+        recorded in the order chosen: a batch's choices know the outcomes of the batches before
+        it, so the search depends on the seed and on the number of workers.
+        """
         from tscenv.solve.enumerate import Enumerator
         from tscenv.spec.config import SolverConfig
 
         cfg = self.config
         explore = Enumerator(self.spec, features=self.features, config=SolverConfig(seed=cfg.seed))
         explored = explore.run(10**9, verify_workers=0)
-        step = 0
+        with _players(self.play, cfg.workers) as play_all:
+            while True:
+                batch: list[tuple[ConcreteScenario, Phase]] = []
+                stop = self._stop(start)
+                while not stop and len(batch) < cfg.workers:
+                    choice = self._choose(explore, explored)
+                    if isinstance(choice, str):
+                        stop = choice
+                        break
+                    sc, phase = choice
+                    index = len(self.report.outcomes) + len(batch)
+                    sc = dataclasses.replace(sc, id=f"{self.spec.name}-f{index:07d}", index=index)
+                    batch.append((sc, phase))
+                    if len(batch) < cfg.workers:
+                        stop = self._stop(start, pending=len(batch))
+                infos = play_all([sc for sc, _ in batch]) if batch else []
+                for (sc, phase), info in zip(batch, infos, strict=True):
+                    self._record(sc, phase, info, on_outcome)
+                if stop:
+                    return stop
+
+    def _choose(
+        self, explore: Enumerator, explored: Iterator[ConcreteScenario]
+    ) -> tuple[ConcreteScenario, Phase] | FalsifyStop:
+        """The next scenario to play and how it was chosen, or why there is none left."""
         while True:
-            stop = self._stop(start)
-            if stop:
-                return stop
-            exploit = bool(self._waiting) and step % cfg.explore_every != 0
-            step += 1
+            if self._neighbours is not None:
+                near = next(self._neighbours, None)
+                if near is not None:
+                    return near, "exploit"
+                self._neighbours = None
+            exploit = bool(self._waiting) and self._step % self.config.explore_every != 0
+            self._step += 1
             if exploit:
-                for near in self._search(explore, self._waiting.pop(0)):
-                    self._record(near, "exploit", on_outcome)
-                    if self._stop(start):
-                        break  # the neighbourhood is left unfinished: not proved empty
+                self._neighbours = self._search(explore, self._waiting.pop(0))
                 continue
             sc = next(explored, None)
             if sc is None:
                 if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
                     raise KeyboardInterrupt
                 return "complete" if explore.stats.complete else "timeout"
-            self._record(sc, "explore", on_outcome)
+            return sc, "explore"
 
-    def _stop(self, start: float) -> FalsifyStop:
-        """Why the search must stop now (``interrupted``, ``budget``, ...), or ``""``."""
+    def _stop(self, start: float, pending: int = 0) -> FalsifyStop:
+        """Why the search must stop now (``interrupted``, ``budget``, ...), or ``""``.
+
+        ``pending``: scenarios chosen but not played yet (they count towards
+        ``max_evaluations``).
+        """
         cfg = self.config
         if self._should_stop is not None and self._should_stop():
             return "interrupted"
         if time.perf_counter() - start >= cfg.budget:
             return "budget"
-        if cfg.max_evaluations is not None and len(self.report.outcomes) >= cfg.max_evaluations:
+        played = len(self.report.outcomes) + pending
+        if cfg.max_evaluations is not None and played >= cfg.max_evaluations:
             return "max_evaluations"
         return ""
 
@@ -305,12 +346,11 @@ class Falsifier:
     def _record(
         self,
         sc: ConcreteScenario,
-        phase: Literal["explore", "exploit"],
+        phase: Phase,
+        info: Mapping[str, Any],
         on_outcome: Callable[[EpisodeOutcome], None] | None,
     ) -> None:
-        sc = dataclasses.replace(sc, id=f"{self.spec.name}-f{self._count:07d}", index=self._count)
-        self._count += 1
-        info = self.play(sc)
+        """Record the episode of ``sc`` (its last ``info``); queue its neighbourhood if failed."""
         mode = failure_mode(info)
         outcome = EpisodeOutcome(
             scenario=sc,
@@ -325,6 +365,47 @@ class Falsifier:
             self._waiting.append(sc)
         if on_outcome is not None:
             on_outcome(outcome)
+
+
+_WORKER_PLAY: Callable[[ConcreteScenario], Mapping[str, Any]] | None = None
+""" In a player process: its ``play`` (inherited from the parent when the process forked) """
+
+
+def _set_worker_play(play: Callable[[ConcreteScenario], Mapping[str, Any]]) -> None:
+    """Make ``play`` this player process's; Ctrl-C is left to the parent (it stops the run)."""
+    import signal
+
+    global _WORKER_PLAY
+    _WORKER_PLAY = play
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _play_in_worker(sc: ConcreteScenario) -> dict[str, Any]:
+    """Play ``sc`` with this player process's ``play``; return the last ``info``."""
+    assert _WORKER_PLAY is not None
+    return dict(_WORKER_PLAY(sc))
+
+
+@contextlib.contextmanager
+def _players(
+    play: Callable[[ConcreteScenario], Mapping[str, Any]], workers: int
+) -> Iterator[Callable[[list[ConcreteScenario]], list[Mapping[str, Any]]]]:
+    """A function that plays a batch of scenarios, on ``workers`` processes when more than one.
+
+    Each process forks with ``play`` (its own environment and agent, made at its first
+    episode); the results come back in the batch's order. With one worker, or where processes
+    cannot fork (a daemonic process, a platform without ``fork``), ``play`` runs here.
+    """
+    from tscenv.parallel import forked_pool
+
+    pool = forked_pool(workers, _set_worker_play, play) if workers > 1 else None
+    if pool is None:
+        yield lambda scenarios: [play(sc) for sc in scenarios]
+        return
+    try:
+        yield lambda scenarios: list(pool.map(_play_in_worker, scenarios))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 class ScenarioPlayer:

@@ -31,7 +31,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tscenv.arguments import episode_count, non_negative_int, positive_float
+from tscenv.arguments import episode_count, non_negative_int, positive_float, worker_count
 from tscenv.errors import SpecError
 
 if TYPE_CHECKING:
@@ -51,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv falsify`` to ``parser``.
 
     Destinations: ``scenario``, ``agent``, ``budget``, ``output`` (Path), ``seed``, ``traffic``,
-    ``max_evaluations``, ``quiet``.
+    ``max_evaluations``, ``workers``, ``quiet``.
     """
     parser.add_argument(
         "scenario", help="bundled scenario (overtake, left_turn, right_turn, parking) or YAML file"
@@ -88,6 +88,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="N",
         help="also stop after N episodes (default: the budget alone)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=worker_count,
+        default=1,
+        metavar="K",
+        help="play K episodes side by side, each in its own process (default 1); the search "
+        "depends on K: the same seed and K give the same run",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
@@ -261,6 +269,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         max_evaluations=args.max_evaluations,
         traffic=args.traffic,
+        workers=args.workers,
     )
     out.mkdir(parents=True, exist_ok=True)
     if model:
