@@ -30,7 +30,7 @@ from tscenv.errors import UnsatisfiableError
 from tscenv.parallel import Backend, Worker, Workers
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.cube import Cube, cube_split
-from tscenv.solve.enumerate import EnumerationStats, Enumerator
+from tscenv.solve.enumerate import EnumerationStats, Enumerator, StoppedBy
 from tscenv.solve.scenario import slice_range
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
@@ -204,84 +204,37 @@ def run_cubes(
     stats.cube_seconds = [0.0] * cubes
     stats.cube_first_seconds = [0.0] * cubes
     opening = Opening(spec, features, config, n_slices, samples_per_slice, recenter, tuple(blocked))
-    run = uuid.uuid4().hex
     count = max(1, min(workers, cubes))
-    parallel = count > 1
     stack = contextlib.ExitStack()  # ends the workers with the run
-    pool_workers: list[Worker] = (
-        stack.enter_context(Workers(count, backend, address)) if parallel else [_Local()]
+    merge = _Merge(
+        n,
+        stats,
+        opening,
+        stack.enter_context(Workers(count, backend, address)) if count > 1 else [_Local()],
+        cubes,
     )
-    states = [_Cube(Cube(c, cubes), pool_workers[c % len(pool_workers)]) for c in range(cubes)]
-
-    def ask(state: _Cube, *, needed: bool = False) -> None:
-        """Send ``state``'s cube a request, if it has none in flight and more may be used."""
-        wanted = n - stats.found - sum(len(s.buffer) for s in states)
-        if state.exhausted or state.pending is not None or (wanted <= 0 and not needed):
-            return
-        opening_now = None if state.opened else opening
-        state.opened = True
-        request = Request(run, state.cube, max(1, min(BATCH, wanted)), opening_now)
-        state.pending = state.worker.submit(take, request)
-
-    def collect(state: _Cube) -> None:
-        assert state.pending is not None
-        batch = state.pending.result()
-        state.pending = None
-        state.buffer.extend(batch.scenarios)
-        state.stats = batch.stats
-        state.exhausted = batch.exhausted
-        stats.cube_seconds[state.cube.index] += batch.seconds
-        if state.batches == 0 and batch.stats.times:
-            stats.cube_first_seconds[state.cube.index] = batch.stats.times[0]
-        state.batches += 1
-
     finished = False
     try:
-        if parallel:
-            for state in states:
-                ask(state)
-        turn = 0
-        while stats.found < n:
-            live = [s for s in states if s.buffer or not s.exhausted]
-            if not live:
-                break
-            state = states[turn % cubes]
-            turn += 1
-            if not state.buffer and state.exhausted:
-                continue
-            while not state.buffer and not state.exhausted:
-                ask(state, needed=True)
-                collect(state)
-            if parallel:
-                for other in states:  # collect what is ready, keep every worker busy
-                    if other.pending is not None and other.pending.done():
-                        collect(other)
-                    ask(other)
-            if not state.buffer:
-                continue
-            sc = state.buffer.popleft()
-            state.merged += 1
+        for sc in merge.in_turn():
             index = first_index + stats.found
             stats.found += 1
             stats.seconds = time.perf_counter() - start
             stats.times.append(stats.seconds)
-            _totals(stats, states)
+            _totals(stats, merge.states)
             if on_found:
                 on_found(stats)
             yield dataclasses.replace(sc, id=f"{spec.name}-{index:07d}", index=index)
-            if parallel:
-                ask(state)
         finished = True
     finally:
-        for state in states:
-            if state.pending is not None:
-                state.pending.cancel()
-        if parallel:
+        merge.cancel()
+        if merge.parallel:
             stack.close()
         else:
-            close_run(run)
-    _totals(stats, states)
-    if stats.found == 0 and all(s.exhausted and s.stats and s.stats.n_slices == 0 for s in states):
+            close_run(merge.run)
+    _totals(stats, merge.states)
+    if stats.found == 0 and all(
+        s.exhausted and s.stats and s.stats.n_slices == 0 for s in merge.states
+    ):
         # Every cube was empty at its first check: the scenario has no model at this N.
         raise UnsatisfiableError(
             f"{spec.name} has no scenario with N = {n_slices}; run `tscenv solve` on it for an "
@@ -289,14 +242,92 @@ def run_cubes(
             n_slices=n_slices,
         )
     if finished:
-        if stats.found >= n:
-            stats.stopped_by = "count"
-        else:
-            reasons = {s.stats.stopped_by for s in states if s.stats is not None}
-            stats.stopped_by = next(
-                (r for r in ("interrupted", "timeout") if r in reasons), "complete"
-            )
+        stats.stopped_by = _stopped_by(stats, merge.states, n)
     stats.seconds = time.perf_counter() - start
+
+
+class _Merge:
+    """The cubes of one run on their workers, and the merge that takes their models in turn."""
+
+    def __init__(
+        self,
+        n: int,
+        stats: EnumerationStats,
+        opening: Opening,
+        workers: list[Worker],
+        cubes: int,
+    ) -> None:
+        self.n = n
+        self.stats = stats
+        self.opening = opening
+        self.run = uuid.uuid4().hex
+        self.parallel = len(workers) > 1
+        self.states = [_Cube(Cube(c, cubes), workers[c % len(workers)]) for c in range(cubes)]
+
+    def in_turn(self) -> Iterator[ConcreteScenario]:
+        """The cubes' models, one cube's at a time in cube order, until the run has ``n``."""
+        if self.parallel:
+            for state in self.states:
+                self.ask(state)
+        turn = 0
+        while self.stats.found < self.n:
+            if not any(s.buffer or not s.exhausted for s in self.states):
+                break
+            state = self.states[turn % len(self.states)]
+            turn += 1
+            if not state.buffer and state.exhausted:
+                continue
+            while not state.buffer and not state.exhausted:
+                self.ask(state, needed=True)
+                self.collect(state)
+            if self.parallel:
+                for other in self.states:  # collect what is ready, keep every worker busy
+                    if other.pending is not None and other.pending.done():
+                        self.collect(other)
+                    self.ask(other)
+            if not state.buffer:
+                continue
+            state.merged += 1
+            yield state.buffer.popleft()
+            if self.parallel:
+                self.ask(state)
+
+    def ask(self, state: _Cube, *, needed: bool = False) -> None:
+        """Send ``state``'s cube a request, if it has none in flight and more may be used."""
+        wanted = self.n - self.stats.found - sum(len(s.buffer) for s in self.states)
+        if state.exhausted or state.pending is not None or (wanted <= 0 and not needed):
+            return
+        opening_now = None if state.opened else self.opening
+        state.opened = True
+        request = Request(self.run, state.cube, max(1, min(BATCH, wanted)), opening_now)
+        state.pending = state.worker.submit(take, request)
+
+    def collect(self, state: _Cube) -> None:
+        """Wait for ``state``'s request in flight and buffer its models."""
+        assert state.pending is not None
+        batch = state.pending.result()
+        state.pending = None
+        state.buffer.extend(batch.scenarios)
+        state.stats = batch.stats
+        state.exhausted = batch.exhausted
+        self.stats.cube_seconds[state.cube.index] += batch.seconds
+        if state.batches == 0 and batch.stats.times:
+            self.stats.cube_first_seconds[state.cube.index] = batch.stats.times[0]
+        state.batches += 1
+
+    def cancel(self) -> None:
+        """Cancel the requests still in flight."""
+        for state in self.states:
+            if state.pending is not None:
+                state.pending.cancel()
+
+
+def _stopped_by(stats: EnumerationStats, states: list[_Cube], n: int) -> StoppedBy:
+    """Why a run that ran to its end stopped: ``n`` found, or the cubes' own reasons."""
+    if stats.found >= n:
+        return "count"
+    reasons = {s.stats.stopped_by for s in states if s.stats is not None}
+    return next((r for r in ("interrupted", "timeout") if r in reasons), "complete")
 
 
 def _totals(stats: EnumerationStats, states: list[_Cube]) -> None:
