@@ -586,35 +586,12 @@ def _sample_locked(
     parallel: Parallel | None,
 ) -> EnumerationStats:
     """:func:`sample_library` while holding the library's lock."""
-    import warnings
+    from tscenv.scenario.io import append_to_library
 
-    from tscenv.scenario.io import TruncatedLibraryWarning, append_to_library, iter_library
-
-    existing: list[ConcreteScenario] = []
-    if resume and path.exists():
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", TruncatedLibraryWarning)
-            existing = list(iter_library(path, allow_truncated_tail=True))
-        _rewrite_prefix(path, len(existing))
-        for sc in existing:
-            if sc.abstract != spec.name:
-                raise FormatError(
-                    f"{path}: holds scenarios of {sc.abstract!r}, not {spec.name!r}; "
-                    "resume with the scenario it was made from"
-                )
+    existing = _resumed(spec, path) if resume and path.exists() else []
     wanted = max(0, n - len(existing))
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n, initial=len(existing), unit="scenario", desc=spec.name)
-
-    def tick(stats: EnumerationStats) -> None:
-        if bar is not None:
-            bar.n = len(existing) + stats.found
-            bar.set_postfix(rejected=stats.rejected, refresh=False)
-            bar.refresh()
-
+    bar = _Progress(spec.name, n, len(existing)) if progress else None
+    tick = bar.tick if bar is not None else _no_tick
     mode = "a" if resume else "w"
     path.parent.mkdir(parents=True, exist_ok=True)
     first_index = 1 + max((sc.index for sc in existing), default=-1)
@@ -657,6 +634,53 @@ def _sample_locked(
         if bar is not None:
             bar.close()
     return stats
+
+
+def _resumed(spec: ScenarioSpec, path: Path) -> list[ConcreteScenario]:
+    """The scenarios of the library ``path`` that a resumed run keeps (a cut-off tail dropped).
+
+    Raises:
+        FormatError: The library holds scenarios of another abstract scenario.
+    """
+    import warnings
+
+    from tscenv.scenario.io import TruncatedLibraryWarning, iter_library
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TruncatedLibraryWarning)
+        existing = list(iter_library(path, allow_truncated_tail=True))
+    _rewrite_prefix(path, len(existing))
+    for sc in existing:
+        if sc.abstract != spec.name:
+            raise FormatError(
+                f"{path}: holds scenarios of {sc.abstract!r}, not {spec.name!r}; "
+                "resume with the scenario it was made from"
+            )
+    return existing
+
+
+class _Progress:
+    """A progress bar on stderr over the library's scenarios, the resumed ones included."""
+
+    def __init__(self, name: str, n: int, resumed: int) -> None:
+        from tqdm import tqdm
+
+        self.resumed = resumed
+        self.bar = tqdm(total=n, initial=resumed, unit="scenario", desc=name)
+
+    def tick(self, stats: EnumerationStats) -> None:
+        """Show the run's progress so far."""
+        self.bar.n = self.resumed + stats.found
+        self.bar.set_postfix(rejected=stats.rejected, refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        """End the bar."""
+        self.bar.close()
+
+
+def _no_tick(stats: EnumerationStats) -> None:
+    """No progress to show."""
 
 
 def _rewrite_prefix(path: Path, keep: int) -> None:
