@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from fractions import Fraction
 
 import z3
@@ -50,18 +51,8 @@ def body_in_box(
     Every control point plus the outer bounding box lies inside: by P1 the body does at every
     instant of the slice.
     """
-    ctx, sv = actor.ctx, actor.slices[i]
-    out: list[z3.BoolRef] = []
-    for px, py in zip(sv.x, sv.y, strict=True):
-        if math.isfinite(x[0]):
-            out.append(px + sv.box[0] >= const(x[0], ctx))
-        if math.isfinite(x[1]):
-            out.append(px + sv.box[1] <= const(x[1], ctx))
-        if math.isfinite(y[0]):
-            out.append(py + sv.box[2] >= const(y[0], ctx))
-        if math.isfinite(y[1]):
-            out.append(py + sv.box[3] <= const(y[1], ctx))
-    return out
+    sv = actor.slices[i]
+    return _points_in_box(actor.ctx, zip(sv.x, sv.y, strict=True), sv.box, x, y)
 
 
 def reference_in_box(
@@ -72,15 +63,26 @@ def reference_in_box(
     y: tuple[float, float] = (-math.inf, math.inf),
 ) -> list[z3.BoolRef]:
     """The reference point stays inside the box on all of slice ``i`` (all control points do)."""
-    ctx, sv = actor.ctx, actor.slices[i]
+    sv = actor.slices[i]
+    return _points_in_box(actor.ctx, zip(sv.x, sv.y, strict=True), None, x, y)
+
+
+def _points_in_box(
+    ctx: z3.Context,
+    points: Iterable[tuple[z3.ArithRef, z3.ArithRef]],
+    box: Sequence[z3.ArithRef] | None,
+    x: tuple[float, float],
+    y: tuple[float, float],
+) -> list[z3.BoolRef]:
+    """Each point (moved by ``box``, the body's extremes xlo, xhi, ylo, yhi) is in ``x`` by ``y``.
+
+    Only the finite sides are bounded: point by point, in the order x lo, x hi, y lo, y hi.
+    """
     out: list[z3.BoolRef] = []
-    for px, py in zip(sv.x, sv.y, strict=True):
-        if math.isfinite(x[0]):
-            out.append(px >= const(x[0], ctx))
-        if math.isfinite(x[1]):
-            out.append(px <= const(x[1], ctx))
-        if math.isfinite(y[0]):
-            out.append(py >= const(y[0], ctx))
-        if math.isfinite(y[1]):
-            out.append(py <= const(y[1], ctx))
+    for px, py in points:
+        for k, (p, bound) in enumerate(((px, x[0]), (px, x[1]), (py, y[0]), (py, y[1]))):
+            if not math.isfinite(bound):
+                continue
+            side = p + box[k] if box is not None else p
+            out.append(side >= const(bound, ctx) if k % 2 == 0 else side <= const(bound, ctx))
     return out
