@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import argparse
 
+from tscenv.cli.common import add_scenario_argument
+
 HELP = "validate an abstract scenario (YAML) without solving"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv check``."""
-    parser.add_argument(
-        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
-    )
+    add_scenario_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:

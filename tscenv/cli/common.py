@@ -2,16 +2,35 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from tscenv.arguments import non_negative_int, slice_span
 from tscenv.errors import FormatError, SpecError
 
 if TYPE_CHECKING:
     from tscenv.scenario.concrete import ConcreteScenario
     from tscenv.spec.coverage import Feature
     from tscenv.spec.scenario import ScenarioSpec
+
+
+def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
+    """Add the positional ``scenario``: an abstract scenario's YAML file or bundled name."""
+    parser.add_argument(
+        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
+    )
+
+
+def add_seed_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--seed``, z3's random seed."""
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
+
+
+def add_slices_argument(parser: argparse.ArgumentParser, help: str) -> None:
+    """Add ``--slices N|LO..HI`` (read by :func:`with_slices`)."""
+    parser.add_argument("--slices", type=slice_span, default=None, metavar="N|LO..HI", help=help)
 
 
 def pick_scenario(source: str, index: int, *, require_actor: str | None = None) -> ConcreteScenario:

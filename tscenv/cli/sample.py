@@ -6,14 +6,15 @@ import argparse
 import sys
 from typing import Any
 
-from tscenv.arguments import (
-    non_negative_int,
-    positive_float,
-    positive_int,
-    slice_span,
-    worker_count,
+from tscenv.arguments import positive_float, positive_int, worker_count
+from tscenv.cli.common import (
+    add_scenario_argument,
+    add_seed_argument,
+    add_slices_argument,
+    parse_features,
+    plural,
+    with_slices,
 )
-from tscenv.cli.common import parse_features, plural, with_slices
 from tscenv.cli.status import EXIT_CHECK_FAILED, EXIT_INTERRUPTED, EXIT_OK
 
 HELP = "enumerate distinct concrete scenarios (all-SMT) into a JSONL library"
@@ -28,18 +29,13 @@ EPILOG = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv sample``."""
-    parser.add_argument(
-        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
-    )
+    add_scenario_argument(parser)
     parser.add_argument("-n", type=positive_int, default=100, help="scenarios (default 100)")
     parser.add_argument("-o", "--output", required=True, help="library file (JSON Lines)")
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
-    parser.add_argument(
-        "--slices",
-        type=slice_span,
-        default=None,
-        metavar="N|LO..HI",
-        help="exactly N slices, or the fewest from LO to HI that admit a scenario "
+    add_seed_argument(parser)
+    add_slices_argument(
+        parser,
+        "exactly N slices, or the fewest from LO to HI that admit a scenario "
         "(default: the YAML's time.slices)",
     )
     parser.add_argument(

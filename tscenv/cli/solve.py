@@ -4,27 +4,28 @@ from __future__ import annotations
 
 import argparse
 
-from tscenv.arguments import non_negative_int, positive_float, slice_span
-from tscenv.cli.common import spans, with_slices
+from tscenv.arguments import positive_float
+from tscenv.cli.common import (
+    add_scenario_argument,
+    add_seed_argument,
+    add_slices_argument,
+    spans,
+    with_slices,
+)
 
 HELP = "find one concrete scenario of an abstract scenario"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv solve``."""
-    parser.add_argument(
-        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
-    )
+    add_scenario_argument(parser)
     parser.add_argument(
         "-o", "--output", required=True, help="output file (tscenv.concrete/1 JSON)"
     )
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
-    parser.add_argument(
-        "--slices",
-        type=slice_span,
-        default=None,
-        metavar="N|LO..HI",
-        help="solve with exactly N slices, or the fewest from LO to HI (default: the YAML's)",
+    add_seed_argument(parser)
+    add_slices_argument(
+        parser,
+        "solve with exactly N slices, or the fewest from LO to HI (default: the YAML's)",
     )
     parser.add_argument(
         "--timeout", type=positive_float, default=60.0, help="seconds per solver call (default 60)"

@@ -8,8 +8,8 @@ import os
 import sys
 from typing import TYPE_CHECKING, Any
 
-from tscenv.arguments import episode_count, non_negative_int, positive_float, worker_count
-from tscenv.cli.common import check_agent
+from tscenv.arguments import episode_count, positive_float, worker_count
+from tscenv.cli.common import add_scenario_argument, add_seed_argument, check_agent
 from tscenv.cli.status import Interrupted
 from tscenv.errors import FormatError, SpecError, is_interrupt
 
@@ -25,9 +25,7 @@ HELP = "decide every cell of a parameter grid: SAT, UNSAT, UNKNOWN"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv sweep``."""
-    parser.add_argument(
-        "scenario", help="abstract scenario: a YAML file, or a bundled name (overtake, ...)"
-    )
+    add_scenario_argument(parser)
     parser.add_argument(
         "--grid",
         action="append",
@@ -47,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=worker_count, default=os.cpu_count() or 1, help="parallel workers"
     )
     parser.add_argument("--address", default=None, help="Ray cluster address (default: local)")
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="z3 random seed")
+    add_seed_argument(parser)
     parser.add_argument(
         "--timeout",
         type=positive_float,
