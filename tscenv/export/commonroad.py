@@ -388,28 +388,8 @@ def _crossing_arms(
         rot = k * math.pi / 2.0
         inc, out = [], []
         for j in range(road.lanes):
-            y_in = -h + (j + 0.5) * w
-            inc.append(
-                builder.straight(
-                    _rotate((-far, y_in), rot),
-                    _rotate((-edge, y_in), rot),
-                    w,
-                    types={"urban"},
-                    left_solid=False,
-                    right_solid=j == 0,
-                )
-            )
-            y_out = h - (j + 0.5) * w
-            out.append(
-                builder.straight(
-                    _rotate((-edge, y_out), rot),
-                    _rotate((-far, y_out), rot),
-                    w,
-                    types={"urban"},
-                    left_solid=False,
-                    right_solid=j == 0,
-                )
-            )
+            inc.append(_arm_lane(builder, rot, w, j, (-far, -edge), -h + (j + 0.5) * w))
+            out.append(_arm_lane(builder, rot, w, j, (-edge, -far), h - (j + 0.5) * w))
         for j in range(road.lanes - 1):
             builder.adjacent(inc[j], left=inc[j + 1])
             builder.adjacent(out[j], left=out[j + 1])
@@ -417,6 +397,20 @@ def _crossing_arms(
         incoming.append(inc)
         outgoing.append(out)
     return incoming, outgoing
+
+
+def _arm_lane(
+    builder: _Lanelets, rot: float, w: float, j: int, xs: tuple[float, float], y: float
+) -> int:
+    """Lane ``j`` of a crossing arm: the west arm's from x = xs[0] to xs[1] at y, turned by rot."""
+    return builder.straight(
+        _rotate((xs[0], y), rot),
+        _rotate((xs[1], y), rot),
+        w,
+        types={"urban"},
+        left_solid=False,
+        right_solid=j == 0,
+    )
 
 
 class _Lanelets:
