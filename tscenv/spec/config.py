@@ -3,14 +3,23 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 from tscenv.errors import SpecError
 from tscenv.spec.limits import MAX_DEGREE, over_limit
 
 AccBound = Literal["paper", "tight"]
 Continuity = Literal["C1", "C2"]
+
+
+def choice_problem(value: object, choices: Collection[str]) -> str | None:
+    """Why ``value`` is none of ``choices`` (``must be 'paper' or 'tight', got ...``), or None."""
+    if value in choices:
+        return None
+    return f"must be {' or '.join(repr(c) for c in choices)}, got {value!r}"
+
 
 MAX_KEY_MARGIN = 0.1
 """ Largest class-key margin accepted [m, m/s]: a wider band excludes visible motion """
@@ -45,10 +54,10 @@ class EncodingConfig:
             raise SpecError(
                 over_limit(f"degree {self.degree}", MAX_DEGREE, "MAX_DEGREE"), key="degree"
             )
-        if self.acc_bound not in ("paper", "tight"):
-            raise SpecError(f"must be 'paper' or 'tight', got {self.acc_bound!r}", key="acc_bound")
-        if self.continuity not in ("C1", "C2"):
-            raise SpecError(f"must be 'C1' or 'C2', got {self.continuity!r}", key="continuity")
+        for key, choices in (("acc_bound", AccBound), ("continuity", Continuity)):
+            problem = choice_problem(getattr(self, key), get_args(choices))
+            if problem:
+                raise SpecError(problem, key=key)
         if self.continuity == "C2" and self.degree < 3:
             raise SpecError(
                 f"C2 needs degree >= 3 (a quadratic slice has a constant second derivative, so C2 "

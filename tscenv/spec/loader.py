@@ -16,12 +16,12 @@ from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any as AnyValue
-from typing import TypeVar
+from typing import TypeVar, get_args
 
 import yaml
 
 from tscenv.errors import SpecError
-from tscenv.spec.config import EncodingConfig
+from tscenv.spec.config import AccBound, Continuity, EncodingConfig, choice_problem
 from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.limits import (
     MAX_ACTORS,
@@ -62,6 +62,7 @@ from tscenv.spec.scene import (
     atoms_of,
     parse_atom,
     parse_quantity,
+    slice_boundary,
 )
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
@@ -239,6 +240,14 @@ class _Reader:
         """At most ``most`` items (the limit ``name`` of ``tscenv.spec.limits``)."""
         if len(items) > most:
             raise self.error(node, over_limit(f"{len(items)} {what}", most, name))
+
+    def choice(self, node: Node, choices: Collection[str]) -> str:
+        """One of the strings ``choices``."""
+        text = self.string(node)
+        problem = choice_problem(text, choices)
+        if problem:
+            raise self.error(node, problem)
+        return text
 
     def boolean(self, node: Node) -> bool:
         if not isinstance(node.value, bool):
@@ -474,10 +483,7 @@ class _Reader:
             if len(m) != 1:
                 raise self.error(node, "a combination has exactly one key, 'all' or 'any'")
             ((kind, items),) = m.items()
-            parts = tuple(self.formula(i) for i in self.sequence(items))
-            if not parts:
-                raise self.error(items, f"'{kind}' needs at least one item")
-            return All(parts) if kind == "all" else Any(parts)
+            return self.junction(kind, items, f"'{kind}' needs at least one item")
         raise self.error(
             node, f"an atom is a string like 'in_lane(ego, right)', got {_kind(node.value)}"
         )
@@ -490,11 +496,16 @@ class _Reader:
         kinds = [k for k in ("all", "any") if k in m]
         if len(kinds) != 1:
             raise self.error(node, f"scene {name!r} needs exactly one of 'all' or 'any'")
-        parts = tuple(self.formula(i) for i in self.sequence(m[kinds[0]]))
-        if not parts:
-            raise self.error(m[kinds[0]], f"scene {name!r} has no atoms; list at least one")
-        formula: Formula = All(parts) if kinds[0] == "all" else Any(parts)
+        empty = f"scene {name!r} has no atoms; list at least one"
+        formula = self.junction(kinds[0], m[kinds[0]], empty)
         return SceneSpec(name=name, formula=formula, line=node.line)
+
+    def junction(self, kind: str, node: Node, empty: str) -> Formula:
+        """``All`` or ``Any`` (``kind``) of the formulas listed in ``node`` (at least one)."""
+        parts = tuple(self.formula(i) for i in self.sequence(node))
+        if not parts:
+            raise self.error(node, empty)
+        return All(parts) if kind == "all" else Any(parts)
 
     def feature(self, node: Node, time: TimeSpec) -> Feature:
         text = self.string(node)
@@ -533,14 +544,14 @@ class _Reader:
         for term in atom.terms:
             if term.time is None or math.isinf(term.time):
                 continue
-            k = term.time / delta
-            if abs(k - round(k)) > 1e-9:
+            k = slice_boundary(term.time, delta)
+            if k is None:
                 raise self.error(
                     node,
                     f"time {term.time:g} s in {text!r} is not a slice boundary: slices are "
                     f"{delta:g} s long, so use a multiple of {delta:g} s or 'end'",
                 )
-            if round(k) > time.min_slices:
+            if k > time.min_slices:
                 raise self.error(
                     node,
                     f"time {term.time:g} s in {text!r} lies beyond the shortest horizon "
@@ -726,37 +737,24 @@ def _actors(r: _Reader, node: Node) -> tuple[ActorSpec, ...]:
 
 
 def _encoding(r: _Reader, node: Node) -> EncodingConfig:
-    """The ``encoding`` section, with the defaults of :class:`EncodingConfig`'s YAML keys."""
-    e = r.mapping(
-        node, {"degree", "acc_bound", "continuity", "steering_rate_max_deg", "turn_speed_min"}
-    )
-    degree = (
-        r.integer(e["degree"], minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))
-        if "degree" in e
-        else 2
-    )
-    acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
-    if acc not in ("paper", "tight"):
-        raise r.error(e["acc_bound"], f"must be 'paper' or 'tight', got {acc!r}")
-    cont = r.string(e["continuity"]) if "continuity" in e else "C1"
-    if cont not in ("C1", "C2"):
-        raise r.error(e["continuity"], f"must be 'C1' or 'C2', got {cont!r}")
-    rate = (
-        math.radians(r.number(e["steering_rate_max_deg"], positive=True))
-        if "steering_rate_max_deg" in e
-        else None
-    )
-    turn_min = r.number(e["turn_speed_min"], positive=True) if "turn_speed_min" in e else 2.0
-    return r.wrap(
-        node,
-        lambda: EncodingConfig(
-            degree=degree,
-            acc_bound=acc,  # type: ignore[arg-type]
-            continuity=cont,  # type: ignore[arg-type]
-            steering_rate_max=rate,
-            turn_speed_min=turn_min,
-        ),
-    )
+    """The ``encoding`` section; a key it leaves out keeps :class:`EncodingConfig`'s default."""
+    e = r.mapping(node, _ENCODING_KEYS.keys())
+    kwargs = {field: read(r, e[key]) for key, (field, read) in _ENCODING_KEYS.items() if key in e}
+    return r.wrap(node, lambda: EncodingConfig(**kwargs))
+
+
+_ENCODING_KEYS: dict[str, tuple[str, Callable[[_Reader, Node], AnyValue]]] = {
+    "degree": ("degree", lambda r, n: r.integer(n, minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))),
+    "acc_bound": ("acc_bound", lambda r, n: r.choice(n, get_args(AccBound))),
+    "continuity": ("continuity", lambda r, n: r.choice(n, get_args(Continuity))),
+    "steering_rate_max_deg": (
+        "steering_rate_max",
+        lambda r, n: math.radians(r.number(n, positive=True)),
+    ),
+    "turn_speed_min": ("turn_speed_min", lambda r, n: r.number(n, positive=True)),
+}
+""" The YAML keys of the ``encoding`` section: the field each sets, and how it is read (in this
+order, which is the order their errors are found in) """
 
 
 def _scenes(r: _Reader, node: Node) -> tuple[SceneSpec, ...]:
