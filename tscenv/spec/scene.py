@@ -14,7 +14,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -366,36 +366,59 @@ def _call_number(name: str, args: list[str], i: int, text: str) -> float:
 
 def _call_atom(name: str, args: list[str], text: str) -> Atom:
     """The atom of call ``name`` with arguments of a count already checked."""
+    return _CALL_ATOMS[name](_Call(name, args, text))
 
-    def number(i: int) -> float:
-        return _call_number(name, args, i, text)
 
-    if name in ("in_lane", "in_region"):
-        return InRegion(args[0], args[1], text)
-    if name == "ahead_of":
-        gap = number(2) if len(args) > 2 else 0.0
-        axis = args[3] if len(args) > 3 else "x"
-        if axis not in AXES:
-            raise SpecError(
-                f"ahead_of: axis must be one of {', '.join(AXES)}, got {axis!r} in {text!r}"
-            )
-        return AheadOf(args[0], args[1], gap, axis, text)
-    if name in ("time_gap", "headway"):
-        seconds = number(2)
-        if seconds < 0:
-            raise SpecError(f"{name}: seconds must be >= 0, got {seconds:g} in {text!r}")
-        cls = TimeGap if name == "time_gap" else Headway
-        return cls(args[0], args[1], seconds, text)
-    if name == "speed":
-        lo, hi = number(1), number(2)
-        if not 0 <= lo <= hi:
-            raise SpecError(f"speed: need 0 <= min <= max, got [{lo:g}, {hi:g}] in {text!r}")
-        return Speed(args[0], lo, hi, text)
-    if name == "stopped":
-        return Stopped(args[0], text)
-    if name == "reversing":
-        return Reversing(args[0], text)
-    return NoOverlap(args[0], args[1], text)
+@dataclass(frozen=True, slots=True)
+class _Call:
+    """A call atom as written: its name, its arguments (their count checked) and its text."""
+
+    name: str
+    args: list[str]
+    text: str
+
+    def number(self, i: int) -> float:
+        """Argument ``i``, a finite number within MAX_MAGNITUDE."""
+        return _call_number(self.name, self.args, i, self.text)
+
+
+def _ahead_of(c: _Call) -> AheadOf:
+    gap = c.number(2) if len(c.args) > 2 else 0.0
+    axis = c.args[3] if len(c.args) > 3 else "x"
+    if axis not in AXES:
+        raise SpecError(
+            f"ahead_of: axis must be one of {', '.join(AXES)}, got {axis!r} in {c.text!r}"
+        )
+    return AheadOf(c.args[0], c.args[1], gap, axis, c.text)
+
+
+def _gap_seconds(c: _Call) -> float:
+    """The seconds of ``time_gap`` or ``headway``, at least 0."""
+    seconds = c.number(2)
+    if seconds < 0:
+        raise SpecError(f"{c.name}: seconds must be >= 0, got {seconds:g} in {c.text!r}")
+    return seconds
+
+
+def _speed(c: _Call) -> Speed:
+    lo, hi = c.number(1), c.number(2)
+    if not 0 <= lo <= hi:
+        raise SpecError(f"speed: need 0 <= min <= max, got [{lo:g}, {hi:g}] in {c.text!r}")
+    return Speed(c.args[0], lo, hi, c.text)
+
+
+_CALL_ATOMS: dict[str, Callable[[_Call], Atom]] = {
+    "in_lane": lambda c: InRegion(c.args[0], c.args[1], c.text),
+    "in_region": lambda c: InRegion(c.args[0], c.args[1], c.text),
+    "ahead_of": _ahead_of,
+    "time_gap": lambda c: TimeGap(c.args[0], c.args[1], _gap_seconds(c), c.text),
+    "headway": lambda c: Headway(c.args[0], c.args[1], _gap_seconds(c), c.text),
+    "speed": _speed,
+    "stopped": lambda c: Stopped(c.args[0], c.text),
+    "reversing": lambda c: Reversing(c.args[0], c.text),
+    "no_overlap": lambda c: NoOverlap(c.args[0], c.args[1], c.text),
+}
+""" The atom each call of :data:`_CALLS` makes from its arguments """
 
 
 def _parse_linear(
