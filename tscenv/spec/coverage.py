@@ -203,54 +203,70 @@ def parse_feature(
     """
     if not isinstance(text, str) or not text.strip():
         raise SpecError(f"a feature must be a non-empty string: {FORMS}")
-    norm = " ".join(text.split())
+    f = _FeatureText(" ".join(text.split()), actors, end_time, slice_duration)
+    if f.norm == "scenes":
+        return ScenesFeature(f.norm)
+    m = _ACTOR_FEATURE.match(f.norm)
+    if m:
+        return _ACTOR_FEATURES[m.group(1)](f.norm, f.known(m.group(2)))
+    m = _LANE_FEATURE.match(f.norm)
+    if m:
+        t = f.lane_time(m.group(2))
+        return LaneFeature(f.norm, f.known(m.group(1)), t)
+    m = _BINS.match(f.norm)
+    if m:
+        expr = parse_expression(m.group(1), quantities)
+        for term in expr.terms:
+            f.known(term.actor)
+            if term.time is not None:
+                f.check_time(term.time)
+        lo, hi, width = parse_range(m.group(2))
+        return BinsFeature(f.norm, expr, lo, hi, width)
+    raise SpecError(f"{f.norm!r} is not a feature; features are {FORMS}")
 
-    def known(actor: str) -> str:
-        if actor not in actors:
-            raise SpecError(
-                f"unknown actor {actor!r} in feature {norm!r}; actors: {', '.join(actors)}"
-            )
+
+@dataclass(frozen=True, slots=True)
+class _FeatureText:
+    """A feature's text (white space folded) and what its actors and times are checked against."""
+
+    norm: str
+    actors: tuple[str, ...]
+    end_time: float | None
+    slice_duration: float | None
+
+    def known(self, actor: str) -> str:
+        """``actor``, one of the scenario's."""
+        if actor not in self.actors:
+            known = ", ".join(self.actors)
+            raise SpecError(f"unknown actor {actor!r} in feature {self.norm!r}; actors: {known}")
         return actor
 
-    def check_time(t: float) -> None:
-        if not math.isfinite(t):
-            return
-        if end_time is not None and t > end_time + 1e-9:
-            raise SpecError(f"time {t:g} s in feature {norm!r} is after the end ({end_time:g} s)")
-        if slice_duration is not None and slice_boundary(t, slice_duration) is None:
-            raise SpecError(
-                f"time {t:g} s in feature {norm!r} is not a slice boundary: use a multiple "
-                f"of the slice duration {slice_duration:g} s, or 'end'"
-            )
-
-    if norm == "scenes":
-        return ScenesFeature(norm)
-    m = _ACTOR_FEATURE.match(norm)
-    if m:
-        return _ACTOR_FEATURES[m.group(1)](norm, known(m.group(2)))
-    m = _LANE_FEATURE.match(norm)
-    if m:
-        stamp = m.group(2)
+    def lane_time(self, stamp: str) -> float:
+        """The time of ``lane(ACTOR)@T``: seconds >= 0 at a slice boundary, or ``end`` (inf)."""
         try:
             t = math.inf if stamp == "end" else float(stamp)
         except ValueError:
             raise SpecError(
-                f"time {stamp!r} in feature {norm!r} must be seconds or 'end'"
+                f"time {stamp!r} in feature {self.norm!r} must be seconds or 'end'"
             ) from None
         if t < 0 or math.isnan(t):
-            raise SpecError(f"time {stamp!r} in feature {norm!r} must be >= 0")
-        check_time(t)
-        return LaneFeature(norm, known(m.group(1)), t)
-    m = _BINS.match(norm)
-    if m:
-        expr = parse_expression(m.group(1), quantities)
-        for term in expr.terms:
-            known(term.actor)
-            if term.time is not None:
-                check_time(term.time)
-        lo, hi, width = parse_range(m.group(2))
-        return BinsFeature(norm, expr, lo, hi, width)
-    raise SpecError(f"{norm!r} is not a feature; features are {FORMS}")
+            raise SpecError(f"time {stamp!r} in feature {self.norm!r} must be >= 0")
+        self.check_time(t)
+        return t
+
+    def check_time(self, t: float) -> None:
+        """A finite ``t`` is a slice boundary no later than the end."""
+        if not math.isfinite(t):
+            return
+        if self.end_time is not None and t > self.end_time + 1e-9:
+            raise SpecError(
+                f"time {t:g} s in feature {self.norm!r} is after the end ({self.end_time:g} s)"
+            )
+        if self.slice_duration is not None and slice_boundary(t, self.slice_duration) is None:
+            raise SpecError(
+                f"time {t:g} s in feature {self.norm!r} is not a slice boundary: use a multiple "
+                f"of the slice duration {self.slice_duration:g} s, or 'end'"
+            )
 
 
 SPEED_BIN = 2.0
@@ -293,24 +309,32 @@ def default_features(inputs: DefaultInputs) -> tuple[Feature, ...]:
     out: list[Feature] = [ScenesFeature("scenes")]
     out += [LanesFeature(f"lanes({a})", a) for a in inputs.moving]
     out += [ReverseFeature(f"reverse({a})", a) for a in inputs.reversing]
-    texts: list[str] = []
-    for a in inputs.moving:
-        lo, hi = inputs.speed_ranges[a]
-        texts.append(f"{a}.v@0 in {_bins(lo, hi, SPEED_BIN)}")
-    for name, expr in inputs.quantities.items():
-        lo, hi = _reach(expr, inputs)
-        speeds = all(t.attribute == "v" for t in expr.terms)
-        texts.append(f"{name}@0 in {_bins(lo, hi, SPEED_BIN if speeds else GAP_BIN)}")
-    measured = {pair for expr in inputs.quantities.values() if (pair := gap_pair(expr))}
-    for ia, a in enumerate(inputs.moving):
-        for b in inputs.moving[ia + 1 :]:
-            if frozenset((a, b)) not in measured:
-                size = inputs.x_range[1] - inputs.x_range[0]
-                lo, hi = -size, size
-                texts.append(f"{b}.x@0 - {a}.x@0 in {_bins(lo, hi, GAP_BIN)}")
+    texts = [f"{a}.v@0 in {_bins(*inputs.speed_ranges[a], SPEED_BIN)}" for a in inputs.moving]
+    texts += [
+        f"{name}@0 in {_bins(*_reach(expr, inputs), _bin_width(expr))}"
+        for name, expr in inputs.quantities.items()
+    ]
+    texts += _offset_texts(inputs)
     names = (*inputs.moving,)
     out += [parse_feature(t, names, quantities=inputs.quantities) for t in dict.fromkeys(texts)]
     return tuple(out)
+
+
+def _bin_width(expr: Linear) -> float:
+    """A quantity's default bin: :data:`SPEED_BIN` for one of speeds only, else :data:`GAP_BIN`."""
+    return SPEED_BIN if all(t.attribute == "v" for t in expr.terms) else GAP_BIN
+
+
+def _offset_texts(inputs: DefaultInputs) -> list[str]:
+    """``B.x@0 - A.x@0`` of every pair of moving actors that no named quantity measures."""
+    measured = {pair for expr in inputs.quantities.values() if (pair := gap_pair(expr))}
+    size = inputs.x_range[1] - inputs.x_range[0]
+    return [
+        f"{b}.x@0 - {a}.x@0 in {_bins(-size, size, GAP_BIN)}"
+        for ia, a in enumerate(inputs.moving)
+        for b in inputs.moving[ia + 1 :]
+        if frozenset((a, b)) not in measured
+    ]
 
 
 LONGITUDINAL = ("x", "front", "rear")
