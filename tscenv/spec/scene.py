@@ -489,42 +489,57 @@ def _parse_sum(
             continue
         if not expect_term:
             raise _no_operator(tokens, i, text)
+        expect_term = False
         coefficient = 1.0
         if _is_number(tok):
-            if i + 1 < len(tokens) and tokens[i + 1] == "*":
-                coefficient = _finite(tok, text)
-                i += 2
-            else:
+            if i + 1 >= len(tokens) or tokens[i + 1] != "*":
                 constant += sign * _finite(tok, text)
                 i += 1
-                sign, expect_term = 1.0, False
+                sign = 1.0
                 continue
-        name = tokens[i] if i < len(tokens) else ""
-        if name in quantities and (i + 1 >= len(tokens) or tokens[i + 1] != "."):
-            time, i = _time(tokens, i + 1, name, text, timed)
-            q = quantities[name]
-            factor = sign * coefficient
-            terms += [Term(factor * t.coefficient, t.actor, t.attribute, time) for t in q.terms]
-            constant += factor * q.constant
-            _check_size(terms, constant, text)
-            sign, expect_term = 1.0, False
-            continue
-        if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
-            raise _no_attribute(tokens, i, name, text, quantities)
-        actor, attribute = tokens[i], tokens[i + 2]
-        if attribute not in ATTRIBUTES:
-            raise SpecError(
-                f"unknown attribute {attribute!r} in {text!r}; allowed: {', '.join(ATTRIBUTES)} "
-                "(v is the speed)"
-            )
-        time, i = _time(tokens, i + 3, f"{actor}.{attribute}", text, timed)
-        terms.append(Term(sign * coefficient, actor, attribute, time))
+            coefficient = _finite(tok, text)
+            i += 2
+        new, offset, i = _term(tokens, i, sign * coefficient, text, timed, quantities)
+        terms += new
+        if offset is not None:
+            constant += offset
         _check_size(terms, constant, text)
-        sign, expect_term = 1.0, False
+        sign = 1.0
     if expect_term:
         raise SpecError(f"{text!r} ends with an operator")
     _check_size(terms, constant, text)
     return tuple(terms), constant
+
+
+def _term(
+    tokens: list[str],
+    i: int,
+    factor: float,
+    text: str,
+    timed: bool,
+    quantities: Mapping[str, Linear],
+) -> tuple[list[Term], float | None, int]:
+    """Read the quantity or ``actor.attribute`` (with its time) at token i, times ``factor``.
+
+    Returns:
+        Its terms, the constant it adds (a quantity's; None for an attribute) and the next index.
+    """
+    name = tokens[i] if i < len(tokens) else ""
+    if name in quantities and (i + 1 >= len(tokens) or tokens[i + 1] != "."):
+        time, i = _time(tokens, i + 1, name, text, timed)
+        q = quantities[name]
+        terms = [Term(factor * t.coefficient, t.actor, t.attribute, time) for t in q.terms]
+        return terms, factor * q.constant, i
+    if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
+        raise _no_attribute(tokens, i, name, text, quantities)
+    actor, attribute = tokens[i], tokens[i + 2]
+    if attribute not in ATTRIBUTES:
+        raise SpecError(
+            f"unknown attribute {attribute!r} in {text!r}; allowed: {', '.join(ATTRIBUTES)} "
+            "(v is the speed)"
+        )
+    time, i = _time(tokens, i + 3, f"{actor}.{attribute}", text, timed)
+    return [Term(factor, actor, attribute, time)], None, i
 
 
 def _check_size(terms: list[Term], constant: float, text: str) -> None:
