@@ -270,27 +270,31 @@ class _Merge:
             for state in self.states:
                 self.ask(state)
         turn = 0
-        while self.stats.found < self.n:
-            if not any(s.buffer or not s.exhausted for s in self.states):
-                break
+        while self.stats.found < self.n and any(s.buffer or not s.exhausted for s in self.states):
             state = self.states[turn % len(self.states)]
             turn += 1
-            if not state.buffer and state.exhausted:
-                continue
-            while not state.buffer and not state.exhausted:
-                self.ask(state, needed=True)
-                self.collect(state)
-            if self.parallel:
-                for other in self.states:  # collect what is ready, keep every worker busy
-                    if other.pending is not None and other.pending.done():
-                        self.collect(other)
-                    self.ask(other)
-            if not state.buffer:
-                continue
-            state.merged += 1
-            yield state.buffer.popleft()
-            if self.parallel:
-                self.ask(state)
+            if self._filled(state):
+                state.merged += 1
+                yield state.buffer.popleft()
+                if self.parallel:
+                    self.ask(state)
+
+    def _filled(self, state: _Cube) -> bool:
+        """Wait until ``state``'s cube has a model buffered or has run out; whether it has one.
+
+        A parallel run then collects every other cube's ready batch and keeps each worker busy.
+        """
+        if not state.buffer and state.exhausted:
+            return False
+        while not state.buffer and not state.exhausted:
+            self.ask(state, needed=True)
+            self.collect(state)
+        if self.parallel:
+            for other in self.states:
+                if other.pending is not None and other.pending.done():
+                    self.collect(other)
+                self.ask(other)
+        return bool(state.buffer)
 
     def ask(self, state: _Cube, *, needed: bool = False) -> None:
         """Send ``state``'s cube a request, if it has none in flight and more may be used."""
