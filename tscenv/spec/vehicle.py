@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -28,6 +28,42 @@ _UPPER_BOUNDS = (
     (("a_max", "a_min", "a_lat_max"), MAX_ACCELERATION, "m/s^2", "MAX_ACCELERATION"),
 )
 """ Upper bounds on the magnitudes of the parameters (``tscenv.spec.limits``) """
+
+
+def _positive(value: float) -> str | None:
+    return None if value > 0 else f"must be positive, got {value!r}"
+
+
+def _non_negative(value: float) -> str | None:
+    return None if value >= 0 else f"must be >= 0, got {value!r}"
+
+
+def _steering_range(value: float) -> str | None:
+    if 0 < value < math.pi / 2:
+        return None
+    return f"must lie strictly between 0 and 90 deg, got {math.degrees(value):g} deg"
+
+
+def _braking(value: float) -> str | None:
+    if value < 0:
+        return None
+    return f"is the strongest braking and must be negative, got {value!r} m/s^2"
+
+
+_LOWER_BOUNDS: tuple[tuple[str, str, Callable[[float], str | None]], ...] = (
+    ("wheelbase", "wheelbase", _positive),
+    ("width", "width", _positive),
+    ("v_max", "v_max", _positive),
+    ("v_max_reverse", "v_max_reverse", _positive),
+    ("a_max", "a_max", _positive),
+    ("front_overhang", "front_overhang", _non_negative),
+    ("rear_overhang", "rear_overhang", _non_negative),
+    ("max_steering", "max_steering_deg", _steering_range),
+    ("a_min", "a_min", _braking),
+    ("a_lat_max", "a_lat_max", _positive),
+)
+""" Per parameter, in the order checked: the key its error names and why a finite value is
+refused (None: it is not) """
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -61,30 +97,12 @@ class VehicleParams:
     """ Maximum lateral acceleration |theta' v| [m/s^2] """
 
     def __post_init__(self) -> None:
-        for name in ("wheelbase", "width", "v_max", "v_max_reverse", "a_max"):
-            _require_finite(name, getattr(self, name))
-            if getattr(self, name) <= 0:
-                raise SpecError(f"must be positive, got {getattr(self, name)!r}", key=name)
-        for name in ("front_overhang", "rear_overhang"):
-            _require_finite(name, getattr(self, name))
-            if getattr(self, name) < 0:
-                raise SpecError(f"must be >= 0, got {getattr(self, name)!r}", key=name)
-        _require_finite("max_steering", self.max_steering)
-        if not 0 < self.max_steering < math.pi / 2:
-            raise SpecError(
-                "must lie strictly between 0 and 90 deg, "
-                f"got {math.degrees(self.max_steering):g} deg",
-                key="max_steering_deg",
-            )
-        _require_finite("a_min", self.a_min)
-        if self.a_min >= 0:
-            raise SpecError(
-                f"is the strongest braking and must be negative, got {self.a_min!r} m/s^2",
-                key="a_min",
-            )
-        _require_finite("a_lat_max", self.a_lat_max)
-        if self.a_lat_max <= 0:
-            raise SpecError(f"must be positive, got {self.a_lat_max!r}", key="a_lat_max")
+        for name, key, problem in _LOWER_BOUNDS:
+            value = getattr(self, name)
+            _require_finite(name, value)
+            text = problem(value)
+            if text:
+                raise SpecError(text, key=key)
         for names, most, unit, limit in _UPPER_BOUNDS:
             for name in names:
                 value = abs(getattr(self, name))
