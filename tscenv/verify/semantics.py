@@ -239,7 +239,7 @@ def evaluate_units(
             for item in formula.items
             for u in evaluate_units(item, actors, regions, tol=tol, speed_tol=speed_tol)
         ]
-    holds, margin = _node(formula, actors, regions, tol, speed_tol)
+    holds, margin = _Judge(actors, regions, tol, speed_tol).node(formula)
     names = tuple(dict.fromkeys(a for atom in atoms_of(formula) for a in actors_of(atom)))
     return [UnitResult(text=formula_text(formula), actors=names, holds=holds, margin=margin)]
 
@@ -269,75 +269,76 @@ def evaluate_formula(
     return out
 
 
-def _node(
-    formula: Formula,
-    actors: Mapping[str, SampledActor],
-    regions: Mapping[str, Box],
-    tol: float,
-    speed_tol: float,
-) -> tuple[BoolArray, FloatArray]:
-    if isinstance(formula, (All, Any)):
-        m = len(next(iter(actors.values())))
-        parts = [_node(item, actors, regions, tol, speed_tol) for item in formula.items]
-        if isinstance(formula, All):
-            holds = np.all([h for h, _ in parts], axis=0) if parts else np.ones(m, np.bool_)
-            margin = np.min([g for _, g in parts], axis=0) if parts else np.full(m, np.inf)
-        else:
-            holds = np.any([h for h, _ in parts], axis=0) if parts else np.zeros(m, np.bool_)
-            margin = np.max([g for _, g in parts], axis=0) if parts else np.full(m, -np.inf)
-        return np.asarray(holds, np.bool_), np.asarray(margin, np.float64)
-    return _atom(formula, actors, regions, tol, speed_tol)
+@dataclass(frozen=True, slots=True)
+class _Judge:
+    """Evaluates formulas on one window of samples of the actors, within the tolerances."""
 
+    actors: Mapping[str, SampledActor]
+    regions: Mapping[str, Box]
+    tol: float
+    """ Distance tolerance [m] """
+    speed_tol: float
+    """ Speed tolerance [m/s] """
 
-def _atom(
-    atom: Atom,
-    actors: Mapping[str, SampledActor],
-    regions: Mapping[str, Box],
-    tol: float,
-    speed_tol: float,
-) -> tuple[BoolArray, FloatArray]:
-    """Return (holds, margin) per sample of one atom."""
+    def node(self, formula: Formula) -> tuple[BoolArray, FloatArray]:
+        """Return (holds, margin) per sample of a formula (``All``: least, ``Any``: most)."""
+        if isinstance(formula, (All, Any)):
+            m = len(next(iter(self.actors.values())))
+            parts = [self.node(item) for item in formula.items]
+            if isinstance(formula, All):
+                holds = np.all([h for h, _ in parts], axis=0) if parts else np.ones(m, np.bool_)
+                margin = np.min([g for _, g in parts], axis=0) if parts else np.full(m, np.inf)
+            else:
+                holds = np.any([h for h, _ in parts], axis=0) if parts else np.zeros(m, np.bool_)
+                margin = np.max([g for _, g in parts], axis=0) if parts else np.full(m, -np.inf)
+            return np.asarray(holds, np.bool_), np.asarray(margin, np.float64)
+        return self.atom(formula)
 
-    def att(actor: str, name: str) -> FloatArray:
-        return attribute(actors[actor], name)
+    def att(self, actor: str, name: str) -> FloatArray:
+        """An attribute of an actor per sample."""
+        return attribute(self.actors[actor], name)
 
-    speed_atom = isinstance(atom, (Speed, Stopped, Reversing))
-    if isinstance(atom, Linear):
-        value = sum((t.coefficient * att(t.actor, t.attribute) for t in atom.terms), atom.constant)
-        value = np.asarray(value, dtype=np.float64)
-        margin = {">=": value, "<=": -value, "==": -np.abs(value)}[atom.op]
-    elif isinstance(atom, InRegion):
-        margin = box_depth(actors[atom.actor].corners(), regions[atom.region]).min(axis=-1)
-    elif isinstance(atom, AheadOf):
-        a, b, axis = atom.a, atom.b, atom.axis
-        gap = {
-            "x": lambda: att(a, "rear") - att(b, "front"),
-            "-x": lambda: att(b, "rear") - att(a, "front"),
-            "y": lambda: att(a, "right") - att(b, "left"),
-            "-y": lambda: att(b, "right") - att(a, "left"),
-        }[axis]()
-        margin = gap - atom.gap
-    elif isinstance(atom, (TimeGap, Headway)):
-        gap = att(atom.b, "rear") - att(atom.a, "front")
-        closing = att(atom.a, "v") - (att(atom.b, "v") if isinstance(atom, TimeGap) else 0.0)
-        margin = np.minimum(gap, gap - atom.seconds * closing)
-    elif isinstance(atom, Speed):
-        v = att(atom.actor, "v")
-        margin = np.minimum(v - atom.lo, atom.hi - v)
-    elif isinstance(atom, Stopped):
-        margin = -att(atom.actor, "v")
-    elif isinstance(atom, Reversing):
-        backwards = -actors[atom.actor].signed_speed
-        margin = backwards.copy()
-        if not np.any(backwards > speed_tol):
-            margin = np.minimum(margin, backwards.max() - speed_tol)
-            return np.zeros(len(margin), np.bool_), np.asarray(margin, np.float64)
-    elif isinstance(atom, NoOverlap):
-        margin = separation(actors[atom.a].corners(), actors[atom.b].corners())
-    else:  # pragma: no cover - the Atom union is exhaustive
-        raise TypeError(f"unknown atom {atom!r}")
-    margin = np.asarray(margin, dtype=np.float64)
-    return margin >= -(speed_tol if speed_atom else tol), margin
+    def atom(self, atom: Atom) -> tuple[BoolArray, FloatArray]:
+        """Return (holds, margin) per sample of one atom."""
+        speed_atom = isinstance(atom, (Speed, Stopped, Reversing))
+        if isinstance(atom, Linear):
+            values = (t.coefficient * self.att(t.actor, t.attribute) for t in atom.terms)
+            value = np.asarray(sum(values, atom.constant), dtype=np.float64)
+            margin = {">=": value, "<=": -value, "==": -np.abs(value)}[atom.op]
+        elif isinstance(atom, InRegion):
+            corners = self.actors[atom.actor].corners()
+            margin = box_depth(corners, self.regions[atom.region]).min(axis=-1)
+        elif isinstance(atom, AheadOf):
+            a, b, axis = atom.a, atom.b, atom.axis
+            gap = {
+                "x": lambda: self.att(a, "rear") - self.att(b, "front"),
+                "-x": lambda: self.att(b, "rear") - self.att(a, "front"),
+                "y": lambda: self.att(a, "right") - self.att(b, "left"),
+                "-y": lambda: self.att(b, "right") - self.att(a, "left"),
+            }[axis]()
+            margin = gap - atom.gap
+        elif isinstance(atom, (TimeGap, Headway)):
+            gap = self.att(atom.b, "rear") - self.att(atom.a, "front")
+            lead = self.att(atom.b, "v") if isinstance(atom, TimeGap) else 0.0
+            closing = self.att(atom.a, "v") - lead
+            margin = np.minimum(gap, gap - atom.seconds * closing)
+        elif isinstance(atom, Speed):
+            v = self.att(atom.actor, "v")
+            margin = np.minimum(v - atom.lo, atom.hi - v)
+        elif isinstance(atom, Stopped):
+            margin = -self.att(atom.actor, "v")
+        elif isinstance(atom, Reversing):
+            backwards = -self.actors[atom.actor].signed_speed
+            margin = backwards.copy()
+            if not np.any(backwards > self.speed_tol):
+                margin = np.minimum(margin, backwards.max() - self.speed_tol)
+                return np.zeros(len(margin), np.bool_), np.asarray(margin, np.float64)
+        elif isinstance(atom, NoOverlap):
+            margin = separation(self.actors[atom.a].corners(), self.actors[atom.b].corners())
+        else:  # pragma: no cover - the Atom union is exhaustive
+            raise TypeError(f"unknown atom {atom!r}")
+        margin = np.asarray(margin, dtype=np.float64)
+        return margin >= -(self.speed_tol if speed_atom else self.tol), margin
 
 
 class SceneTracker:
