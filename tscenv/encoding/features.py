@@ -11,7 +11,7 @@ projection takes another value.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -229,14 +229,8 @@ class FeatureEncoding:
         for ef, per in self.values(truth):
             f = ef.feature
             labels = [[p.labels[k] for k in ks] for p, ks in zip(ef.positions, per, strict=True)]
-            if f.kind in ("scenes", "reverse"):
-                record[f.text] = [ls[0] if ls else "?" for ls in labels]
-            elif f.kind == "headings":
-                record[f.text] = [int(ls[0]) if ls else -1 for ls in labels]
-            elif f.kind == "lane":
-                record[f.text] = labels[0]
-            elif f.kind == "lanes":
-                record[f.text] = labels
+            if f.kind in _RECORDED:
+                record[f.text] = _RECORDED[f.kind](labels)
             else:
                 (ks,) = per
                 record[f.text] = list(ef.bounds[ks[0]]) if ks else None
@@ -399,6 +393,17 @@ def _or(args: Sequence[z3.BoolRef], ctx: z3.Context) -> z3.BoolRef:
 
 def _count(value: object) -> int:
     return len(value) if isinstance(value, list) else 0
+
+
+_RECORDED: dict[str, Callable[[list[list[str]]], object]] = {
+    "scenes": lambda labels: [ls[0] if ls else "?" for ls in labels],
+    "reverse": lambda labels: [ls[0] if ls else "?" for ls in labels],
+    "headings": lambda labels: [int(ls[0]) if ls else -1 for ls in labels],
+    "lane": lambda labels: labels[0],
+    "lanes": lambda labels: labels,
+}
+""" Per kind of feature (bins aside), how a model's true labels at each position are recorded:
+the one label (``?`` for none; a heading's interval index, -1 for none) or the list of them """
 
 
 def _single(actor: str, attribute: str, time: float) -> Linear:
