@@ -85,15 +85,9 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     """Run ``tscenv export`` with parsed ``args``; return the exit status."""
     out = out or sys.stdout
     err = err or sys.stderr
-    if not (math.isfinite(args.dt) and args.dt > 0):
-        print(f"tscenv export: error: --dt must be a positive number, got {args.dt}", file=err)
-        return EXIT_ERROR
-    try:  # before any input is read
-        for module, extra in REQUIRES[args.to]:
-            require(module, extra)
-    except MissingDependencyError as exc:
-        print(f"tscenv export: error: {exc}", file=err)
-        return EXIT_ERROR
+    refused = _refusal(args)
+    if refused is not None:
+        return _error(refused, err)
     written = 0
     failed = 0
     try:
@@ -101,8 +95,7 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
             try:
                 paths = _export(sc, args)
             except MissingDependencyError as exc:
-                print(f"tscenv export: error: {exc}", file=err)
-                return EXIT_ERROR
+                return _error(str(exc), err)
             except TscenvError as exc:
                 print(f"tscenv export: error: {where}: {sc.id}: {exc}", file=err)
                 failed += 1
@@ -110,16 +103,32 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
             written += 1
             print(f"{sc.id}: wrote {', '.join(str(p) for p in paths)}", file=out)
     except TscenvError as exc:
-        print(f"tscenv export: error: {exc}", file=err)
-        return EXIT_ERROR
+        return _error(str(exc), err)
     except OSError as exc:
-        print(f"tscenv export: error: {exc.filename or ''}: {exc.strerror or exc}", file=err)
-        return EXIT_ERROR
+        return _error(f"{exc.filename or ''}: {exc.strerror or exc}", err)
     print(f"exported {written} scenario(s) to {args.output} as {args.to}", file=out)
     if failed:
         print(f"{failed} scenario(s) could not be exported", file=out)
         return EXIT_ERROR
     return EXIT_OK
+
+
+def _refusal(args: argparse.Namespace) -> str | None:
+    """Why the export cannot start (a bad ``--dt``, a missing optional package), or None."""
+    if not (math.isfinite(args.dt) and args.dt > 0):
+        return f"--dt must be a positive number, got {args.dt}"
+    try:  # before any input is read
+        for module, extra in REQUIRES[args.to]:
+            require(module, extra)
+    except MissingDependencyError as exc:
+        return str(exc)
+    return None
+
+
+def _error(message: str, err: TextIO) -> int:
+    """Print ``tscenv export: error: message``; return the exit status of an error."""
+    print(f"tscenv export: error: {message}", file=err)
+    return EXIT_ERROR
 
 
 def _scenarios(files: list[Path]) -> Iterator[tuple[str, ConcreteScenario]]:
