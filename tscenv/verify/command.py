@@ -152,6 +152,42 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     except _Refused as exc:
         print(f"tscenv verify: error: {exc}", file=err)
         return EXIT_UNREADABLE
+    library, unreadable, monitor_failed = _check_files(args, config, spec, out, err)
+    print(library.summary(max_violations=args.max_violations), file=out)
+    if spec is not None:
+        print(
+            f"scene monitor ({spec.name}): "
+            + ("PASS" if not monitor_failed else f"FAIL ({monitor_failed} scenario(s))"),
+            file=out,
+        )
+    if unreadable:
+        print(f"{unreadable} input file(s) could not be read", file=out)
+    if args.json_report is not None:
+        data = library.to_json_dict()
+        data["unreadable_files"] = unreadable
+        try:
+            args.json_report.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+        except OSError as exc:
+            print(f"tscenv verify: error: {args.json_report}: cannot write: {exc}", file=err)
+            return EXIT_UNREADABLE
+    if unreadable:
+        return EXIT_UNREADABLE
+    return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
+
+
+def _check_files(
+    args: argparse.Namespace,
+    config: VerifyConfig,
+    spec: ScenarioSpec | None,
+    out: TextIO,
+    err: TextIO,
+) -> tuple[LibraryReport, int, int]:
+    """Verify (and with ``spec`` monitor) every input file as one library.
+
+    Returns:
+        The library's report, how many files could not be read and how many scenarios failed
+        the scene monitor.
+    """
     unreadable = 0
     monitor_failed = 0
     reports: list[VerifyReport] = []
@@ -175,26 +211,7 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     # The input files are one library: its class keys and ids are checked across all of them.
     reports = with_record_checks(with_key_checks(reports, everything, spec), everything, spec)
     library = LibraryReport(reports=tuple(reports), failures=tuple(empty))
-    print(library.summary(max_violations=args.max_violations), file=out)
-    if spec is not None:
-        print(
-            f"scene monitor ({spec.name}): "
-            + ("PASS" if not monitor_failed else f"FAIL ({monitor_failed} scenario(s))"),
-            file=out,
-        )
-    if unreadable:
-        print(f"{unreadable} input file(s) could not be read", file=out)
-    if args.json_report is not None:
-        data = library.to_json_dict()
-        data["unreadable_files"] = unreadable
-        try:
-            args.json_report.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-        except OSError as exc:
-            print(f"tscenv verify: error: {args.json_report}: cannot write: {exc}", file=err)
-            return EXIT_UNREADABLE
-    if unreadable:
-        return EXIT_UNREADABLE
-    return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
+    return library, unreadable, monitor_failed
 
 
 def _read(
