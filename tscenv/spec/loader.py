@@ -12,7 +12,7 @@ import functools
 import math
 import os
 import re
-from collections.abc import Callable, Collection, Iterable
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any as AnyValue
@@ -307,21 +307,21 @@ class _Reader:
         slices = m["slices"]
         if isinstance(slices.value, dict):
             r = self.mapping(slices, {"min", "max"}, {"max"})
-            hi = self.integer(r["max"], minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
-            lo = (
-                self.integer(r["min"], minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
-                if "min" in r
-                else 1
-            )
+            hi = self.slice_count(r["max"])
+            lo = _optional(r, "min", self.slice_count, 1)
             if lo > hi:
                 raise self.error(slices, f"min ({lo}) must not exceed max ({hi}); swap them")
         else:
-            lo = hi = self.integer(slices, minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
+            lo = hi = self.slice_count(slices)
         try:
             return TimeSpec(slice_duration=delta, min_slices=lo, max_slices=hi)
         except SpecError as exc:
             where = m["slice_duration"] if exc.key == "time.slice_duration" else slices
             raise self.error(where, exc.message) from None
+
+    def slice_count(self, node: Node) -> int:
+        """A number of slices: a whole number from 1 to MAX_SLICES."""
+        return self.integer(node, minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
 
     def params(self, node: Node) -> VehicleParams:
         allowed = {
@@ -365,7 +365,7 @@ class _Reader:
                 ),
             )
         m = self.mapping(node, {"params", "heading_intervals_deg", "static", "initial", "reverse"})
-        params = self.params(m["params"]) if "params" in m else VehicleParams()
+        params = _optional(m, "params", self.params, VehicleParams())
         if "static" in m:
             for key in ("heading_intervals_deg", "initial", "reverse"):
                 if key in m:
@@ -381,15 +381,15 @@ class _Reader:
                 "(or static: {region: ...} for a parked obstacle)",
             )
         intervals = self.intervals(m["heading_intervals_deg"])
-        initial = self.initial(m["initial"], intervals) if "initial" in m else InitialState()
-        reverse = self.boolean(m["reverse"]) if "reverse" in m else False
+        initial = _optional(m, "initial", lambda n: self.initial(n, intervals), InitialState())
+        reverse = _optional(m, "reverse", self.boolean, False)
         return ActorSpec(
             name=name, params=params, intervals=intervals, initial=initial, reverse=reverse
         )
 
     def static(self, node: Node, params: VehicleParams) -> StaticPose:
         m = self.mapping(node, {"x", "y", "heading_deg", "region"})
-        heading = math.radians(self.number(m["heading_deg"])) if "heading_deg" in m else 0.0
+        heading = _optional(m, "heading_deg", lambda n: math.radians(self.number(n)), 0.0)
         if "region" in m:
             if "x" in m or "y" in m:
                 raise self.error(
@@ -435,8 +435,8 @@ class _Reader:
                 v = self.number(s, minimum=0)
                 speed = (v, v)
         return InitialState(
-            x=self.number(m["x"]) if "x" in m else None,
-            y=self.number(m["y"]) if "y" in m else None,
+            x=_optional(m, "x", self.number, None),
+            y=_optional(m, "y", self.number, None),
             heading=heading,
             speed=speed,
         )
@@ -633,19 +633,21 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     root = _compose(text, source)
     r = _Reader(source)
     m = _top_level(r, root)
-    spec_name = r.scenario_name(m["name"]) if "name" in m else name
+    spec_name = _optional(m, "name", r.scenario_name, name)
     if "description" in m:
         r.string(m["description"])
     road = r.road(m["road"])
     time = r.time(m["time"])
-    user_regions = r.user_regions(m["regions"], road.regions()) if "regions" in m else {}
+    user_regions: dict[str, Box] = _optional(
+        m, "regions", lambda n: r.user_regions(n, road.regions()), {}
+    )
     r.regions, r.road_kind = {**road.regions(), **user_regions}, road.kind
     actors = _actors(r, m["actors"] if "actors" in m else m["vehicles"])
     r.actor_names = tuple(a.name for a in actors)
     if "quantities" in m:
         r.quantities = r.quantity_defs(m["quantities"])
-    encoding = _encoding(r, m["encoding"]) if "encoding" in m else EncodingConfig()
-    on_road, collisions = _options(r, m["options"]) if "options" in m else (True, False)
+    encoding = _optional(m, "encoding", lambda n: _encoding(r, n), EncodingConfig())
+    on_road, collisions = _optional(m, "options", lambda n: _options(r, n), (True, False))
     scenes = _scenes(r, m["scenes"])
     if time.max_slices < len(scenes):
         raise r.error(
@@ -714,8 +716,8 @@ def _coverage(r: _Reader, m: dict[str, Node], time: TimeSpec) -> tuple[Feature, 
 def _options(r: _Reader, node: Node) -> tuple[bool, bool]:
     """The ``options`` section: (on_road, collisions), by default (True, False)."""
     o = r.mapping(node, {"on_road", "collisions"})
-    on_road = r.boolean(o["on_road"]) if "on_road" in o else True
-    collisions = r.boolean(o["collisions"]) if "collisions" in o else False
+    on_road = _optional(o, "on_road", r.boolean, True)
+    collisions = _optional(o, "collisions", r.boolean, False)
     return on_road, collisions
 
 
@@ -777,7 +779,12 @@ def _scenes(r: _Reader, node: Node) -> tuple[SceneSpec, ...]:
 
 
 def _items(r: _Reader, m: dict[str, Node], key: str) -> list[Node]:
-    return r.sequence(m[key]) if key in m else []
+    return _optional(m, key, r.sequence, [])
+
+
+def _optional(m: Mapping[str, Node], key: str, read: Callable[[Node], T], default: T) -> T:
+    """``read(m[key])``, or ``default`` where the mapping has no ``key``."""
+    return read(m[key]) if key in m else default
 
 
 def _stem_name(stem: str) -> str:
