@@ -53,19 +53,19 @@ def plot_sweep(
     cmap = plt.get_cmap("RdYlGn")
     for r in results:
         _draw_cell(ax, r, ax_y is not None, None if rates is None else rates.get(r.index), cmap)
-    for edge in [a for a, _ in ax_x.bins()] + [ax_x.hi]:  # cell borders
+    for edge in ax_x.edges():  # cell borders
         ax.axvline(edge, color="white", lw=1.5)
-    for edge in [a for a, _ in ax_y.bins()] + [ax_y.hi] if ax_y else ():
+    for edge in ax_y.edges() if ax_y else ():
         ax.axhline(edge, color="white", lw=1.5)
     ax.set_xlim(ax_x.lo, ax_x.hi)
     ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
     ax.set_xlabel(axis_label(ax_x))
     if ax_y:
         ax.set_ylabel(axis_label(ax_y))
-        ax.set_yticks([a for a, _ in ax_y.bins()] + [ax_y.hi])
+        ax.set_yticks(ax_y.edges())
     else:
         ax.set_yticks([])
-    ax.set_xticks([a for a, _ in ax_x.bins()] + [ax_x.hi])
+    ax.set_xticks(ax_x.edges())
     ax.tick_params(labelsize=7)
     what = f"{agent} success [%] per feasible cell" if rates is not None else "feasibility"
     ax.set_title(f"{title}: {what}", fontsize=9)

@@ -69,9 +69,13 @@ class Axis:
     hi: float
     step: float
 
+    def edges(self) -> list[float]:
+        """Return the bins' edges: lo, lo + step, ..., hi."""
+        return range_edges(self.lo, self.hi, self.step)
+
     def bins(self) -> list[tuple[float, float]]:
         """Return the (lo, hi) of every bin."""
-        return list(itertools.pairwise(range_edges(self.lo, self.hi, self.step)))
+        return list(itertools.pairwise(self.edges()))
 
 
 def parse_axis(text: str, spec: ScenarioSpec) -> Axis:
