@@ -595,8 +595,34 @@ def _sample_locked(
     mode = "a" if resume else "w"
     path.parent.mkdir(parents=True, exist_ok=True)
     first_index = 1 + max((sc.index for sc in existing), default=-1)
-    run = _Run(spec, features, config, slices, recenter, existing, first_index, tick)
-    stats, models = run.models(wanted) if parallel is None else run.cubes(wanted, parallel)
+    stats = EnumerationStats()
+    if parallel is None:
+        enumerator = Enumerator(
+            spec, features=features, config=config, slices=slices, recenter=recenter
+        )
+        enumerator.block(sc.features for sc in existing)
+        stats = enumerator.stats
+        models = enumerator.run(wanted, first_index=first_index, on_check=tick)
+    else:
+        from tscenv.solve.workers import run_cubes
+
+        stats.resumed = len(existing)
+        models = run_cubes(
+            spec,
+            wanted,
+            cubes=parallel.cubes,
+            workers=parallel.workers,
+            backend=parallel.backend,
+            address=parallel.address,
+            features=features,
+            config=config,
+            slices=slices,
+            recenter=recenter,
+            blocked=[sc.features for sc in existing],
+            first_index=first_index,
+            stats=stats,
+            on_found=tick,
+        )
     try:
         with open(path, mode, encoding="utf-8") as fh:
             for sc in models:
@@ -608,59 +634,6 @@ def _sample_locked(
         if bar is not None:
             bar.close()
     return stats
-
-
-@dataclass(frozen=True, slots=True)
-class _Run:
-    """What a library run's enumeration is made of, whichever enumerates (one solver or cubes)."""
-
-    spec: ScenarioSpec
-    features: tuple[Feature, ...] | None
-    config: SolverConfig | None
-    slices: int | None
-    recenter: bool
-    existing: list[ConcreteScenario]
-    """ The resumed library's scenarios: their classes are blocked """
-    first_index: int
-    tick: Callable[[EnumerationStats], None]
-
-    def models(self, wanted: int) -> tuple[EnumerationStats, Iterator[ConcreteScenario]]:
-        """The stats and the models of one :class:`Enumerator`."""
-        enumerator = Enumerator(
-            self.spec,
-            features=self.features,
-            config=self.config,
-            slices=self.slices,
-            recenter=self.recenter,
-        )
-        enumerator.block(sc.features for sc in self.existing)
-        models = enumerator.run(wanted, first_index=self.first_index, on_check=self.tick)
-        return enumerator.stats, models
-
-    def cubes(
-        self, wanted: int, parallel: Parallel
-    ) -> tuple[EnumerationStats, Iterator[ConcreteScenario]]:
-        """The stats and the models of the cubes on workers (``tscenv.solve.workers``)."""
-        from tscenv.solve.workers import run_cubes
-
-        stats = EnumerationStats(resumed=len(self.existing))
-        models = run_cubes(
-            self.spec,
-            wanted,
-            cubes=parallel.cubes,
-            workers=parallel.workers,
-            backend=parallel.backend,
-            address=parallel.address,
-            features=self.features,
-            config=self.config,
-            slices=self.slices,
-            recenter=self.recenter,
-            blocked=[sc.features for sc in self.existing],
-            first_index=self.first_index,
-            stats=stats,
-            on_found=self.tick,
-        )
-        return stats, models
 
 
 def _resumed(spec: ScenarioSpec, path: Path) -> list[ConcreteScenario]:
