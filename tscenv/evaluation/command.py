@@ -21,9 +21,9 @@ import os
 import sys
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -31,6 +31,10 @@ from tscenv.arguments import episode_count, non_negative_int, positive_int, work
 from tscenv.envs import ENV_IDS
 from tscenv.errors import SpecError, TscenvError
 from tscenv.spec.limits import MAX_CONFIG_FILE_BYTES, over_limit
+
+if TYPE_CHECKING:
+    from tscenv.evaluation.episodes import Backend, EpisodePlan, EpisodeResult
+    from tscenv.evaluation.policy import AgentRegistry
 
 EXIT_OK = 0
 """ The evaluation ran """
@@ -167,7 +171,7 @@ def merge_env_kwargs(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[
 
 def run(args: argparse.Namespace) -> int:
     """Run ``tscenv evaluate``; return the exit status (bad input raises TscenvError: 2)."""
-    from tscenv.evaluation.episodes import Backend, make_env, plan_episodes, run_episodes
+    from tscenv.evaluation.episodes import plan_episodes
     from tscenv.evaluation.metrics import summarize
     from tscenv.evaluation.policy import agent_registry
     from tscenv.evaluation.report import write_report
@@ -183,38 +187,14 @@ def run(args: argparse.Namespace) -> int:
     model = agents.is_model(args.agent)
     if model:
         agents.require_rl()
-    env = make_env(args.env, kwargs)
-    try:
-        n_scenarios = len(env.unwrapped.scenarios)
-        if model:  # before any episode, and before anything is unpickled
-            agents.check_model_spaces(args.agent, env)
-    finally:
-        env.close()
+    n_scenarios = _library_size(args, kwargs, agents, model)
     if model:
         print(f"tscenv: warning: {agents.model_warning(args.agent)}", file=sys.stderr)
         warnings.simplefilter("ignore", agents.UntrustedModelWarning)  # said once, here
     plans = plan_episodes(n_scenarios, args.episodes, args.seed)
-    bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(plans), unit="episode", desc=f"{args.agent} on {args.env}")
     backend: Backend = "serial" if args.backend == "process" and args.workers <= 1 else args.backend
     start = time.perf_counter()
-    try:
-        results = run_episodes(
-            args.env,
-            kwargs,
-            str(args.agent),
-            plans,
-            backend=backend,
-            workers=args.workers,
-            address=args.address,
-            on_episode=(lambda _r: bar.update(1)) if bar is not None else None,
-        )
-    finally:
-        if bar is not None:
-            bar.close()
+    results = _play(args, kwargs, plans, backend)
     seconds = time.perf_counter() - start
     rows = [r.row() for r in results]
     summary = summarize(rows)
@@ -244,6 +224,52 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"wrote {Path(args.output) / 'episodes.csv'}, summary.json, report.md")
     return EXIT_OK
+
+
+def _library_size(
+    args: argparse.Namespace, kwargs: dict[str, Any], agents: AgentRegistry, model: bool
+) -> int:
+    """The scenarios of the env's library; a model's spaces are checked against the env's."""
+    from tscenv.evaluation.episodes import make_env
+
+    env = make_env(args.env, kwargs)
+    try:
+        n_scenarios = len(env.unwrapped.scenarios)
+        if model:  # before any episode, and before anything is unpickled
+            agents.check_model_spaces(args.agent, env)
+    finally:
+        env.close()
+    return n_scenarios
+
+
+def _play(
+    args: argparse.Namespace,
+    kwargs: dict[str, Any],
+    plans: Sequence[EpisodePlan],
+    backend: Backend,
+) -> list[EpisodeResult]:
+    """Play the planned episodes, with a progress bar unless ``--quiet``."""
+    from tscenv.evaluation.episodes import run_episodes
+
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(plans), unit="episode", desc=f"{args.agent} on {args.env}")
+    try:
+        return run_episodes(
+            args.env,
+            kwargs,
+            str(args.agent),
+            plans,
+            backend=backend,
+            workers=args.workers,
+            address=args.address,
+            on_episode=(lambda _r: bar.update(1)) if bar is not None else None,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 __all__ = [
