@@ -232,15 +232,7 @@ def run_cubes(
         else:
             close_run(merge.run)
     _totals(stats, merge.states)
-    if stats.found == 0 and all(
-        s.exhausted and s.stats and s.stats.n_slices == 0 for s in merge.states
-    ):
-        # Every cube was empty at its first check: the scenario has no model at this N.
-        raise UnsatisfiableError(
-            f"{spec.name} has no scenario with N = {n_slices}; run `tscenv solve` on it for an "
-            "unsat core",
-            n_slices=n_slices,
-        )
+    _check_satisfiable(spec, stats, merge.states)
     if finished:
         stats.stopped_by = _stopped_by(stats, merge.states, n)
     stats.seconds = time.perf_counter() - start
@@ -324,6 +316,16 @@ class _Merge:
         for state in self.states:
             if state.pending is not None:
                 state.pending.cancel()
+
+
+def _check_satisfiable(spec: ScenarioSpec, stats: EnumerationStats, states: list[_Cube]) -> None:
+    """Raise UnsatisfiableError if every cube was empty at its first check (no model at N)."""
+    if stats.found == 0 and all(s.exhausted and s.stats and s.stats.n_slices == 0 for s in states):
+        raise UnsatisfiableError(
+            f"{spec.name} has no scenario with N = {stats.n_slices}; run `tscenv solve` on it "
+            "for an unsat core",
+            n_slices=stats.n_slices,
+        )
 
 
 def _stopped_by(stats: EnumerationStats, states: list[_Cube], n: int) -> StoppedBy:
