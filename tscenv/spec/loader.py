@@ -12,16 +12,16 @@ import functools
 import math
 import os
 import re
-from collections.abc import Callable, Collection, Iterable
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any as AnyValue
-from typing import TypeVar
+from typing import TypeVar, get_args
 
 import yaml
 
 from tscenv.errors import SpecError
-from tscenv.spec.config import EncodingConfig
+from tscenv.spec.config import AccBound, Continuity, EncodingConfig, choice_problem
 from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.limits import (
     MAX_ACTORS,
@@ -62,6 +62,7 @@ from tscenv.spec.scene import (
     atoms_of,
     parse_atom,
     parse_quantity,
+    slice_boundary,
 )
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
 
@@ -240,6 +241,14 @@ class _Reader:
         if len(items) > most:
             raise self.error(node, over_limit(f"{len(items)} {what}", most, name))
 
+    def choice(self, node: Node, choices: Collection[str]) -> str:
+        """One of the strings ``choices``."""
+        text = self.string(node)
+        problem = choice_problem(text, choices)
+        if problem:
+            raise self.error(node, problem)
+        return text
+
     def boolean(self, node: Node) -> bool:
         if not isinstance(node.value, bool):
             raise self.error(node, f"must be true or false, got {_kind(node.value)}")
@@ -298,21 +307,21 @@ class _Reader:
         slices = m["slices"]
         if isinstance(slices.value, dict):
             r = self.mapping(slices, {"min", "max"}, {"max"})
-            hi = self.integer(r["max"], minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
-            lo = (
-                self.integer(r["min"], minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
-                if "min" in r
-                else 1
-            )
+            hi = self.slice_count(r["max"])
+            lo = _optional(r, "min", self.slice_count, 1)
             if lo > hi:
                 raise self.error(slices, f"min ({lo}) must not exceed max ({hi}); swap them")
         else:
-            lo = hi = self.integer(slices, minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
+            lo = hi = self.slice_count(slices)
         try:
             return TimeSpec(slice_duration=delta, min_slices=lo, max_slices=hi)
         except SpecError as exc:
             where = m["slice_duration"] if exc.key == "time.slice_duration" else slices
             raise self.error(where, exc.message) from None
+
+    def slice_count(self, node: Node) -> int:
+        """A number of slices: a whole number from 1 to MAX_SLICES."""
+        return self.integer(node, minimum=1, maximum=(MAX_SLICES, "MAX_SLICES"))
 
     def params(self, node: Node) -> VehicleParams:
         allowed = {
@@ -356,7 +365,7 @@ class _Reader:
                 ),
             )
         m = self.mapping(node, {"params", "heading_intervals_deg", "static", "initial", "reverse"})
-        params = self.params(m["params"]) if "params" in m else VehicleParams()
+        params = _optional(m, "params", self.params, VehicleParams())
         if "static" in m:
             for key in ("heading_intervals_deg", "initial", "reverse"):
                 if key in m:
@@ -372,15 +381,15 @@ class _Reader:
                 "(or static: {region: ...} for a parked obstacle)",
             )
         intervals = self.intervals(m["heading_intervals_deg"])
-        initial = self.initial(m["initial"], intervals) if "initial" in m else InitialState()
-        reverse = self.boolean(m["reverse"]) if "reverse" in m else False
+        initial = _optional(m, "initial", lambda n: self.initial(n, intervals), InitialState())
+        reverse = _optional(m, "reverse", self.boolean, False)
         return ActorSpec(
             name=name, params=params, intervals=intervals, initial=initial, reverse=reverse
         )
 
     def static(self, node: Node, params: VehicleParams) -> StaticPose:
         m = self.mapping(node, {"x", "y", "heading_deg", "region"})
-        heading = math.radians(self.number(m["heading_deg"])) if "heading_deg" in m else 0.0
+        heading = _optional(m, "heading_deg", lambda n: math.radians(self.number(n)), 0.0)
         if "region" in m:
             if "x" in m or "y" in m:
                 raise self.error(
@@ -426,8 +435,8 @@ class _Reader:
                 v = self.number(s, minimum=0)
                 speed = (v, v)
         return InitialState(
-            x=self.number(m["x"]) if "x" in m else None,
-            y=self.number(m["y"]) if "y" in m else None,
+            x=_optional(m, "x", self.number, None),
+            y=_optional(m, "y", self.number, None),
             heading=heading,
             speed=speed,
         )
@@ -474,10 +483,7 @@ class _Reader:
             if len(m) != 1:
                 raise self.error(node, "a combination has exactly one key, 'all' or 'any'")
             ((kind, items),) = m.items()
-            parts = tuple(self.formula(i) for i in self.sequence(items))
-            if not parts:
-                raise self.error(items, f"'{kind}' needs at least one item")
-            return All(parts) if kind == "all" else Any(parts)
+            return self.junction(kind, items, f"'{kind}' needs at least one item")
         raise self.error(
             node, f"an atom is a string like 'in_lane(ego, right)', got {_kind(node.value)}"
         )
@@ -490,11 +496,16 @@ class _Reader:
         kinds = [k for k in ("all", "any") if k in m]
         if len(kinds) != 1:
             raise self.error(node, f"scene {name!r} needs exactly one of 'all' or 'any'")
-        parts = tuple(self.formula(i) for i in self.sequence(m[kinds[0]]))
-        if not parts:
-            raise self.error(m[kinds[0]], f"scene {name!r} has no atoms; list at least one")
-        formula: Formula = All(parts) if kinds[0] == "all" else Any(parts)
+        empty = f"scene {name!r} has no atoms; list at least one"
+        formula = self.junction(kinds[0], m[kinds[0]], empty)
         return SceneSpec(name=name, formula=formula, line=node.line)
+
+    def junction(self, kind: str, node: Node, empty: str) -> Formula:
+        """``All`` or ``Any`` (``kind``) of the formulas listed in ``node`` (at least one)."""
+        parts = tuple(self.formula(i) for i in self.sequence(node))
+        if not parts:
+            raise self.error(node, empty)
+        return All(parts) if kind == "all" else Any(parts)
 
     def feature(self, node: Node, time: TimeSpec) -> Feature:
         text = self.string(node)
@@ -533,14 +544,14 @@ class _Reader:
         for term in atom.terms:
             if term.time is None or math.isinf(term.time):
                 continue
-            k = term.time / delta
-            if abs(k - round(k)) > 1e-9:
+            k = slice_boundary(term.time, delta)
+            if k is None:
                 raise self.error(
                     node,
                     f"time {term.time:g} s in {text!r} is not a slice boundary: slices are "
                     f"{delta:g} s long, so use a multiple of {delta:g} s or 'end'",
                 )
-            if round(k) > time.min_slices:
+            if k > time.min_slices:
                 raise self.error(
                     node,
                     f"time {term.time:g} s in {text!r} lies beyond the shortest horizon "
@@ -622,19 +633,21 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     root = _compose(text, source)
     r = _Reader(source)
     m = _top_level(r, root)
-    spec_name = r.scenario_name(m["name"]) if "name" in m else name
+    spec_name = _optional(m, "name", r.scenario_name, name)
     if "description" in m:
         r.string(m["description"])
     road = r.road(m["road"])
     time = r.time(m["time"])
-    user_regions = r.user_regions(m["regions"], road.regions()) if "regions" in m else {}
+    user_regions: dict[str, Box] = _optional(
+        m, "regions", lambda n: r.user_regions(n, road.regions()), {}
+    )
     r.regions, r.road_kind = {**road.regions(), **user_regions}, road.kind
     actors = _actors(r, m["actors"] if "actors" in m else m["vehicles"])
     r.actor_names = tuple(a.name for a in actors)
     if "quantities" in m:
         r.quantities = r.quantity_defs(m["quantities"])
-    encoding = _encoding(r, m["encoding"]) if "encoding" in m else EncodingConfig()
-    on_road, collisions = _options(r, m["options"]) if "options" in m else (True, False)
+    encoding = _optional(m, "encoding", lambda n: _encoding(r, n), EncodingConfig())
+    on_road, collisions = _optional(m, "options", lambda n: _options(r, n), (True, False))
     scenes = _scenes(r, m["scenes"])
     if time.max_slices < len(scenes):
         raise r.error(
@@ -703,8 +716,8 @@ def _coverage(r: _Reader, m: dict[str, Node], time: TimeSpec) -> tuple[Feature, 
 def _options(r: _Reader, node: Node) -> tuple[bool, bool]:
     """The ``options`` section: (on_road, collisions), by default (True, False)."""
     o = r.mapping(node, {"on_road", "collisions"})
-    on_road = r.boolean(o["on_road"]) if "on_road" in o else True
-    collisions = r.boolean(o["collisions"]) if "collisions" in o else False
+    on_road = _optional(o, "on_road", r.boolean, True)
+    collisions = _optional(o, "collisions", r.boolean, False)
     return on_road, collisions
 
 
@@ -726,37 +739,24 @@ def _actors(r: _Reader, node: Node) -> tuple[ActorSpec, ...]:
 
 
 def _encoding(r: _Reader, node: Node) -> EncodingConfig:
-    """The ``encoding`` section, with the defaults of :class:`EncodingConfig`'s YAML keys."""
-    e = r.mapping(
-        node, {"degree", "acc_bound", "continuity", "steering_rate_max_deg", "turn_speed_min"}
-    )
-    degree = (
-        r.integer(e["degree"], minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))
-        if "degree" in e
-        else 2
-    )
-    acc = r.string(e["acc_bound"]) if "acc_bound" in e else "tight"
-    if acc not in ("paper", "tight"):
-        raise r.error(e["acc_bound"], f"must be 'paper' or 'tight', got {acc!r}")
-    cont = r.string(e["continuity"]) if "continuity" in e else "C1"
-    if cont not in ("C1", "C2"):
-        raise r.error(e["continuity"], f"must be 'C1' or 'C2', got {cont!r}")
-    rate = (
-        math.radians(r.number(e["steering_rate_max_deg"], positive=True))
-        if "steering_rate_max_deg" in e
-        else None
-    )
-    turn_min = r.number(e["turn_speed_min"], positive=True) if "turn_speed_min" in e else 2.0
-    return r.wrap(
-        node,
-        lambda: EncodingConfig(
-            degree=degree,
-            acc_bound=acc,  # type: ignore[arg-type]
-            continuity=cont,  # type: ignore[arg-type]
-            steering_rate_max=rate,
-            turn_speed_min=turn_min,
-        ),
-    )
+    """The ``encoding`` section; a key it leaves out keeps :class:`EncodingConfig`'s default."""
+    e = r.mapping(node, _ENCODING_KEYS.keys())
+    kwargs = {field: read(r, e[key]) for key, (field, read) in _ENCODING_KEYS.items() if key in e}
+    return r.wrap(node, lambda: EncodingConfig(**kwargs))
+
+
+_ENCODING_KEYS: dict[str, tuple[str, Callable[[_Reader, Node], AnyValue]]] = {
+    "degree": ("degree", lambda r, n: r.integer(n, minimum=2, maximum=(MAX_DEGREE, "MAX_DEGREE"))),
+    "acc_bound": ("acc_bound", lambda r, n: r.choice(n, get_args(AccBound))),
+    "continuity": ("continuity", lambda r, n: r.choice(n, get_args(Continuity))),
+    "steering_rate_max_deg": (
+        "steering_rate_max",
+        lambda r, n: math.radians(r.number(n, positive=True)),
+    ),
+    "turn_speed_min": ("turn_speed_min", lambda r, n: r.number(n, positive=True)),
+}
+""" The YAML keys of the ``encoding`` section: the field each sets, and how it is read (in this
+order, which is the order their errors are found in) """
 
 
 def _scenes(r: _Reader, node: Node) -> tuple[SceneSpec, ...]:
@@ -779,7 +779,12 @@ def _scenes(r: _Reader, node: Node) -> tuple[SceneSpec, ...]:
 
 
 def _items(r: _Reader, m: dict[str, Node], key: str) -> list[Node]:
-    return r.sequence(m[key]) if key in m else []
+    return _optional(m, key, r.sequence, [])
+
+
+def _optional(m: Mapping[str, Node], key: str, read: Callable[[Node], T], default: T) -> T:
+    """``read(m[key])``, or ``default`` where the mapping has no ``key``."""
+    return read(m[key]) if key in m else default
 
 
 def _stem_name(stem: str) -> str:
