@@ -139,8 +139,6 @@ class Enumerator:
         """ Whether the last check's unknown answer came from its work budget """
         self._check_seconds = 0.0
         """ How long the last check took [s] """
-        self._new_behaviour = True
-        """ Whether the last model's behaviour was new when it was found """
         self._ended = False
         """ The last check ended the search (UNSAT or a timeout): the held models come out """
         self._held: deque[ConcreteScenario] = deque()
@@ -421,9 +419,8 @@ class Enumerator:
                 self.stats.stopped_by = "timeout"
                 self._ended = True
                 continue
-            new = steering.new_behaviour_left
             sc = self._model_scenario(enc, proj, solver, steered=steered)
-            if new and not self._new_behaviour:
+            if steering.new_behaviour_left and not steering.last_was_new:
                 self._held.append(sc)
                 self.stats.held += 1
                 continue
@@ -443,7 +440,6 @@ class Enumerator:
         truth = values.bools_of(proj.literals)
         key, features = proj.key(truth)
         assert self._steering is not None
-        self._new_behaviour = self._steering.is_new_behaviour(truth)
         solver.add(proj.blocking(truth), *self._steering.found(truth, steered=steered))
         self._last = truth
         if self.recenter:

@@ -26,7 +26,7 @@ timings and heading intervals apart, and two classes that differ only there move
 person's eyes (and by the benchmarks' judge). Blocking clauses for the whole class key
 hold throughout, so every model is a new class, and an UNSAT answer without assumptions still
 proves that none is left. The fallbacks can give a model whose behaviour repeats one found:
-:meth:`Steering.is_new_behaviour` tells, and the enumerator holds such a model back until no new
+:attr:`Steering.last_was_new` tells, and the enumerator holds such a model back until no new
 behaviour is left (``Enumerator._next``). Everything depends only on the seed and the
 solver's answers, which a budget counted in z3's resource units (not in time) leaves
 deterministic.
@@ -95,18 +95,14 @@ class Steering:
         self.turn = 0
         self._seen: set[tuple[tuple[int, ...], ...]] = set()
         """ The behaviours of the models found so far (their behaviour features' true literals) """
+        self.last_was_new = True
+        """ Whether the model last given to :meth:`found` moved unlike every one before it
+        (always True when the class key tells behaviours alone apart: no behaviour group) """
 
     @property
     def new_behaviour_left(self) -> bool:
         """Whether a class with a behaviour not seen yet may be left (not proved otherwise)."""
         return self.behaviour is not None and self.behaviour.alive
-
-    def is_new_behaviour(self, truth: Sequence[bool]) -> bool:
-        """Whether a model moves unlike every model recorded by :meth:`found` so far.
-
-        Always True when the class key tells behaviours alone apart (no behaviour group).
-        """
-        return self.behaviour is None or self._signature(truth) not in self._seen
 
     def _signature(self, truth: Sequence[bool]) -> tuple[tuple[int, ...], ...]:
         assert self.behaviour is not None
@@ -135,7 +131,9 @@ class Steering:
         if steered is not None:
             self.turn += 1
         if self.behaviour is not None:
-            self._seen.add(self._signature(truth))
+            signature = self._signature(truth)
+            self.last_was_new = signature not in self._seen
+            self._seen.add(signature)
         live = [g for g in (*self.groups, self.behaviour) if g is not None and g.alive]
         return [z3.Implies(g.literal, self.proj.blocking(truth, only=g.features)) for g in live]
 
