@@ -11,14 +11,13 @@ a full run of ``benchmarks.agents``).
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import RESULTS, replace_section, training_summary
+from benchmarks.common import read_results, replace_section, training_summary
 
 BENCHMARKS = (
     "solve_paper",
@@ -50,14 +49,6 @@ README = ROOT / "README.md"
 START, END = "<!-- bench:start -->", "<!-- bench:end -->"
 
 
-def _load(name: str) -> dict[str, Any] | None:
-    path = RESULTS / f"{name}.json"
-    if not path.is_file():
-        return None
-    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
-    return data
-
-
 def _f(v: Any, digits: int = 2) -> str:
     return "-" if v is None else f"{v:.{digits}f}"
 
@@ -66,7 +57,7 @@ def render() -> str:
     """Return the README's performance section, built from the result files."""
     out = [START, "", "## Performance", ""]
     machine = None
-    d = _load("solve_paper")
+    d = read_results("solve_paper")
     if d:
         machine = d["machine"]
         out += [
@@ -83,7 +74,7 @@ def render() -> str:
             for r in d["rows"]
         ]
         out.append("")
-    d = _load("enumerate")
+    d = read_results("enumerate")
     if d:
         marks = ", ".join(f"{k}: {v:.1f} s" for k, v in d["time_to"].items())
         out += [
@@ -103,13 +94,13 @@ def render() -> str:
                 f"end / at 50: {_f(q['time_per_model_end_over_50'])}.",
                 "",
             ]
-    d = _load("workers")
+    d = read_results("workers")
     if d:
         out += _workers_section(d)
-    d = _load("peers")
+    d = read_results("peers")
     if d:
         out += _peers_section(d)
-    d = _load("scaling")
+    d = read_results("scaling")
     if d:
         out += [
             "Scaling (`python -m benchmarks.scaling`, plot in `benchmarks/results/scaling.png`):",
@@ -123,7 +114,7 @@ def render() -> str:
                 for r in items
             ]
         out.append("")
-    d = _load("tracking")
+    d = read_results("tracking")
     if d:
         units = d.get("units", {})
         metrics = list(d.get("max", {}))
@@ -141,7 +132,7 @@ def render() -> str:
             + " |"
         )
         out.append("")
-    d = _load("env_speed")
+    d = read_results("env_speed")
     if d:
         med = d["median_steps_per_second"]
         parts = ", ".join(f"{k}: {v:.0f} steps/s" for k, v in med.items())
@@ -151,7 +142,7 @@ def render() -> str:
             + (f"; ratio {ratio:.2f}." if isinstance(ratio, (int, float)) else "."),
             "",
         ]
-    d = _load("agents")
+    d = read_results("agents")
     if d and d.get("training"):
         trained = training_summary(d["training"], "; ")
         out += [

@@ -66,6 +66,15 @@ def training_summary(training: dict[str, Any], sep: str = ", ") -> str:
     )
 
 
+def read_results(name: str) -> dict[str, Any] | None:
+    """The last ``results/NAME.json`` a benchmark wrote, or None if there is none."""
+    path = RESULTS / f"{name}.json"
+    if not path.is_file():
+        return None
+    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    return data
+
+
 def write_json(name: str, data: dict[str, Any], directory: Path | None = None) -> Path:
     """Write ``data`` (with the machine description) to ``results/NAME.json`` atomically."""
     directory = directory or RESULTS

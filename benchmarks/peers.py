@@ -125,14 +125,13 @@ other's entry from the file); ``python -m benchmarks`` renders them into the REA
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import RESULTS, write_json
+from benchmarks.common import read_results, write_json
 from benchmarks.peer_generators import Actors, generators
 from benchmarks.peer_judge import GRID, Grid, Judge, sample_concrete
 from benchmarks.peer_report import report, report_grid
@@ -351,10 +350,7 @@ def _description(spec: ScenarioSpec) -> str:
 
 def _previous() -> dict[str, Any]:
     """The scenarios of the last ``peers.json`` (empty if none, or of the old one-table format)."""
-    path = RESULTS / "peers.json"
-    if not path.is_file():
-        return {}
-    scenarios = json.loads(path.read_text(encoding="utf-8")).get("scenarios", {})
+    scenarios = (read_results("peers") or {}).get("scenarios", {})
     return dict(scenarios) if isinstance(scenarios, dict) else {}
 
 

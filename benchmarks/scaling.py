@@ -15,7 +15,7 @@ import argparse
 import time
 from typing import Any
 
-from benchmarks.common import RESULTS, median, write_json
+from benchmarks.common import RESULTS, median, read_results, write_json
 from tscenv.data import bundled_scenario
 from tscenv.solve.enumerate import Enumerator
 from tscenv.spec.config import SolverConfig
@@ -128,12 +128,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _previous() -> dict[str, dict[str, Any]]:
     """The rows of the last run's ``scaling.json`` by variant name (empty if there is none)."""
-    import json
-
-    path = RESULTS / "scaling.json"
-    if not path.is_file():
-        return {}
-    groups = json.loads(path.read_text(encoding="utf-8")).get("groups", {})
+    groups = (read_results("scaling") or {}).get("groups", {})
     return {r["variant"]: r for items in groups.values() for r in items}
 
 

@@ -430,7 +430,6 @@ def test_one_scenario_keeps_the_others_results(
     import benchmarks.common
 
     monkeypatch.setattr(benchmarks.common, "RESULTS", tmp_path)
-    monkeypatch.setattr(peers, "RESULTS", tmp_path)
     calls: list[tuple[str, dict[str, Any]]] = []
 
     def fake(setup: peers.Setup, **kwargs: Any) -> dict[str, Any]:
