@@ -205,6 +205,45 @@ def test_tracker_follows_solved_scenarios(
     assert not tracker.completed and tracker.violation_time == 0.0 and tracker.reached == -1
 
 
+def _blocks(actors: dict[str, SampledActor], size: int) -> list[dict[str, SampledActor]]:
+    m = len(next(iter(actors.values())))
+    return [
+        {k: a.window(j, min(j + size, m)) for k, a in actors.items()} for j in range(0, m, size)
+    ]
+
+
+def test_tracker_fed_in_blocks_judges_as_sample_by_sample(
+    overtake: tuple[ScenarioSpec, ConcreteScenario],
+    parking: tuple[ScenarioSpec, ConcreteScenario],
+) -> None:
+    # The replay feeds the samples of a policy step at once; every sample is still a window of
+    # its own (parking: ``reversing`` at each instant), so the verdict cannot depend on that.
+    spec, sc = overtake
+    ego = sc.actors["ego"]
+    still = dataclasses.replace(
+        ego.slices[9], points=ego.slices[9].points * 0 + ego.slices[9].points[0]
+    )
+    stopped = dataclasses.replace(ego, slices=(*ego.slices[:9], still, *ego.slices[10:]))
+    broken = with_actor(sc, "ego", stopped)  # stands still in slice 9: below its least speed
+    cases = [(spec, sc), (spec, broken), parking]
+    seen = set()
+    for spec, scenario in cases:
+        samples = sample_scenario(scenario, 20)
+        states = []
+        for size in (1, 3, 7, len(samples["ego"])):
+            tracker = SceneTracker(spec)
+            for block in _blocks(samples, size):
+                tracker.update(block)
+            states.append(
+                (tracker.reached, tracker.reachable, tracker.violation, tracker.violation_time)
+            )
+        assert len(set(states)) == 1, states
+        seen.add(states[0][2] is None)
+        if scenario is broken:
+            assert states[0][3] == pytest.approx(9 * sc.slice_duration, abs=0.5), states
+    assert seen == {True, False}  # the cases include a run that passes and one that fails
+
+
 # --------------------------------------------------------------------------- sampling
 
 

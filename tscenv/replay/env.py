@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +60,10 @@ def resolve_spec(scenario: str | Path) -> ScenarioSpec:
         SpecError: Neither a bundled name nor a readable YAML file.
     """
     return load_named_scenario(scenario)
+
+
+ActorState = tuple[float, float, float, float, float]
+""" An actor at one simulation step: (t, x, y, heading, signed speed), rear axle """
 
 
 class ReplayEnv(AbstractEnv):  # type: ignore[misc]
@@ -363,17 +368,19 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         return ego
 
     def _simulate(self, action: Any = None) -> None:
-        """Run the simulation steps of one policy step, judging the run after each."""
+        """Run the simulation steps of one policy step, then judge the run at each of them."""
         frames = int(self.config["simulation_frequency"] // self.config["policy_frequency"])
+        states = []
         for frame in range(frames):
             if action is not None and not self.config["manual_control"] and frame == 0:
                 self.action_type.act(action)
             self.road.act()
             self.road.step(self._dt())
             self.steps += 1
-            self._observe_state()
+            states.append(self._state())
             if frame < frames - 1:
                 self._automatic_rendering()
+        self._observe_state(states)
         self.enable_auto_render = False
 
     @property
@@ -381,45 +388,62 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         """Time since the start of the scenario [s]."""
         return float(self.steps * self._dt())
 
-    def sampled_actors(self) -> dict[str, SampledActor]:
-        """Return every actor's current state (rear axle, scenario frame) as one sample."""
+    def _state(self) -> list[ActorState]:
+        """Every actor's (t, x, y, heading, signed speed) now (rear axle, scenario frame)."""
         t = self.scenario_time
+        return [
+            (t, float(b.x), float(b.y), float(b.heading), float(b.speed))
+            for b in (v.body for v in self.road.vehicles)
+        ]
+
+    def _sampled(self, states: Sequence[Sequence[ActorState]]) -> dict[str, SampledActor]:
+        """The actors' states at the simulation steps ``states`` (from :meth:`_state`)."""
         out = {}
-        for name, vehicle in zip(self._names, self.road.vehicles, strict=False):
-            b = vehicle.body
+        for i, (name, vehicle) in enumerate(zip(self._names, self.road.vehicles, strict=False)):
+            t, x, y, heading, speed = (list(c) for c in zip(*(s[i] for s in states), strict=True))
             out[name] = SampledActor.of(
-                b.params,
+                vehicle.body.params,
                 t=t,
-                x=b.x,
-                y=b.y,
-                heading=b.heading,
-                speed=abs(b.speed),
-                signed_speed=b.speed,
+                x=x,
+                y=y,
+                heading=heading,
+                speed=np.abs(speed),
+                signed_speed=speed,
             )
         return out
 
-    def _observe_state(self) -> None:
-        actors = self.sampled_actors()
+    def sampled_actors(self) -> dict[str, SampledActor]:
+        """Return every actor's current state (rear axle, scenario frame) as one sample."""
+        return self._sampled([self._state()])
+
+    def _observe_state(self, states: Sequence[Sequence[ActorState]] | None = None) -> None:
+        """Judge the run at the simulation steps ``states`` (None: now): scenes, road, gaps."""
+        states = [self._state()] if states is None else states
+        actors = self._sampled(states)
         self.tracker.update(actors)
         ego = actors["ego"]
-        margin = float(road_margin(ego, self.road_spec)[0])
+        margin = float(np.min(road_margin(ego, self.road_spec)))
         self._offroad = self._offroad or margin < -float(self.config["offroad_tolerance"])
         corners = ego.corners()
-        eb = self.road.vehicles[0].body
-        for name, vehicle in zip(self._names[1:], self.road.vehicles[1:], strict=False):
-            gap = float(separation(corners, actors[name].corners())[0])
-            self._min_gap = min(self._min_gap, gap)
-            b = vehicle.body
-            r = np.array([b.x - eb.x, b.y - eb.y])
-            rel = np.array(
-                [
-                    b.speed * math.cos(b.heading) - eb.speed * math.cos(eb.heading),
-                    b.speed * math.sin(b.heading) - eb.speed * math.sin(eb.heading),
-                ]
-            )
-            closing = -float(r @ rel) / max(float(np.linalg.norm(r)), 1e-9)
-            if closing > 1e-6:
-                self._min_ttc = min(self._min_ttc, max(gap, 0.0) / closing)
+        for i, name in enumerate(self._names[1:], start=1):
+            gaps = separation(corners, actors[name].corners())
+            self._min_gap = min(self._min_gap, float(np.min(gaps)))
+            for state, gap in zip(states, gaps.tolist(), strict=True):
+                self._closing(state[0], state[i], gap)
+
+    def _closing(
+        self,
+        ego: ActorState,
+        other: ActorState,
+        gap: float,
+    ) -> None:
+        """Take the time to collision of one pair of actors at one simulation step."""
+        rx, ry = other[1] - ego[1], other[2] - ego[2]
+        vx = other[4] * math.cos(other[3]) - ego[4] * math.cos(ego[3])
+        vy = other[4] * math.sin(other[3]) - ego[4] * math.sin(ego[3])
+        closing = -(rx * vx + ry * vy) / max(math.sqrt(rx * rx + ry * ry), 1e-9)
+        if closing > 1e-6:
+            self._min_ttc = min(self._min_ttc, max(gap, 0.0) / closing)
 
     def render(self) -> Any:
         """Render as highway-env does; ``rgb_array`` frames are drawn even with SDL's dummy driver.

@@ -52,7 +52,7 @@ class FastKinematicObservation(KinematicObservation):  # type: ignore[misc]
     def observe(self) -> NDArray[Any]:
         """Return the (vehicles_count, features) observation, as highway-env's would be."""
         if not self.env.road:
-            return np.zeros(self.space().shape)
+            return np.zeros((self.vehicles_count, len(self.features)))
         if any(f not in _GETTERS for f in self.features):
             return super().observe()  # type: ignore[no-any-return]
         observer = self.observer_vehicle
@@ -83,7 +83,7 @@ class FastKinematicObservation(KinematicObservation):  # type: ignore[misc]
             obs = np.concatenate([obs, pad])
         if self.order == "shuffled":
             self.env.np_random.shuffle(obs[1:])
-        return obs.astype(self.space().dtype)
+        return obs.astype(np.float32)  # the dtype of ``space()``, without making a Box per step
 
     def _normalize(self, obs: NDArray[np.float64]) -> None:
         """Map each ranged feature from its range to [-1, 1] (and clip) in place."""

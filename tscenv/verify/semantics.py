@@ -19,8 +19,8 @@ form one window (a slice, or one instant online): ``reversing`` holds where the 
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -76,6 +76,9 @@ class SampledActor:
     """ Speed, >= 0 [m/s] """
     signed_speed: FloatArray
     """ Velocity along the heading, negative when driving backwards [m/s] """
+    _corners: FloatArray | None = field(default=None, init=False, repr=False, compare=False)
+    """ The body's corners, computed at the first :meth:`corners` (every atom of a formula on
+    the body, and the road test, reads the same ones) """
 
     def __post_init__(self) -> None:
         shape = None
@@ -123,8 +126,17 @@ class SampledActor:
         )
 
     def corners(self) -> FloatArray:
-        """Return the body's corners, shape (m, 4, 2), counter-clockwise from rear right."""
-        return body_corners(np.stack([self.x, self.y], axis=-1), self.heading, self.params)
+        """Return the body's corners, shape (m, 4, 2), counter-clockwise from rear right.
+
+        Computed once per actor (read-only): the attributes, regions, overlaps and the road test
+        all read them.
+        """
+        if self._corners is None:
+            corners = body_corners(np.stack([self.x, self.y], axis=-1), self.heading, self.params)
+            corners.setflags(write=False)
+            object.__setattr__(self, "_corners", corners)
+        assert self._corners is not None
+        return self._corners
 
 
 def attribute(actor: SampledActor, name: str) -> FloatArray:
@@ -225,10 +237,13 @@ def evaluate_units(
     *,
     tol: float = DEFAULT_TOL,
     speed_tol: float = DEFAULT_TOL,
+    instants: bool = False,
 ) -> list[UnitResult]:
     """Split ``formula`` into conjuncts (nested ``All`` flattened) and evaluate each per sample.
 
-    The formula holds at a sample exactly where every returned unit holds.
+    The formula holds at a sample exactly where every returned unit holds. The samples form
+    one window, or with ``instants`` each sample is a window of its own (``reversing``: moving
+    backwards at that sample), as if each were evaluated alone.
 
     Raises:
         KeyError: An actor or region the formula names is missing.
@@ -237,9 +252,11 @@ def evaluate_units(
         return [
             u
             for item in formula.items
-            for u in evaluate_units(item, actors, regions, tol=tol, speed_tol=speed_tol)
+            for u in evaluate_units(
+                item, actors, regions, tol=tol, speed_tol=speed_tol, instants=instants
+            )
         ]
-    holds, margin = _Judge(actors, regions, tol, speed_tol).node(formula)
+    holds, margin = _Judge(actors, regions, tol, speed_tol, instants).node(formula)
     names = tuple(dict.fromkeys(a for atom in atoms_of(formula) for a in actors_of(atom)))
     return [UnitResult(text=formula_text(formula), actors=names, holds=holds, margin=margin)]
 
@@ -279,6 +296,8 @@ class _Judge:
     """ Distance tolerance [m] """
     speed_tol: float
     """ Speed tolerance [m/s] """
+    instants: bool = False
+    """ Each sample is a window of its own (:func:`evaluate_units`) """
 
     def node(self, formula: Formula) -> tuple[BoolArray, FloatArray]:
         """Return (holds, margin) per sample of a formula (``All``: least, ``Any``: most)."""
@@ -329,6 +348,9 @@ class _Judge:
             margin = -self.att(atom.actor, "v")
         elif isinstance(atom, Reversing):
             backwards = -self.actors[atom.actor].signed_speed
+            if self.instants:  # a window of one sample: backwards there, or not at all
+                moving = backwards > self.speed_tol
+                return moving, np.where(moving, backwards, backwards - self.speed_tol)
             margin = backwards.copy()
             if not np.any(backwards > self.speed_tol):
                 margin = np.minimum(margin, backwards.max() - self.speed_tol)
@@ -390,33 +412,55 @@ class SceneTracker:
         """Whether the samples so far realise every scene, ending in the last one."""
         return self.violation is None and len(self.spec.scenes) - 1 in self._reachable
 
-    def _holds(self, formula: Formula, actors: Mapping[str, SampledActor]) -> bool:
+    def _truth(self, formula: Formula, actors: Mapping[str, SampledActor]) -> BoolArray:
+        """Whether ``formula`` holds at each sample, each sample a window of its own."""
         units = evaluate_units(
-            formula, actors, self._regions, tol=self.tol, speed_tol=self.speed_tol
+            formula,
+            actors,
+            self._regions,
+            tol=self.tol,
+            speed_tol=self.speed_tol,
+            instants=True,
         )
-        return all(bool(u.holds[0]) for u in units)
+        m = len(next(iter(actors.values())))
+        out = np.ones(m, np.bool_)
+        for unit in units:
+            out &= unit.holds
+        return out
 
     def update(self, actors: Mapping[str, SampledActor]) -> int:
-        """Advance by the samples in ``actors`` (one or more, in time order); return ``current``."""
-        m = len(next(iter(actors.values())))
-        for j in range(m):
+        """Advance by the samples in ``actors`` (one or more, in time order); return ``current``.
+
+        Every formula is evaluated over all the samples at once, a scene only once some sample
+        may be in it; the split is then advanced sample by sample, as if each came alone.
+        """
+        first = next(iter(actors.values()))
+        always = [self._truth(f, actors) for f in self.spec.always]
+        scenes: dict[int, BoolArray] = {}
+
+        def holds(k: int, j: int) -> bool:
+            if k not in scenes:
+                scenes[k] = self._truth(self.spec.scenes[k].formula, actors)
+            return bool(scenes[k][j])
+
+        for j in range(len(first)):
             if self.violation is not None:
                 break
-            self._step({name: a.window(j, j + 1) for name, a in actors.items()})
+            self._step(j, float(first.t[j]), [bool(a[j]) for a in always], holds)
         return self.current
 
-    def _step(self, now: Mapping[str, SampledActor]) -> None:
-        t = float(next(iter(now.values())).t[0])
-        for formula in self.spec.always:
-            if not self._holds(formula, now):
+    def _step(
+        self, j: int, t: float, always: Sequence[bool], holds: Callable[[int, int], bool]
+    ) -> None:
+        """Advance by sample ``j`` (at ``t``), given its ``always`` truths and scenes' ``holds``."""
+        for formula, ok in zip(self.spec.always, always, strict=True):
+            if not ok:
                 self._fail(t, f"always: {formula_text(formula)} fails")
                 return
         previous = self._reachable if self._started else frozenset({-1})
         candidates = sorted({k for k in previous if k >= 0} | {k + 1 for k in previous})
         scenes: Sequence[int] = [k for k in candidates if k < len(self.spec.scenes)]
-        self._reachable = frozenset(
-            k for k in scenes if self._holds(self.spec.scenes[k].formula, now)
-        )
+        self._reachable = frozenset(k for k in scenes if holds(k, j))
         self._started = True
         if not self._reachable:
             names = ", ".join(repr(self.spec.scenes[k].name) for k in scenes)
