@@ -34,6 +34,7 @@ deterministic.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -93,8 +94,9 @@ class Steering:
         if moving and len(moving) < len(kinds):
             self.behaviour = Group("behaviour", moving, z3.Bool("novel.behaviour", ctx))
         self.turn = 0
-        self._seen: set[tuple[tuple[int, ...], ...]] = set()
-        """ The behaviours of the models found so far (their behaviour features' true literals) """
+        self._seen: set[bytes] = set()
+        """ The behaviours of the models found so far: digests of their behaviour features' true
+        literals (16 bytes each, where the literals took about 2.5 KB a model) """
         self.last_was_new = True
         """ Whether the model last given to :meth:`found` moved unlike every one before it
         (always True when the class key tells behaviours alone apart: no behaviour group) """
@@ -104,10 +106,12 @@ class Steering:
         """Whether a class with a behaviour not seen yet may be left (not proved otherwise)."""
         return self.behaviour is not None and self.behaviour.alive
 
-    def _signature(self, truth: Sequence[bool]) -> tuple[tuple[int, ...], ...]:
+    def _signature(self, truth: Sequence[bool]) -> bytes:
+        """A digest of the behaviour features' true literals (BLAKE2b, 16 bytes)."""
         assert self.behaviour is not None
         values = self.proj.values(truth)
-        return tuple(tuple(ks) for i in self.behaviour.features for ks in values[i][1])
+        literals = tuple(tuple(ks) for i in self.behaviour.features for ks in values[i][1])
+        return hashlib.blake2b(repr(literals).encode(), digest_size=16).digest()
 
     def assumptions(self, group: Group | None = None) -> tuple[z3.BoolRef, ...]:
         """The literals that ask for novelty in ``group`` (None: in no group) and the behaviour."""
