@@ -10,8 +10,11 @@ solver classes):
   (:mod:`tscenv.evaluation.falsify`); its failures are then checked with ``tscenv verify
   --spec`` and replayed with ``tscenv evaluate --library failures.jsonl --split all``, which
   must fail every one of them again;
-- **library**: the shipped default library (``TSCOvertake-v0``, every split) played in a random
-  order, as ``tscenv evaluate`` plays it (one env, a reset per scenario), until the budget ends;
+- **library**: ``TSCOvertake-v0``'s default library of ``--library-size`` scenarios (every
+  split; the shipped 500 and, beyond them, the same enumeration continued, made once and cached
+  before the clock starts) played in a random order, as ``tscenv evaluate`` plays it (one env, a
+  reset per scenario), until the budget ends. A library the budget outlasts caps this method at
+  the failures it holds: the row then says ``exhausted`` and the ratio is a bound;
 - **cross-entropy**: VerifAI's cross-entropy sampler over the same binned features (the
   initial speeds and the gap): a categorical distribution per feature over the bins the shipped
   library occupies, uniform at first; each sample is a box of one bin per feature, which the
@@ -54,6 +57,10 @@ SCENARIO = "overtake"
 """ The bundled scenario of the benchmark """
 ENV = "TSCOvertake-v0"
 """ Its registered env (the shipped library) """
+
+LIBRARY_SIZE = 1500
+""" Scenarios of the library method's library: more than it plays in 120 s (about 630 at 0.19 s
+an episode on the 2-core machine), so that the budget, not the library, ends it """
 
 BATCH = 8
 """ Cross-entropy: samples between two refits of the distribution """
@@ -132,14 +139,16 @@ def run_falsify(agent: str, budget: float, seed: int, out: Path) -> MethodResult
     return result
 
 
-def run_library(agent: str, budget: float, seed: int, spec: ScenarioSpec) -> MethodResult:
-    """Play the shipped library in a random order until the budget ends."""
+def run_library(
+    agent: str, budget: float, seed: int, spec: ScenarioSpec, size: int = LIBRARY_SIZE
+) -> MethodResult:
+    """Play the default library of ``size`` scenarios in a random order until the budget ends."""
     from tscenv.evaluation.episodes import EpisodePlan, make_env, run_episode
     from tscenv.evaluation.policy import agent_registry
 
     agents = agent_registry()
     make = agent_factory(agent)
-    env = make_env(ENV, agents.env_overrides(agent, spec))
+    env = make_env(ENV, {**agents.env_overrides(agent, spec), "library_size": size})
     result = MethodResult("library")
     try:
         library: list[ConcreteScenario] = list(env.unwrapped.scenarios)
@@ -155,6 +164,7 @@ def run_library(agent: str, budget: float, seed: int, spec: ScenarioSpec) -> Met
                 result.failures.append(library[int(index)])
         result.seconds = time.perf_counter() - start
         result.extra["library_scenarios"] = len(library)
+        result.extra["exhausted"] = result.played == len(library)
     finally:
         env.close()
     return result
@@ -258,8 +268,9 @@ def table(rows: Sequence[dict[str, Any]]) -> str:
         "|---|---|---|---|---|---|",
     ]
     for r in rows:
+        method = f"{r['method']} (ran out)" if r.get("exhausted") else r["method"]
         lines.append(
-            f"| {r['method']} | {r['played']} | {r['failures']} | {r['distinct_failures']} | "
+            f"| {method} | {r['played']} | {r['failures']} | {r['distinct_failures']} | "
             f"{r['seconds']:.0f} | {r['distinct_per_minute']:.1f} |"
         )
     return "\n".join(lines) + "\n"
@@ -275,16 +286,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--budget", type=float, default=120.0, help="seconds per method (120)")
     parser.add_argument("--agent", default="overtaker", help="agent under test (overtaker)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--library-size",
+        type=int,
+        default=LIBRARY_SIZE,
+        help=f"scenarios of the library method's library ({LIBRARY_SIZE})",
+    )
     parser.add_argument("-o", "--output", type=Path, default=RESULTS / "falsify")
     args = parser.parse_args(argv)
     if not args.budget > 0:
         parser.error("--budget must be positive")
+    if args.library_size < 1:
+        parser.error("--library-size must be at least 1")
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     spec = resolve_spec(SCENARIO)
     try:
         results = [
             run_falsify(args.agent, args.budget, args.seed, args.output),
-            run_library(args.agent, args.budget, args.seed, spec),
+            run_library(args.agent, args.budget, args.seed, spec, args.library_size),
             run_cross_entropy(args.agent, args.budget, args.seed, spec),
         ]
     except TscenvError as exc:
@@ -311,6 +330,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"falsify: {falsify['failures']} failures, all pass tscenv verify: "
             f"{falsify['all_verified']}; fail again on replay: {falsify['fail_again_on_replay']}"
             f"/{falsify['failures']}"
+        )
+    if library.get("exhausted"):
+        print(
+            f"the library ran out ({library['played']} scenarios in {library['seconds']:.0f} s): "
+            "its row holds every failure it has, and the ratio is a lower bound"
         )
     if ratio is not None:
         print(f"distinct failures, falsify / library: {ratio:.2f} (target >= 3)")
