@@ -434,6 +434,8 @@ class SceneTracker:
         Every formula is evaluated over all the samples at once, a scene only once some sample
         may be in it; the split is then advanced sample by sample, as if each came alone.
         """
+        if self.violation is not None:
+            return self.current
         first = next(iter(actors.values()))
         always = [self._truth(f, actors) for f in self.spec.always]
         scenes: dict[int, BoolArray] = {}
