@@ -133,7 +133,7 @@ def _pid_play(sc: ConcreteScenario) -> Mapping[str, Any]:
     return {**fake_play(sc), "pid": os.getpid()}
 
 
-def test_workers_play_batches_side_by_side_and_one_seed_and_k_give_one_run(
+def test_workers_play_side_by_side_and_one_seed_and_k_give_one_run(
     spec: ScenarioSpec, report: FalsifyReport, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import os
@@ -155,8 +155,8 @@ def test_workers_play_batches_side_by_side_and_one_seed_and_k_give_one_run(
         assert [o.scenario.index for o in run.outcomes] == list(range(EVALUATIONS))
         assert run.failures and {o.phase for o in run.outcomes} == {"explore", "exploit"}
     assert os.getpid() not in pids and len(set(pids)) >= 2  # played in two other processes
-    # A batch of two is chosen before either is played, so the search differs from K = 1's
-    # but stays in the same space: every scenario is a new class.
+    # Scenarios are chosen while earlier ones are played, so the search may differ from
+    # K = 1's but stays in the same space: every scenario is a new class.
     assert len({o.scenario.class_key for o in runs[0].outcomes}) == EVALUATIONS
 
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import time
+from collections import deque
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
@@ -69,7 +70,8 @@ class FalsifyConfig:
     traffic: str = "replay"
     """ The environment's traffic: ``replay`` or ``reactive`` """
     workers: int = 1
-    """ Processes that play episodes side by side (the search depends on this number) """
+    """ Processes that play episodes side by side while the solver chooses the next scenarios
+    (1: in this process, in turn; the search depends on this number) """
 
     def __post_init__(self) -> None:
         if not self.budget > 0:
@@ -251,9 +253,11 @@ class Falsifier:
     ) -> FalsifyStop:
         """Alternate explore and exploit steps (module doc); return why the search stopped.
 
-        The scenarios are chosen in batches of ``config.workers``, played side by side, and
-        recorded in the order chosen: a batch's choices know the outcomes of the batches before
-        it, so the search depends on the seed and on the number of workers.
+        With one worker a scenario is chosen, played and recorded before the next is chosen.
+        With K > 1 the episodes are played in K forked processes while the solver chooses the
+        next scenarios here: up to K + 1 are in flight, and they are recorded in the order
+        chosen, so a choice knows the outcomes of every scenario chosen K + 1 or more before it.
+        The search depends on the seed and on K; a stopped run records the episodes in flight.
         """
         from tscenv.solve.enumerate import Enumerator
         from tscenv.spec.config import SolverConfig
@@ -261,26 +265,27 @@ class Falsifier:
         cfg = self.config
         explore = Enumerator(self.spec, features=self.features, config=SolverConfig(seed=cfg.seed))
         explored = explore.run(10**9, verify_workers=0)
-        with _players(self.play, cfg.workers) as play_all:
+        with _players(self.play, cfg.workers) as (submit, depth):
+            pending: deque[tuple[ConcreteScenario, Phase, Callable[[], Mapping[str, Any]]]]
+            pending = deque()
+            stop: FalsifyStop = ""
             while True:
-                batch: list[tuple[ConcreteScenario, Phase]] = []
-                stop = self._stop(start)
-                while not stop and len(batch) < cfg.workers:
+                while not stop and len(pending) < depth:
+                    stop = self._stop(start, pending=len(pending))
+                    if stop:
+                        break
                     choice = self._choose(explore, explored)
                     if isinstance(choice, str):
                         stop = choice
                         break
                     sc, phase = choice
-                    index = len(self.report.outcomes) + len(batch)
+                    index = len(self.report.outcomes) + len(pending)
                     sc = dataclasses.replace(sc, id=f"{self.spec.name}-f{index:07d}", index=index)
-                    batch.append((sc, phase))
-                    if len(batch) < cfg.workers:
-                        stop = self._stop(start, pending=len(batch))
-                infos = play_all([sc for sc, _ in batch]) if batch else []
-                for (sc, phase), info in zip(batch, infos, strict=True):
-                    self._record(sc, phase, info, on_outcome)
-                if stop:
+                    pending.append((sc, phase, submit(sc)))
+                if not pending:
                     return stop
+                sc, phase, result = pending.popleft()
+                self._record(sc, phase, result(), on_outcome)
 
     def _choose(
         self, explore: Enumerator, explored: Iterator[ConcreteScenario]
@@ -389,21 +394,31 @@ def _play_in_worker(sc: ConcreteScenario) -> dict[str, Any]:
 @contextlib.contextmanager
 def _players(
     play: Callable[[ConcreteScenario], Mapping[str, Any]], workers: int
-) -> Iterator[Callable[[list[ConcreteScenario]], list[Mapping[str, Any]]]]:
-    """A function that plays a batch of scenarios, on ``workers`` processes when more than one.
+) -> Iterator[tuple[Callable[[ConcreteScenario], Callable[[], Mapping[str, Any]]], int]]:
+    """``(submit, depth)``: ``submit(sc)`` starts an episode, returning a wait for its ``info``.
 
-    Each process forks with ``play`` (its own environment and agent, made at its first
-    episode); the results come back in the batch's order. With one worker, or where processes
-    cannot fork (a daemonic process, a platform without ``fork``), ``play`` runs here.
+    With more than one worker, each of ``workers`` processes forks with ``play`` (its own
+    environment and agent, made at its first episode) and ``depth`` is ``workers + 1``: one
+    scenario is chosen ahead while they play. With one worker, or where processes cannot fork
+    (a daemonic process, a platform without ``fork``), ``play`` runs here when the result is
+    asked for and ``depth`` is 1.
     """
     from tscenv.parallel import forked_pool
 
     pool = forked_pool(workers, _set_worker_play, play) if workers > 1 else None
     if pool is None:
-        yield lambda scenarios: [play(sc) for sc in scenarios]
+
+        def here(sc: ConcreteScenario) -> Callable[[], Mapping[str, Any]]:
+            return lambda: play(sc)
+
+        yield here, 1
         return
+
+    def there(sc: ConcreteScenario) -> Callable[[], Mapping[str, Any]]:
+        return pool.submit(_play_in_worker, sc).result
+
     try:
-        yield lambda scenarios: list(pool.map(_play_in_worker, scenarios))
+        yield there, workers + 1
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 

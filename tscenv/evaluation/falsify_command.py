@@ -94,8 +94,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=worker_count,
         default=1,
         metavar="K",
-        help="play K episodes side by side, each in its own process (default 1); the search "
-        "depends on K: the same seed and K give the same run",
+        help="play K episodes side by side, each in its own process, while the solver "
+        "chooses the next (default 1: one at a time, here); the search depends on K: the same "
+        "seed and K give the same run",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
