@@ -278,10 +278,25 @@ def evaluate_formula(
         tol: Distance tolerance [m].
         speed_tol: Speed tolerance [m/s].
     """
-    regions = spec.all_regions()
+    return _holds(formula, actors, spec.all_regions(), tol=tol, speed_tol=speed_tol)
+
+
+def _holds(
+    formula: Formula,
+    actors: Mapping[str, SampledActor],
+    regions: Mapping[str, Box],
+    *,
+    tol: float,
+    speed_tol: float,
+    instants: bool = False,
+) -> BoolArray:
+    """Per sample, whether every unit of ``formula`` holds (:func:`evaluate_units`)."""
     m = len(next(iter(actors.values())))
     out = np.ones(m, dtype=np.bool_)
-    for unit in evaluate_units(formula, actors, regions, tol=tol, speed_tol=speed_tol):
+    units = evaluate_units(
+        formula, actors, regions, tol=tol, speed_tol=speed_tol, instants=instants
+    )
+    for unit in units:
         out &= unit.holds
     return out
 
@@ -414,19 +429,9 @@ class SceneTracker:
 
     def _truth(self, formula: Formula, actors: Mapping[str, SampledActor]) -> BoolArray:
         """Whether ``formula`` holds at each sample, each sample a window of its own."""
-        units = evaluate_units(
-            formula,
-            actors,
-            self._regions,
-            tol=self.tol,
-            speed_tol=self.speed_tol,
-            instants=True,
+        return _holds(
+            formula, actors, self._regions, tol=self.tol, speed_tol=self.speed_tol, instants=True
         )
-        m = len(next(iter(actors.values())))
-        out = np.ones(m, np.bool_)
-        for unit in units:
-            out &= unit.holds
-        return out
 
     def update(self, actors: Mapping[str, SampledActor]) -> int:
         """Advance by the samples in ``actors`` (one or more, in time order); return ``current``.
