@@ -63,14 +63,20 @@ def render() -> str:
         out += [
             "First solution of the paper's four demonstrations, median over "
             f"{d['rows'][0]['seeds']} seeds (`python -m benchmarks.solve_paper`; the paper "
-            f"reports < {d['paper_seconds']:g} s each with Z3 4.8):",
+            f"reports < {d['paper_seconds']:g} s each with Z3 4.8). The first solution is "
+            "`tscenv solve`'s, start-up aside: the check with the canonical labels in, then the "
+            "extraction; beside it, measured in the same run, the previous way (a check without "
+            "the labels, then one with them added):",
             "",
-            "| scenario | N | variables | assertions | encode s | check s | first solution s |",
-            "|---|---|---|---|---|---|---|",
+            "| scenario | N | variables | assertions | encode s | check s | first solution s "
+            "| labels after s | ratio |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
         out += [
             f"| {r['scenario']} | {r['n_slices']} | {r['variables']} | {r['assertions']} | "
-            f"{_f(r['encode_s'])} | {_f(r['check_s'])} | {_f(r['first_solution_s'])} |"
+            f"{_f(r['encode_s'])} | {_f(r['check_s'])} | {_f(r['first_solution_s'])} | "
+            f"{_f(r.get('labels_after_s'))} | "
+            f"{_f(r.get('labels_after_over_first'))} |"
             for r in d["rows"]
         ]
         out.append("")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 import z3
+from z3 import z3core
 
 from tscenv.encoding.dynamics import ActorEncoding
 from tscenv.spec.config import EncodingConfig
@@ -91,18 +92,27 @@ class Encoding:
         return [c for group in self.groups.values() for c in group]
 
     def size(self) -> tuple[int, int]:
-        """Return (number of variables, number of top-level assertions)."""
-        goal = z3.Goal(ctx=self.ctx)
-        goal.add(*self.assertions())
-        symbols: set[str] = set()
-        stack = list(goal)
+        """Return (number of variables, number of top-level assertions).
+
+        The walk over the assertions' DAG uses z3's C API directly: the Python wrappers made an
+        object per visited node and took as long as a first check (0.67 s for the overtaking
+        at N = 20, against 0.12 s).
+        """
+        ctx = self.ctx.ref()
+        stack = [a.as_ast() for a in self.assertions()]
         seen: set[int] = set()
+        symbols: set[int] = set()
         while stack:
-            expr = stack.pop()
-            if expr.get_id() in seen:
+            ast = stack.pop()
+            key = z3core.Z3_get_ast_id(ctx, ast)
+            if key in seen or z3core.Z3_get_ast_kind(ctx, ast) != z3.Z3_APP_AST:
                 continue
-            seen.add(expr.get_id())
-            if z3.is_const(expr) and expr.decl().kind() == z3.Z3_OP_UNINTERPRETED:
-                symbols.add(expr.decl().name())
-            stack.extend(expr.children())
+            seen.add(key)
+            n = z3core.Z3_get_app_num_args(ctx, ast)
+            if n:
+                stack.extend(z3core.Z3_get_app_arg(ctx, ast, k) for k in range(n))
+                continue
+            decl = z3core.Z3_get_app_decl(ctx, ast)
+            if z3core.Z3_get_decl_kind(ctx, decl) == z3.Z3_OP_UNINTERPRETED:
+                symbols.add(z3core.Z3_get_ast_id(ctx, decl))
         return len(symbols), sum(len(g) for g in self.groups.values())

@@ -15,7 +15,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SolverTimeout, SpecError, UnsatisfiableError
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.solve.extract import ModelValues, actor_trajectory, smoothness_record
-from tscenv.solve.solver import check, unsat_core
+from tscenv.solve.solver import OverBudget, check, unsat_core
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.scenario import ScenarioSpec
 
@@ -39,7 +39,43 @@ class SolveResult:
     canonical: bool = True
     """ The heading labels and the scene split are the canonical ones (a function of the
     motion, as ``tscenv verify`` recomputes them); false only when every scenario at this N
-    lies within ``key_margin`` of a label boundary, or the canonical check timed out """
+    lies within ``key_margin`` of a label boundary, or the labelled check ran past its budget
+    and the refining one timed out """
+
+
+LABELLED_BUDGET = 5_000_000
+""" Work budget of the first check at each N, the one with the canonical labels in [z3 resource
+units]: 1.4 to 3.7 M for the bundled turns over 12 seeds; past it the N is decided without them """
+
+
+def _decide(
+    spec: ScenarioSpec, n: int, config: SolverConfig
+) -> tuple[ScenarioEncoding, z3.ModelRef, bool] | None:
+    """A model at ``n`` slices and whether its labels are canonical; None: proved UNSAT.
+
+    One check with the labels in is the quickest way to a labelled model. Checking without
+    them first and adding them to that solver took twice the work (median z3 resource units
+    over seeds 0-7: left turn 2.98 M against 1.47 M, right turn 2.04 M against 1.37 M,
+    overtaking 2.23 M against 1.84 M, parking 0.82 M against 0.76 M). That check has a work
+    budget (:data:`LABELLED_BUDGET`; none with bystanders, whose first check always had the
+    labels in); past it, or on UNSAT, the encoding without the labels decides, and its model
+    is labelled afterwards if it can be (``check``'s ``refine``).
+    """
+    enc = ScenarioEncoding(spec, n)
+    budget = 0 if enc.bystanders else LABELLED_BUDGET
+    refine = False
+    try:
+        return enc, check(enc, config, core=False, budget=budget).model, True
+    except OverBudget:
+        refine = True
+    except UnsatisfiableError:
+        pass  # no proof: the labels exclude the trajectories within key_margin of a boundary
+    plain = ScenarioEncoding(spec, n, canonical=False)
+    try:
+        result = check(plain, config, core=False, refine=plain.add_canonical if refine else None)
+    except UnsatisfiableError:
+        return None
+    return plain, result.model, refine and result.refined
 
 
 def slice_range(spec: ScenarioSpec, slices: int | None = None) -> range:
@@ -66,11 +102,12 @@ def solve_scenario(
 ) -> SolveResult:
     """Find one concrete scenario of ``spec``, adding slices until SAT.
 
-    Every N is decided on the encoding without the canonical labels (``canonical=False``),
-    which excludes no trajectory: its UNSAT answers are proofs, and its unsat cores hold only
-    the scenario's own constraints. At the first SAT N the canonical labels and scene split
-    are added on the same solver, so the scenario's labels are those ``tscenv verify``
-    recomputes.
+    Each N is checked first with the canonical labels and scene split in, so that the
+    scenario's labels are those ``tscenv verify`` recomputes (:func:`_decide`). The labels
+    exclude the trajectories within ``key_margin`` of a label boundary, so their UNSAT answer
+    proves nothing: N is then decided on the encoding without them (``canonical=False``), which
+    excludes no trajectory; its UNSAT answers are proofs, and its unsat cores hold only the
+    scenario's own constraints.
 
     Raises:
         UnsatisfiableError: No N in the range admits a scenario; ``core`` names the scene atoms
@@ -81,27 +118,18 @@ def solve_scenario(
     config = config or SolverConfig()
     tried: list[int] = []
     start = time.perf_counter()
-    enc: ScenarioEncoding | None = None
     for n in slice_range(spec, slices):
         tried.append(n)
-        enc = ScenarioEncoding(spec, n, canonical=False)
-        try:
-            result = check(enc, config, core=False, refine=enc.add_canonical)
-        except UnsatisfiableError:
+        decided = _decide(spec, n, config)
+        if decided is None:
             continue
-        sc = concrete_from_model(enc, result.model, seed=config.seed)
+        enc, model, canonical = decided
+        sc = concrete_from_model(enc, model, seed=config.seed)
         n_vars, n_asserts = enc.size()
         return SolveResult(
-            sc,
-            time.perf_counter() - start,
-            tuple(tried),
-            n_vars,
-            n_asserts,
-            canonical=result.refined,
+            sc, time.perf_counter() - start, tuple(tried), n_vars, n_asserts, canonical=canonical
         )
-    assert enc is not None
-    # At the largest N, on an encoding without the canonical labels (a first check with
-    # bystanders adds them to its encoding: ``tscenv.solve.solver.check``).
+    # At the largest N, on an encoding without the canonical labels.
     core = unsat_core(ScenarioEncoding(spec, tried[-1], canonical=False), config)
     if core.interrupted:
         raise SolverTimeout(

@@ -139,12 +139,17 @@ def rlimit_count(solver: z3.Solver) -> int:
         return 0
 
 
+class OverBudget(SolverTimeout):
+    """A check of :func:`check` spent its work budget (``rlimit``) without an answer."""
+
+
 def check(
     encoding: Encoding,
     config: SolverConfig,
     *,
     core: bool = True,
     refine: Callable[[], Sequence[z3.BoolRef]] | None = None,
+    budget: int = 0,
 ) -> CheckResult:
     """Check ``encoding`` and return a model.
 
@@ -152,34 +157,41 @@ def check(
     constraints ``refine()`` returns added (labels that only name the model, such as the
     canonical ones of ``ScenarioEncoding.add_canonical``): its model if that is SAT, else the
     first model with ``refined`` false. An UNSAT answer and its core are the encoding's own,
-    with nothing of ``refine`` in them. An encoding with bystanders (:func:`placed_first`)
-    gets ``refine()`` added before its first check instead (it excludes no trajectory, so an
-    UNSAT answer is still the encoding's; its groups then hold the refining constraints too).
+    with nothing of ``refine`` in them (an encoding with bystanders is checked with
+    :func:`placed_first`). ``budget`` is the work budget of each check before the refining
+    one [z3 resource units] (0: none).
 
     Raises:
         UnsatisfiableError: The constraints are contradictory; the message names the groups of a
             minimised unsat core when ``core`` is true (or says why none is known).
+        OverBudget: A check spent ``budget`` without an answer.
         SolverTimeout: z3 answered unknown (timeout, incompleteness or Ctrl-C: ``reason``);
             never read as unsat. Also when the core minimisation was interrupted.
     """
     solver = make_solver(encoding, config)
+    if budget:
+        solver.set("rlimit", budget)
+    before = rlimit_count(solver)
     start = time.perf_counter()
     if encoding.bystanders:
-        # The refining constraints join the first check (they exclude no trajectory).
-        labelled = refine is not None
-        if refine is not None:
-            refine()
         answer = placed_first(solver, encoding)
     else:
-        labelled = False
         solver.add(*encoding.assertions())
         if refine is not None:
             solver.push()  # incremental from the first check on: the refining check reuses it
         answer = solver.check()
     seconds = time.perf_counter() - start
+    if answer == z3.unknown and budget and rlimit_count(solver) - before >= budget:
+        raise OverBudget(
+            f"z3 spent its work budget of {budget} units without an answer",
+            n_slices=encoding.n_slices,
+            reason="budget",
+        )
+    if budget:
+        solver.set("rlimit", 0)  # the refining check runs without one
     if answer == z3.sat:
         model = solver.model()
-        if refine is None or labelled:
+        if refine is None:
             return CheckResult(model=model, seconds=seconds)
         solver.add(*refine())
         refined = solver.check() == z3.sat
