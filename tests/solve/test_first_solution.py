@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import pytest
 import z3
 
 import tscenv.solve.scenario as solving
+from tscenv.cli import main
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import UnsatisfiableError
 from tscenv.solve.solver import CheckResult, OverBudget, check
@@ -70,3 +72,25 @@ def test_the_size_counts_every_variable_once(small: ScenarioSpec) -> None:
         stack.extend(e.children())
     assert enc.size() == (len(names), len(enc.assertions()))
     assert len(names) > 50
+
+
+def test_solve_says_when_its_labels_are_not_the_canonical_ones(
+    small_yaml: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    def labelled_unsat(enc: Any, config: SolverConfig, **kwargs: Any) -> CheckResult:
+        if enc.canonical:
+            raise UnsatisfiableError("labelled: no scenario", n_slices=enc.n_slices)
+        return check(enc, config, **kwargs)
+
+    spec = tmp_path / "small.yaml"
+    spec.write_text(small_yaml, encoding="utf-8")
+    out = tmp_path / "small.json"
+    assert main(["solve", str(spec), "-o", str(out)]) == 0
+    assert "labels:" not in capsys.readouterr().out
+    monkeypatch.setattr(solving, "check", labelled_unsat)
+    assert main(["solve", str(spec), "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "labels: the solver's, not the canonical ones" in printed and "verifier: PASS" in printed

@@ -53,6 +53,12 @@ def run(args: argparse.Namespace) -> int:
         f"{result.variables} variables, {result.assertions} assertions"
     )
     print(f"scenes: {' '.join(sc.scene_of_slice)}")
+    if not result.canonical:
+        print(
+            "labels: the solver's, not the canonical ones (no labelled scenario was found at "
+            "this N), so `tscenv verify --spec` will report them; the trajectories are checked "
+            "all the same"
+        )
     print(f"verifier: {'PASS' if report.ok else 'FAIL'}")
     if not report.ok:
         print(report.summary())
