@@ -177,3 +177,26 @@ def test_a_journal_of_another_sweep_is_refused(
     argv = ["sweep", str(path), "--grid", "ego.v@0=0:40:10", "-o", str(out), "-q", "--resume"]
     assert main(argv) == 2
     assert "belongs to another sweep" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("labelled", ["unsat", "over budget"])
+def test_a_cell_is_decided_without_the_labels_when_they_give_no_model(
+    spec: object, labelled: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A labelled UNSAT proves nothing (the labels exclude the trajectories within key_margin of
+    # a boundary); past its budget it says nothing either: the cells' verdicts must not change.
+    import z3
+
+    from tscenv.solve import sweep
+
+    calls: list[str] = []
+
+    def no_labelled_model(solver: z3.Solver, labels: z3.BoolRef) -> tuple[object, bool]:
+        calls.append(labelled)
+        return (z3.unsat, False) if labelled == "unsat" else (z3.unknown, True)
+
+    monkeypatch.setattr(sweep, "_labelled_check", no_labelled_model)
+    axes = [parse_axis("ego.v@0=0:40:10", spec)]  # type: ignore[arg-type]
+    results = run_sweep(spec, axes, config=SolverConfig(timeout=30), workers=1)  # type: ignore[arg-type]
+    assert [r.verdict for r in results] == EXPECTED and len(calls) == 4
+    assert set(results[-1].core) == {"always: speed(ego, 5, 25)", "cell", "dynamics:ego"}

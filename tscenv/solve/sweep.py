@@ -31,8 +31,8 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SpecError
 from tscenv.parallel import ray_map
 from tscenv.scenario.io import atomic_path, atomic_write, dumps_scenario
-from tscenv.solve.scenario import concrete_from_model, slice_range
-from tscenv.solve.solver import give_up_reason, make_solver, unsat_core
+from tscenv.solve.scenario import LABELLED_BUDGET, concrete_from_model, slice_range
+from tscenv.solve.solver import give_up_reason, make_solver, rlimit_count, unsat_core
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import parse_expression, parse_range, range_edges
 from tscenv.spec.scenario import ScenarioSpec
@@ -188,6 +188,23 @@ def _solver_for(
     return cached
 
 
+def _labelled_check(solver: z3.Solver, labels: z3.BoolRef) -> tuple[z3.CheckSatResult, bool]:
+    """Check a cell with the canonical labels on, within a work budget; say if it ran past it.
+
+    A SAT answer gives the cell and its witness in one check (as for ``tscenv solve``: a
+    check without the labels and then one with them took twice the work on the turns); an
+    UNSAT answer proves nothing, since the labels exclude the trajectories within
+    ``key_margin`` of a label boundary.
+    """
+    before = rlimit_count(solver)
+    solver.set("rlimit", LABELLED_BUDGET)
+    try:
+        answer = solver.check(labels)
+    finally:
+        solver.set("rlimit", 0)
+    return answer, answer == z3.unknown and rlimit_count(solver) - before >= LABELLED_BUDGET
+
+
 def _cell_constraints(
     enc: ScenarioEncoding, axes: Sequence[Axis], bounds: tuple[tuple[float, float], ...]
 ) -> list[z3.BoolRef]:
@@ -207,13 +224,14 @@ def decide_cell(
     """Decide one cell (runs in a worker, on the worker's own z3 contexts).
 
     Each N of the spec's range is tried on a cached incremental solver, the cell's bounds
-    pushed and popped. The cell is decided on the encoding without the canonical labels
-    (``canonical=False``, which excludes no trajectory), so UNSAT is a proof and its core holds
-    only the scenario's constraints and ``cell``; a SAT cell's witness is then looked for with
-    the canonical labels and split added (its labels are those ``tscenv verify`` recomputes;
-    the first model if there is no such witness). Only an UNSAT cell pays for a fresh solver
-    that minimises its core; a minimisation that times out leaves the core empty with
-    ``reason`` saying so.
+    pushed and popped. The cell is checked first with the canonical labels and split on
+    (:func:`_labelled_check`): SAT gives the cell and a witness whose labels are those
+    ``tscenv verify`` recomputes. Otherwise the cell is decided without them (the encoding
+    without the labels excludes no trajectory), so UNSAT is a proof and its core holds only
+    the scenario's constraints and ``cell``; after a labelled check past its budget, a SAT
+    cell's witness is looked for with the labels again (the first model if there is no such
+    witness). Only an UNSAT cell pays for a fresh solver that minimises its core; a
+    minimisation that times out leaves the core empty with ``reason`` saying so.
     """
     from tscenv.verify import accepts
 
@@ -226,7 +244,10 @@ def decide_cell(
         try:
             solver.add(*_cell_constraints(enc, axes, bounds))
             checked = time.perf_counter()
-            answer = solver.check(z3.Not(labels))
+            answer, over_budget = _labelled_check(solver, labels)
+            if answer != z3.sat and (over_budget or answer == z3.unsat):
+                checked = time.perf_counter()
+                answer = solver.check(z3.Not(labels))  # decides: excludes no trajectory
             if answer == z3.unknown:
                 return CellResult(
                     index,
@@ -239,7 +260,7 @@ def decide_cell(
             if answer == z3.unsat:
                 continue
             model = solver.model()
-            if solver.check(labels) == z3.sat:
+            if over_budget and solver.check(labels) == z3.sat:
                 model = solver.model()
             sc = concrete_from_model(enc, model, seed=config.seed, index=0)
         finally:
