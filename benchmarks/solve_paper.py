@@ -17,7 +17,7 @@ from typing import Any
 from benchmarks.common import median, write_json
 from tscenv.data import bundled_scenario
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.solve.scenario import solve_scenario
+from tscenv.solve.scenario import concrete_from_model, solve_scenario
 from tscenv.solve.solver import check
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
@@ -75,8 +75,6 @@ def _labels_after(spec: ScenarioSpec, n: int, config: SolverConfig) -> float:
     That was ``tscenv solve``'s way before it checked with the labels first; the time of the
     same steps (encoding, checks, extraction, size) [s].
     """
-    from tscenv.solve.scenario import concrete_from_model
-
     start = time.perf_counter()
     enc = ScenarioEncoding(spec, n, canonical=False)
     result = check(enc, config, core=False, refine=enc.add_canonical)

@@ -33,7 +33,13 @@ from tscenv.scenario.io import atomic_write_bytes
 from tscenv.solve.cube import DEFAULT_CUBES, Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
-from tscenv.solve.solver import QuickChecker, give_up_reason, make_solver, rlimit_count
+from tscenv.solve.solver import (
+    QuickChecker,
+    give_up_reason,
+    make_solver,
+    ran_out,
+    rlimit_count,
+)
 from tscenv.solve.steering import CHECK_BUDGET, Group, Steering
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
@@ -513,7 +519,7 @@ class Enumerator:
             self._check_seconds = time.perf_counter() - start
             if budget:
                 solver.set("rlimit", 0)
-        if answer == z3.unknown and budget and rlimit_count(solver) - before >= budget:
+        if ran_out(solver, answer, before, budget):
             self._over_budget = True
             self.stats.over_budget += 1
         return answer

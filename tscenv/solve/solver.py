@@ -139,6 +139,14 @@ def rlimit_count(solver: z3.Solver) -> int:
         return 0
 
 
+def ran_out(solver: z3.Solver, answer: z3.CheckSatResult, before: int, budget: int) -> bool:
+    """Whether ``answer`` is an unknown that came from a work budget (``rlimit``) of ``budget``.
+
+    ``before`` is :func:`rlimit_count` before the check; 0 is no budget, so never ran out.
+    """
+    return answer == z3.unknown and budget > 0 and rlimit_count(solver) - before >= budget
+
+
 class OverBudget(SolverTimeout):
     """A check of :func:`check` spent its work budget (``rlimit``) without an answer."""
 
@@ -181,7 +189,7 @@ def check(
             solver.push()  # incremental from the first check on: the refining check reuses it
         answer = solver.check()
     seconds = time.perf_counter() - start
-    if answer == z3.unknown and budget and rlimit_count(solver) - before >= budget:
+    if ran_out(solver, answer, before, budget):
         raise OverBudget(
             f"z3 spent its work budget of {budget} units without an answer",
             n_slices=encoding.n_slices,

@@ -32,7 +32,7 @@ from tscenv.errors import SpecError
 from tscenv.parallel import ray_map
 from tscenv.scenario.io import atomic_path, atomic_write, dumps_scenario
 from tscenv.solve.scenario import LABELLED_BUDGET, concrete_from_model, slice_range
-from tscenv.solve.solver import give_up_reason, make_solver, rlimit_count, unsat_core
+from tscenv.solve.solver import give_up_reason, make_solver, ran_out, rlimit_count, unsat_core
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import parse_expression, parse_range, range_edges
 from tscenv.spec.scenario import ScenarioSpec
@@ -202,7 +202,7 @@ def _labelled_check(solver: z3.Solver, labels: z3.BoolRef) -> tuple[z3.CheckSatR
         answer = solver.check(labels)
     finally:
         solver.set("rlimit", 0)
-    return answer, answer == z3.unknown and rlimit_count(solver) - before >= LABELLED_BUDGET
+    return answer, ran_out(solver, answer, before, LABELLED_BUDGET)
 
 
 def _cell_constraints(
