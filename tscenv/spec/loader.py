@@ -166,14 +166,21 @@ class _Reader:
         maximum: float = MAX_MAGNITUDE,
     ) -> float:
         v = node.value
-        if isinstance(v, str) and _EXPONENT.match(v.strip()):
-            raise self.error(
-                node,
-                f"must be a number, got the text {v!r}: YAML reads an exponent without a decimal "
-                f"point and sign as text; write it with one, e.g. {_with_point(v.strip())}",
-            )
-        if isinstance(v, str) and _is_float(v):
-            raise self.error(node, f"must be a number, got the text {v!r}; write it without quotes")
+        problem = _numeric_text_problem(v)
+        if problem:
+            raise self.error(node, problem)
+        value = self._finite(node)
+        if abs(value) > maximum:
+            name = "MAX_MAGNITUDE" if maximum == MAX_MAGNITUDE else "its range"
+            raise self.error(node, over_limit(f"{value:g}", maximum, name))
+        problem = _bound_problem(v, value, positive=positive, minimum=minimum)
+        if problem:
+            raise self.error(node, problem)
+        return value
+
+    def _finite(self, node: Node) -> float:
+        """The node's value as a finite float; it must be a YAML number (not a boolean)."""
+        v = node.value
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.error(node, f"must be a number, got {_kind(v)}")
         try:
@@ -182,29 +189,27 @@ class _Reader:
             raise self.error(node, f"is too large for a number: {str(v)[:20]}...") from None
         if not math.isfinite(value):
             raise self.error(node, f"must be a finite number, got {v!r}")
-        if abs(value) > maximum:
-            name = "MAX_MAGNITUDE" if maximum == MAX_MAGNITUDE else "its range"
-            raise self.error(node, over_limit(f"{value:g}", maximum, name))
-        if positive and value <= 0:
-            raise self.error(node, f"must be a positive number, got {v!r}")
-        if minimum is not None and value < minimum:
-            raise self.error(node, f"must be >= {minimum:g}, got {v!r}")
         return value
 
     def integer(self, node: Node, *, minimum: int, maximum: tuple[int, str] | None = None) -> int:
         """A whole number >= minimum and, with ``maximum`` (limit, its name), <= the limit."""
         v = node.value
-        if isinstance(v, float) and math.isfinite(v) and v.is_integer():
-            if maximum is not None and v > maximum[0]:
-                raise self.error(node, over_limit(f"{v:g}", *maximum))
+        if _is_whole_float(v):
+            self._check_most(node, v, f"{v:g}", maximum)
             raise self.error(node, f"must be a whole number, got {v!r}; write {int(v)}")
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.error(node, f"must be a whole number >= {minimum}, got {_kind(v)}")
         if v < minimum:
             raise self.error(node, f"must be a whole number >= {minimum}, got {_short(v)}")
-        if maximum is not None and v > maximum[0]:
-            raise self.error(node, over_limit(_short(v), *maximum))
+        self._check_most(node, v, _short(v), maximum)
         return int(v)
+
+    def _check_most(
+        self, node: Node, value: float, shown: str, maximum: tuple[int, str] | None
+    ) -> None:
+        """With ``maximum`` (limit, its name), ``value`` (written ``shown``) is <= the limit."""
+        if maximum is not None and value > maximum[0]:
+            raise self.error(node, over_limit(shown, *maximum))
 
     def string(self, node: Node) -> str:
         if not isinstance(node.value, str) or not node.value.strip():
@@ -261,19 +266,30 @@ class _Reader:
         except SpecError as exc:
             if exc.file is not None:
                 raise
-            child = node.value.get(exc.key) if exc.key and isinstance(node.value, dict) else None
-            if isinstance(child, Node):
-                raise self.error(child, exc.message) from None
-            key = f"{node.key}.{exc.key}" if exc.key and node.key else (exc.key or node.key)
-            raise SpecError(
-                exc.message, file=self.source, line=node.line, key=key or None
-            ) from None
+            raise self.located(node, exc) from None
+
+    def located(self, node: Node, exc: SpecError) -> SpecError:
+        """``exc`` placed at the child its key names, or else at ``node`` with the keys joined."""
+        child = _child(node, exc.key)
+        if child is not None:
+            return self.error(child, exc.message)
+        key = _joined_key(node.key, exc.key)
+        return SpecError(exc.message, file=self.source, line=node.line, key=key or None)
 
     # -- sections ------------------------------------------------------------------------
 
     def road(self, node: Node) -> RoadSpec:
         every = set().union(*_ROAD_KEYS.values())
         m = self.mapping(node, every, {"type"})
+        kind = self.road_type(m)
+        kwargs: dict[str, AnyValue] = {"kind": kind}
+        kwargs.update((k, self.road_value(k, v)) for k, v in m.items() if k != "type")
+        road = self.wrap(node, lambda: RoadSpec(**kwargs))
+        self.wrap(node, road.regions)  # a region made empty by rounding names the road
+        return road
+
+    def road_type(self, m: dict[str, Node]) -> str:
+        """The road's ``type``, known and with only keys that apply to it."""
         kind = self.string(m["type"])
         if kind not in _ROAD_KEYS:
             raise self.error(
@@ -288,18 +304,16 @@ class _Reader:
                     f"key {key!r} does not apply to a {kind} road; "
                     f"its keys: {', '.join(sorted(_ROAD_KEYS[kind]))}",
                 )
-        kwargs: dict[str, AnyValue] = {"kind": kind}
-        for key, value in m.items():
-            if key in ("lanes", "bays"):
-                most = (MAX_LANES, "MAX_LANES") if key == "lanes" else (MAX_BAYS, "MAX_BAYS")
-                kwargs[key] = self.integer(value, minimum=1, maximum=most)
-            elif key in ("x_start", "bays_start"):
-                kwargs[key] = self.number(value)
-            elif key != "type":
-                kwargs[key] = self.number(value, positive=True)
-        road = self.wrap(node, lambda: RoadSpec(**kwargs))
-        self.wrap(node, road.regions)  # a region made empty by rounding names the road
-        return road
+        return kind
+
+    def road_value(self, key: str, value: Node) -> float:
+        """A road dimension: a count (lanes, bays), a coordinate, or a positive length."""
+        if key in ("lanes", "bays"):
+            most = (MAX_LANES, "MAX_LANES") if key == "lanes" else (MAX_BAYS, "MAX_BAYS")
+            return self.integer(value, minimum=1, maximum=most)
+        if key in ("x_start", "bays_start"):
+            return self.number(value)
+        return self.number(value, positive=True)
 
     def time(self, node: Node) -> TimeSpec:
         m = self.mapping(node, {"slice_duration", "slices"}, {"slice_duration", "slices"})
@@ -352,28 +366,11 @@ class _Reader:
         return tuple(out)
 
     def actor(self, name: str, node: Node) -> ActorSpec:
-        if not _NAME.match(name):
-            raise self.error(
-                node,
-                f"actor name {name!r} must be an identifier (letters, digits, '_'), e.g. car_1",
-            )
-        if len(name) > MAX_NAME_LENGTH:
-            raise self.error(
-                node,
-                over_limit(
-                    f"an actor name of {len(name)} characters", MAX_NAME_LENGTH, "MAX_NAME_LENGTH"
-                ),
-            )
+        self.actor_name(name, node)
         m = self.mapping(node, {"params", "heading_intervals_deg", "static", "initial", "reverse"})
         params = _optional(m, "params", self.params, VehicleParams())
         if "static" in m:
-            for key in ("heading_intervals_deg", "initial", "reverse"):
-                if key in m:
-                    raise self.error(
-                        m[key], f"a static obstacle takes no {key}; remove it or remove 'static'"
-                    )
-            static = self.static(m["static"], params)
-            return ActorSpec(name=name, params=params, static=static)
+            return self.static_actor(name, m, params)
         if "heading_intervals_deg" not in m:
             raise self.error(
                 node,
@@ -386,6 +383,31 @@ class _Reader:
         return ActorSpec(
             name=name, params=params, intervals=intervals, initial=initial, reverse=reverse
         )
+
+    def actor_name(self, name: str, node: Node) -> None:
+        """An actor's name is an identifier of at most MAX_NAME_LENGTH characters."""
+        if not _NAME.match(name):
+            raise self.error(
+                node,
+                f"actor name {name!r} must be an identifier (letters, digits, '_'), e.g. car_1",
+            )
+        if len(name) > MAX_NAME_LENGTH:
+            raise self.error(
+                node,
+                over_limit(
+                    f"an actor name of {len(name)} characters", MAX_NAME_LENGTH, "MAX_NAME_LENGTH"
+                ),
+            )
+
+    def static_actor(self, name: str, m: dict[str, Node], params: VehicleParams) -> ActorSpec:
+        """A static obstacle: its pose, and none of a moving actor's keys."""
+        for key in ("heading_intervals_deg", "initial", "reverse"):
+            if key in m:
+                raise self.error(
+                    m[key], f"a static obstacle takes no {key}; remove it or remove 'static'"
+                )
+        static = self.static(m["static"], params)
+        return ActorSpec(name=name, params=params, static=static)
 
     def static(self, node: Node, params: VehicleParams) -> StaticPose:
         m = self.mapping(node, {"x", "y", "heading_deg", "region"})
@@ -408,38 +430,42 @@ class _Reader:
 
     def initial(self, node: Node, intervals: tuple[HeadingInterval, ...]) -> InitialState:
         m = self.mapping(node, {"x", "y", "heading_deg", "speed"})
-        heading = None
-        if "heading_deg" in m:
-            deg = self.number(m["heading_deg"])
-            heading = math.radians(deg)
-            if not any(_heading_in(heading, i) for i in intervals):
-                raise self.error(
-                    m["heading_deg"],
-                    f"initial heading {deg:g} deg lies outside every heading interval "
-                    f"({', '.join(i.describe() for i in intervals)}); change heading_deg or add "
-                    "an interval that contains it",
-                )
-        speed = None
-        if "speed" in m:
-            s = m["speed"]
-            if isinstance(s.value, list):
-                pair = self.sequence(s)
-                if len(pair) != 2:
-                    raise self.error(s, "speed is a number or a range [min, max] in m/s")
-                speed = (self.number(pair[0], minimum=0), self.number(pair[1], minimum=0))
-                if speed[0] > speed[1]:
-                    raise self.error(
-                        s, f"speed range [{speed[0]:g}, {speed[1]:g}] is empty; write [min, max]"
-                    )
-            else:
-                v = self.number(s, minimum=0)
-                speed = (v, v)
+        heading = _optional(m, "heading_deg", lambda n: self.initial_heading(n, intervals), None)
+        speed = _optional(m, "speed", self.initial_speed, None)
         return InitialState(
             x=_optional(m, "x", self.number, None),
             y=_optional(m, "y", self.number, None),
             heading=heading,
             speed=speed,
         )
+
+    def initial_heading(self, node: Node, intervals: tuple[HeadingInterval, ...]) -> float:
+        """An initial ``heading_deg``, in radians; it must lie in one of the heading intervals."""
+        deg = self.number(node)
+        heading = math.radians(deg)
+        if not any(_heading_in(heading, i) for i in intervals):
+            raise self.error(
+                node,
+                f"initial heading {deg:g} deg lies outside every heading interval "
+                f"({', '.join(i.describe() for i in intervals)}); change heading_deg or add "
+                "an interval that contains it",
+            )
+        return heading
+
+    def initial_speed(self, node: Node) -> tuple[float, float]:
+        """An initial ``speed``: a number, or a non-empty range [min, max], in m/s (>= 0)."""
+        if not isinstance(node.value, list):
+            v = self.number(node, minimum=0)
+            return (v, v)
+        pair = self.sequence(node)
+        if len(pair) != 2:
+            raise self.error(node, "speed is a number or a range [min, max] in m/s")
+        speed = (self.number(pair[0], minimum=0), self.number(pair[1], minimum=0))
+        if speed[0] > speed[1]:
+            raise self.error(
+                node, f"speed range [{speed[0]:g}, {speed[1]:g}] is empty; write [min, max]"
+            )
+        return speed
 
     def region_name(self, node: Node, what: str) -> str:
         name = node.value if isinstance(node.value, str) else str(_plain(node))
@@ -568,19 +594,23 @@ class _Reader:
                 raise self.error(
                     value, f"region {name!r} is already a region of the road; choose another name"
                 )
-            if not isinstance(value.value, list) or len(value.value) != 4:
-                raise self.error(
-                    value, f"a region is [xlo, xhi, ylo, yhi] in metres, got {_kind(_plain(value))}"
-                )
-            xlo, xhi, ylo, yhi = (self.number(v) for v in value.value)
-            if not (xlo < xhi and ylo < yhi):
-                raise self.error(
-                    value,
-                    f"region {name!r} [{xlo:g}, {xhi:g}, {ylo:g}, {yhi:g}] is empty: "
-                    "need xlo < xhi and ylo < yhi",
-                )
-            out[name] = Box(xlo, xhi, ylo, yhi)
+            out[name] = self.box(name, value)
         return out
+
+    def box(self, name: str, node: Node) -> Box:
+        """The user region ``name``: a non-empty box [xlo, xhi, ylo, yhi] in metres."""
+        if not isinstance(node.value, list) or len(node.value) != 4:
+            raise self.error(
+                node, f"a region is [xlo, xhi, ylo, yhi] in metres, got {_kind(_plain(node))}"
+            )
+        xlo, xhi, ylo, yhi = (self.number(v) for v in node.value)
+        if not (xlo < xhi and ylo < yhi):
+            raise self.error(
+                node,
+                f"region {name!r} [{xlo:g}, {xhi:g}, {ylo:g}, {yhi:g}] is empty: "
+                "need xlo < xhi and ylo < yhi",
+            )
+        return Box(xlo, xhi, ylo, yhi)
 
 
 def load_scenario(path: str | Path) -> ScenarioSpec:
@@ -649,18 +679,10 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
     encoding = _optional(m, "encoding", lambda n: _encoding(r, n), EncodingConfig())
     on_road, collisions = _optional(m, "options", lambda n: _options(r, n), (True, False))
     scenes = _scenes(r, m["scenes"])
-    if time.max_slices < len(scenes):
-        raise r.error(
-            _slices_node(m["time"]),
-            f"allows at most {time.max_slices} slices, fewer than the {len(scenes)} scenes: "
-            "every scene needs at least one slice",
-        )
+    _check_slices_fit(r, m["time"], time, scenes)
     always = tuple(r.formula(f) for f in _items(r, m, "always"))
     constraints = tuple(r.constraint(c, time) for c in _items(r, m, "constraints"))
-    n_atoms = sum(len(atoms_of(f)) for f in (*(s.formula for s in scenes), *always))
-    n_atoms += len(constraints)
-    if n_atoms > MAX_FORMULA_ATOMS:
-        raise r.error(root, over_limit(f"{n_atoms} atoms", MAX_FORMULA_ATOMS, "MAX_FORMULA_ATOMS"))
+    _check_atom_count(r, root, scenes, always, constraints)
     coverage = _coverage(r, m, time)
     return r.wrap(
         root,
@@ -681,6 +703,32 @@ def parse_scenario(text: str, *, source: str = "<string>", name: str = "scenario
             source=source,
         ),
     )
+
+
+def _check_slices_fit(
+    r: _Reader, node: Node, time: TimeSpec, scenes: tuple[SceneSpec, ...]
+) -> None:
+    """The longest horizon has a slice for every scene (``node`` is the ``time`` section)."""
+    if time.max_slices < len(scenes):
+        raise r.error(
+            _slices_node(node),
+            f"allows at most {time.max_slices} slices, fewer than the {len(scenes)} scenes: "
+            "every scene needs at least one slice",
+        )
+
+
+def _check_atom_count(
+    r: _Reader,
+    root: Node,
+    scenes: tuple[SceneSpec, ...],
+    always: tuple[Formula, ...],
+    constraints: tuple[Linear, ...],
+) -> None:
+    """The scenes, ``always`` and constraints hold at most MAX_FORMULA_ATOMS atoms in all."""
+    n_atoms = sum(len(atoms_of(f)) for f in (*(s.formula for s in scenes), *always))
+    n_atoms += len(constraints)
+    if n_atoms > MAX_FORMULA_ATOMS:
+        raise r.error(root, over_limit(f"{n_atoms} atoms", MAX_FORMULA_ATOMS, "MAX_FORMULA_ATOMS"))
 
 
 def _top_level(r: _Reader, root: Node) -> dict[str, Node]:
@@ -880,6 +928,23 @@ class _Composer:
         return SpecError(message, file=self.source, line=line, key=key or None)
 
     def convert(self, node: yaml.Node, key: str, line: int, depth: int) -> Node:
+        self.check_budget(line, key, depth)
+        self.check_tag(node, line, key)
+        if isinstance(node, yaml.ScalarNode):
+            return self.scalar(node, key, line)
+        if id(node) in self.open:
+            raise self.error("an alias refers to a value that contains it (a cycle)", line, key)
+        self.open.add(id(node))
+        try:
+            if isinstance(node, yaml.SequenceNode):
+                return Node(self.sequence(node, key, depth), line, key)
+            assert isinstance(node, yaml.MappingNode)  # the composer makes only these three kinds
+            return Node(self.mapping(node, key, depth), line, key)
+        finally:
+            self.open.discard(id(node))
+
+    def check_budget(self, line: int, key: str, depth: int) -> None:
+        """Count one more value, refusing more than MAX_VALUES or nesting beyond MAX_DEPTH."""
         self.count += 1
         if self.count > MAX_VALUES:
             raise self.error(
@@ -891,28 +956,22 @@ class _Composer:
         if depth > MAX_DEPTH:
             where = key if len(key) <= 40 else key[:40] + "..."
             raise self.error(f"nests deeper than {MAX_DEPTH} levels", line, where)
-        self.check_tag(node, line, key)
-        if isinstance(node, yaml.ScalarNode):
-            if node.tag == _MERGE_TAG:  # '<<' outside a key is plain text
-                return Node(node.value, line, key)
-            try:
-                return Node(self.constructor.construct_object(node), line, key)
-            except (yaml.YAMLError, ValueError, OverflowError) as exc:
-                raise self.error(f"cannot read value {node.value!r}: {exc}", line, key) from None
-        if id(node) in self.open:
-            raise self.error("an alias refers to a value that contains it (a cycle)", line, key)
-        self.open.add(id(node))
+
+    def scalar(self, node: yaml.ScalarNode, key: str, line: int) -> Node:
+        """A scalar's Python value, as the safe loader constructs it."""
+        if node.tag == _MERGE_TAG:  # '<<' outside a key is plain text
+            return Node(node.value, line, key)
         try:
-            if isinstance(node, yaml.SequenceNode):
-                items = [
-                    self.convert(v, f"{key}[{i}]", v.start_mark.line + 1, depth + 1)
-                    for i, v in enumerate(node.value)
-                ]
-                return Node(items, line, key)
-            assert isinstance(node, yaml.MappingNode)  # the composer makes only these three kinds
-            return Node(self.mapping(node, key, depth), line, key)
-        finally:
-            self.open.discard(id(node))
+            return Node(self.constructor.construct_object(node), line, key)
+        except (yaml.YAMLError, ValueError, OverflowError) as exc:
+            raise self.error(f"cannot read value {node.value!r}: {exc}", line, key) from None
+
+    def sequence(self, node: yaml.SequenceNode, key: str, depth: int) -> list[Node]:
+        """A sequence's items, each keyed by its index (``key[i]``)."""
+        return [
+            self.convert(v, f"{key}[{i}]", v.start_mark.line + 1, depth + 1)
+            for i, v in enumerate(node.value)
+        ]
 
     def mapping(self, node: yaml.MappingNode, key: str, depth: int) -> dict[str, Node]:
         out: dict[str, Node] = {}
@@ -921,16 +980,7 @@ class _Composer:
         for k, v in node.value:
             k_line = k.start_mark.line + 1
             if k.tag == _MERGE_TAG:
-                sources = v.value if isinstance(v, yaml.SequenceNode) else [v]
-                for s in sources:
-                    if not isinstance(s, yaml.MappingNode):
-                        raise self.error(
-                            "'<<' merges mappings: write '<<: *anchor', the anchor on a mapping",
-                            k_line,
-                            key,
-                        )
-                    for name, value in self.convert(s, key, k_line, depth + 1).value.items():
-                        merged.setdefault(name, value)
+                self.merge(v, merged, key, k_line, depth)
                 continue
             name = self.key_name(k, key)
             if name in out:
@@ -944,6 +994,19 @@ class _Composer:
         for name, value in merged.items():
             out.setdefault(name, value)
         return out
+
+    def merge(self, v: yaml.Node, merged: dict[str, Node], key: str, line: int, depth: int) -> None:
+        """Add the keys of the mappings a ``<<`` merges (``v``) to ``merged``; the first wins."""
+        sources = v.value if isinstance(v, yaml.SequenceNode) else [v]
+        for s in sources:
+            if not isinstance(s, yaml.MappingNode):
+                raise self.error(
+                    "'<<' merges mappings: write '<<: *anchor', the anchor on a mapping",
+                    line,
+                    key,
+                )
+            for name, value in self.convert(s, key, line, depth + 1).value.items():
+                merged.setdefault(name, value)
 
     def key_name(self, k: yaml.Node, key: str) -> str:
         line = k.start_mark.line + 1
@@ -1003,6 +1066,17 @@ def _plain(node: Node) -> AnyValue:
     return node.value
 
 
+def _child(node: Node, key: str | None) -> Node | None:
+    """The child of mapping ``node`` at ``key`` (None without a key, a mapping or a child)."""
+    child = node.value.get(key) if key and isinstance(node.value, dict) else None
+    return child if isinstance(child, Node) else None
+
+
+def _joined_key(outer: str, inner: str | None) -> str | None:
+    """The dotted key of ``inner`` below ``outer``, or whichever of them is given."""
+    return f"{outer}.{inner}" if inner and outer else (inner or outer)
+
+
 def _kind(value: AnyValue) -> str:
     if isinstance(value, Node):
         value = _plain(value)
@@ -1029,6 +1103,36 @@ def _is_float(text: str) -> bool:
         return math.isfinite(float(text))
     except ValueError:
         return False
+
+
+def _numeric_text_problem(value: AnyValue) -> str | None:
+    """Why a text that reads as a number is refused where a number is due (None otherwise)."""
+    if not isinstance(value, str):
+        return None
+    if _EXPONENT.match(value.strip()):
+        return (
+            f"must be a number, got the text {value!r}: YAML reads an exponent without a decimal "
+            f"point and sign as text; write it with one, e.g. {_with_point(value.strip())}"
+        )
+    if _is_float(value):
+        return f"must be a number, got the text {value!r}; write it without quotes"
+    return None
+
+
+def _bound_problem(
+    written: AnyValue, value: float, *, positive: bool, minimum: float | None
+) -> str | None:
+    """Why ``value`` (as ``written``) breaks a lower bound: positive, or >= minimum (None: fine)."""
+    if positive and value <= 0:
+        return f"must be a positive number, got {written!r}"
+    if minimum is not None and value < minimum:
+        return f"must be >= {minimum:g}, got {written!r}"
+    return None
+
+
+def _is_whole_float(value: AnyValue) -> bool:
+    """Whether ``value`` is a finite float with a whole value (``3.0``)."""
+    return isinstance(value, float) and math.isfinite(value) and value.is_integer()
 
 
 def _with_point(text: str) -> str:
