@@ -233,22 +233,31 @@ def parse_atom(
         raise SpecError(f"an atom must be a non-empty string, got {text!r}")
     tokens = _tokens(text)
     text = text.strip()
-    is_call = len(tokens) >= 2 and tokens[1] == "("
-    if is_call and timed:
+    if len(tokens) >= 2 and tokens[1] == "(":
+        _check_call_allowed(tokens, text, timed)
+        return _parse_call(tokens, text)
+    _refuse_bare_call(tokens, text)
+    return _parse_linear(tokens, text, timed, quantities or {})
+
+
+def _check_call_allowed(tokens: list[str], text: str, timed: bool) -> None:
+    """A call atom names a known call and stands outside time constraints."""
+    if timed:
         raise SpecError(
             f"{text!r} is a call atom, but time constraints take only linear relations over "
             "timed attributes, e.g. 'other.v@0 >= 10'; put call atoms in a scene or 'always'"
         )
-    if is_call and tokens[0] in _CALLS:
-        return _parse_call(tokens, text)
-    if is_call:
+    if tokens[0] not in _CALLS:
         raise SpecError(
             f"unknown atom {tokens[0]!r} in {text!r}{_suggest(tokens[0])}; "
             f"known: {', '.join(sorted(_CALLS))}"
         )
+
+
+def _refuse_bare_call(tokens: list[str], text: str) -> None:
+    """A call's name is not written without its arguments (``in_lane`` alone)."""
     if tokens[0] in _CALLS and (len(tokens) == 1 or tokens[1] != "."):
         raise SpecError(f"{tokens[0]!r} in {text!r} is a call atom: write {_signature(tokens[0])}")
-    return _parse_linear(tokens, text, timed, quantities or {})
 
 
 def parse_quantity(name: str, text: str, quantities: Mapping[str, Linear] | None = None) -> Linear:
@@ -265,10 +274,23 @@ def parse_quantity(name: str, text: str, quantities: Mapping[str, Linear] | None
     Raises:
         SpecError: A bad name or expression.
     """
+    _check_quantity_name(name)
+    _check_quantity_text(name, text)
+    tokens = _tokens(f"{text} >= 0")
+    atom = _parse_linear(tokens, text.strip(), False, quantities or {})
+    return Linear(atom.terms, atom.constant, ">=", text.strip())
+
+
+def _check_quantity_name(name: str) -> None:
+    """A quantity's name is a name, and not one the language reserves."""
     if not isinstance(name, str) or not _NAME.match(name):
         raise SpecError(f"quantity name {name!r} must be a name such as gap (letters, digits, _)")
     if name in _CALLS or name == "end":
         raise SpecError(f"quantity name {name!r} is reserved; choose another name")
+
+
+def _check_quantity_text(name: str, text: str) -> None:
+    """A quantity's definition is a non-empty expression, with no relation and no times."""
     if not isinstance(text, str) or not text.strip():
         raise SpecError(f"quantity {name!r} must be a linear expression such as other.rear - ego.x")
     if any(op in text for op in (">", "<", "=")):
@@ -280,9 +302,6 @@ def parse_quantity(name: str, text: str, quantities: Mapping[str, Linear] | None
             f"quantity {name!r} takes no times ({text!r}): write the expression without @ "
             f"and the time where it is used, {name}@0"
         )
-    tokens = _tokens(f"{text} >= 0")
-    atom = _parse_linear(tokens, text.strip(), False, quantities or {})
-    return Linear(atom.terms, atom.constant, ">=", text.strip())
 
 
 def _signature(name: str) -> str:
@@ -296,6 +315,18 @@ def _suggest(name: str) -> str:
 
 def _call_args(tokens: list[str], text: str) -> list[str]:
     """The arguments of ``name ( arg , arg ... )``: names, numbers, or either with a sign."""
+    close = _closing_paren(tokens, text)
+    groups = _argument_groups(tokens[2:close])
+    if groups == [[]]:
+        return []
+    for group in groups:
+        if not _is_argument(group):
+            raise SpecError(_argument_problem(" ".join(group), text))
+    return ["".join(group) for group in groups]
+
+
+def _closing_paren(tokens: list[str], text: str) -> int:
+    """The index of the call's ')', which must end the atom."""
     if ")" not in tokens:
         raise SpecError(
             f"missing ')' in {text!r} (inside [a, b] YAML splits at commas: quote the atom "
@@ -307,32 +338,49 @@ def _call_args(tokens: list[str], text: str) -> list[str]:
             f"unexpected {' '.join(tokens[close + 1 :])!r} after the call in {text!r}; "
             "a call atom stands alone (combine atoms with all/any)"
         )
-    args: list[str] = []
+    return close
+
+
+def _argument_groups(tokens: list[str]) -> list[list[str]]:
+    """The tokens between a call's parentheses, split at commas (``[[]]`` for none)."""
     groups: list[list[str]] = [[]]
-    for tok in tokens[2:close]:
+    for tok in tokens:
         if tok == ",":
             groups.append([])
         else:
             groups[-1].append(tok)
-    if groups == [[]]:
-        return args
-    for group in groups:
-        body = group[1:] if len(group) == 2 and group[0] in ("+", "-") else group
-        if len(body) != 1 or not (_is_number(body[0]) or _NAME.match(body[0])):
-            got = " ".join(group)
-            raise SpecError(
-                f"cannot read argument {got!r} in {text!r}; arguments are names or numbers "
-                "separated by commas"
-                if got
-                else f"empty argument in {text!r}; arguments are separated by single commas"
-            )
-        args.append("".join(group))
-    return args
+    return groups
+
+
+def _is_argument(group: list[str]) -> bool:
+    """Whether the tokens of one argument are a name or a number, either with a sign."""
+    body = group[1:] if len(group) == 2 and group[0] in ("+", "-") else group
+    return len(body) == 1 and (_is_number(body[0]) or _NAME.match(body[0]) is not None)
+
+
+def _argument_problem(got: str, text: str) -> str:
+    """Why the argument written ``got`` (empty for a missing one) cannot be read."""
+    if not got:
+        return f"empty argument in {text!r}; arguments are separated by single commas"
+    return (
+        f"cannot read argument {got!r} in {text!r}; arguments are names or numbers "
+        "separated by commas"
+    )
 
 
 def _parse_call(tokens: list[str], text: str) -> Atom:
     name = tokens[0]
     args = _call_args(tokens, text)
+    params = _CALLS[name]
+    _check_arity(name, args, text)
+    if len(params) > 1 and params[1] == "b" and args[0] == args[1]:
+        raise SpecError(f"{name} relates two different actors, got {args[0]!r} twice in {text!r}")
+
+    return _call_atom(name, args, text)
+
+
+def _check_arity(name: str, args: list[str], text: str) -> None:
+    """Call ``name`` has all its required arguments and no more than all its parameters."""
     params = _CALLS[name]
     required = [p for p in params if not p.endswith("?")]
     if not len(required) <= len(args) <= len(params):
@@ -340,10 +388,6 @@ def _parse_call(tokens: list[str], text: str) -> Atom:
             f"{name} takes {'' if len(required) == len(params) else 'at least '}"
             f"{len(required)} argument(s), {_signature(name)}, got {len(args)} in {text!r}"
         )
-    if len(params) > 1 and params[1] == "b" and args[0] == args[1]:
-        raise SpecError(f"{name} relates two different actors, got {args[0]!r} twice in {text!r}")
-
-    return _call_atom(name, args, text)
 
 
 def _call_number(name: str, args: list[str], i: int, text: str) -> float:
@@ -424,13 +468,31 @@ _CALL_ATOMS: dict[str, Callable[[_Call], Atom]] = {
 def _parse_linear(
     tokens: list[str], text: str, timed: bool, quantities: Mapping[str, Linear]
 ) -> Linear:
+    at = _operator_index(tokens, text, timed)
+    op = tokens[at]
+    _check_operator(op, text, timed)
+    left, c_left = _parse_sum(tokens[:at], text, timed, quantities)
+    right, c_right = _parse_sum(tokens[at + 1 :], text, timed, quantities)
+    terms = left + tuple(Term(-t.coefficient, t.actor, t.attribute, t.time) for t in right)
+    if not terms:
+        raise SpecError(f"{text!r} mentions no actor attribute such as ego.x")
+    _check_size(list(terms), c_left - c_right, text)
+    return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
+
+
+def _operator_index(tokens: list[str], text: str, timed: bool) -> int:
+    """The index of the relation's one comparison operator."""
     ops = [i for i, t in enumerate(tokens) if t in (">=", "<=", "==", ">", "<", "=")]
     if len(ops) != 1:
         raise SpecError(
             f"{text!r} is neither a call atom nor one linear relation 'lhs >= rhs' "
             f"(operators >=, <={', ==' if timed else ''})"
         )
-    op = tokens[ops[0]]
+    return ops[0]
+
+
+def _check_operator(op: str, text: str, timed: bool) -> None:
+    """The operator is non-strict, and ``==`` appears only in time constraints."""
     if op in (">", "<", "="):
         raise SpecError(
             f"operator {op!r} in {text!r} is not allowed; use >= or <= (scenes that follow each "
@@ -441,13 +503,6 @@ def _parse_linear(
             f"'==' in {text!r} is allowed only in time constraints; scenes use >= or <= "
             "(for equality write both)"
         )
-    left, c_left = _parse_sum(tokens[: ops[0]], text, timed, quantities)
-    right, c_right = _parse_sum(tokens[ops[0] + 1 :], text, timed, quantities)
-    terms = left + tuple(Term(-t.coefficient, t.actor, t.attribute, t.time) for t in right)
-    if not terms:
-        raise SpecError(f"{text!r} mentions no actor attribute such as ego.x")
-    _check_size(list(terms), c_left - c_right, text)
-    return Linear(terms, c_left - c_right, op, text)  # type: ignore[arg-type]
 
 
 def _no_operator(tokens: list[str], i: int, text: str) -> SpecError:
@@ -490,20 +545,15 @@ def _parse_sum(
         if not expect_term:
             raise _no_operator(tokens, i, text)
         expect_term = False
-        coefficient = 1.0
-        if _is_number(tok):
-            if i + 1 >= len(tokens) or tokens[i + 1] != "*":
-                constant += sign * _finite(tok, text)
-                i += 1
-                sign = 1.0
-                continue
-            coefficient = _finite(tok, text)
-            i += 2
-        new, offset, i = _term(tokens, i, sign * coefficient, text, timed, quantities)
-        terms += new
-        if offset is not None:
-            constant += offset
-        _check_size(terms, constant, text)
+        if _is_constant(tokens, i):
+            constant += sign * _finite(tok, text)
+            i += 1
+        else:
+            new, offset, i = _product(tokens, i, sign, text, timed, quantities)
+            terms += new
+            if offset is not None:
+                constant += offset
+            _check_size(terms, constant, text)
         sign = 1.0
     if expect_term:
         raise SpecError(f"{text!r} ends with an operator")
@@ -526,10 +576,29 @@ def _term(
     """
     name = tokens[i] if i < len(tokens) else ""
     if name in quantities and (i + 1 >= len(tokens) or tokens[i + 1] != "."):
-        time, i = _time(tokens, i + 1, name, text, timed)
-        q = quantities[name]
-        terms = [Term(factor * t.coefficient, t.actor, t.attribute, time) for t in q.terms]
-        return terms, factor * q.constant, i
+        return _quantity_term(tokens, i, factor, text, timed, quantities[name])
+    return _attribute_term(tokens, i, factor, text, timed, quantities)
+
+
+def _quantity_term(
+    tokens: list[str], i: int, factor: float, text: str, timed: bool, q: Linear
+) -> tuple[list[Term], float | None, int]:
+    """Read the quantity ``q`` named at token i (with its time), times ``factor``."""
+    time, i = _time(tokens, i + 1, tokens[i], text, timed)
+    terms = [Term(factor * t.coefficient, t.actor, t.attribute, time) for t in q.terms]
+    return terms, factor * q.constant, i
+
+
+def _attribute_term(
+    tokens: list[str],
+    i: int,
+    factor: float,
+    text: str,
+    timed: bool,
+    quantities: Mapping[str, Linear],
+) -> tuple[list[Term], float | None, int]:
+    """Read the ``actor.attribute`` at token i (with its time), times ``factor``."""
+    name = tokens[i] if i < len(tokens) else ""
     if i + 2 >= len(tokens) or tokens[i + 1] != "." or not _NAME.match(tokens[i]):
         raise _no_attribute(tokens, i, name, text, quantities)
     actor, attribute = tokens[i], tokens[i + 2]
@@ -540,6 +609,27 @@ def _term(
         )
     time, i = _time(tokens, i + 3, f"{actor}.{attribute}", text, timed)
     return [Term(factor, actor, attribute, time)], None, i
+
+
+def _is_constant(tokens: list[str], i: int) -> bool:
+    """Whether token i is a number that stands alone (not a coefficient before ``*``)."""
+    return _is_number(tokens[i]) and (i + 1 >= len(tokens) or tokens[i + 1] != "*")
+
+
+def _product(
+    tokens: list[str],
+    i: int,
+    sign: float,
+    text: str,
+    timed: bool,
+    quantities: Mapping[str, Linear],
+) -> tuple[list[Term], float | None, int]:
+    """Read the term at token i, with its optional coefficient ``NUMBER *``, times ``sign``."""
+    coefficient = 1.0
+    if _is_number(tokens[i]):
+        coefficient = _finite(tokens[i], text)
+        i += 2
+    return _term(tokens, i, sign * coefficient, text, timed, quantities)
 
 
 def _check_size(terms: list[Term], constant: float, text: str) -> None:
@@ -557,27 +647,32 @@ def _check_size(terms: list[Term], constant: float, text: str) -> None:
 def _time(tokens: list[str], i: int, what: str, text: str, timed: bool) -> tuple[float | None, int]:
     """Read the optional ``@TIME`` of ``what`` at token i; return the time and the next index."""
     if i < len(tokens) and tokens[i] == "@":
-        if not timed:
-            raise SpecError(
-                f"{what}@... in {text!r}: scenes hold over whole slices and take "
-                "no times; put timed relations under 'constraints'"
-            )
-        if i + 1 >= len(tokens):
-            raise SpecError(f"missing time after '@' in {text!r}")
-        stamp = tokens[i + 1]
-        if stamp == "end":
-            return math.inf, i + 2
-        if _is_number(stamp):
-            return _finite(stamp, text), i + 2
-        if stamp in ("+", "-"):
-            raise SpecError(
-                f"time {''.join(tokens[i + 1 : i + 3])} in {text!r} has a sign; times are "
-                "seconds from the start, >= 0, or 'end'"
-            )
-        raise SpecError(f"time {stamp!r} in {text!r} must be a number of seconds (>= 0) or 'end'")
+        return _stamp(tokens, i, what, text, timed), i + 2
     if timed:
         raise SpecError(f"{what} in {text!r} needs a time: {what}@0")
     return None, i
+
+
+def _stamp(tokens: list[str], i: int, what: str, text: str, timed: bool) -> float:
+    """Read the time after the ``@`` at token i: seconds, or ``end`` (inf)."""
+    if not timed:
+        raise SpecError(
+            f"{what}@... in {text!r}: scenes hold over whole slices and take "
+            "no times; put timed relations under 'constraints'"
+        )
+    if i + 1 >= len(tokens):
+        raise SpecError(f"missing time after '@' in {text!r}")
+    stamp = tokens[i + 1]
+    if stamp == "end":
+        return math.inf
+    if _is_number(stamp):
+        return _finite(stamp, text)
+    if stamp in ("+", "-"):
+        raise SpecError(
+            f"time {''.join(tokens[i + 1 : i + 3])} in {text!r} has a sign; times are "
+            "seconds from the start, >= 0, or 'end'"
+        )
+    raise SpecError(f"time {stamp!r} in {text!r} must be a number of seconds (>= 0) or 'end'")
 
 
 def _finite(tok: str, text: str) -> float:
