@@ -139,6 +139,14 @@ def parse_range(text: str) -> tuple[float, float, float]:
     Raises:
         SpecError: The text is not such a range.
     """
+    lo, hi, step = _range_numbers(text)
+    _check_range_bounds(text, lo, hi, step)
+    _check_range_bins(text, (hi - lo) / step)
+    return lo, hi, step
+
+
+def _range_numbers(text: str) -> tuple[float, float, float]:
+    """The three numbers of ``LO:HI:STEP``, unchecked."""
     parts = text.split(":")
     try:
         if len(parts) != 3:
@@ -148,13 +156,21 @@ def parse_range(text: str) -> tuple[float, float, float]:
         raise SpecError(
             f"{text!r} is not a range LO:HI:STEP of three numbers, e.g. 0:40:2"
         ) from None
+    return lo, hi, step
+
+
+def _check_range_bounds(text: str, lo: float, hi: float, step: float) -> None:
+    """The range's numbers are finite, LO < HI, STEP > 0, and LO and HI within MAX_MAGNITUDE."""
     if not all(math.isfinite(v) for v in (lo, hi, step)) or step <= 0 or hi <= lo:
         raise SpecError(f"range {text!r} needs LO < HI and STEP > 0, e.g. 0:40:2")
     if max(abs(lo), abs(hi)) > MAX_MAGNITUDE:
         raise SpecError(
             f"range {text!r}: " + over_limit("", MAX_MAGNITUDE, "MAX_MAGNITUDE").lstrip()
         )
-    count = (hi - lo) / step
+
+
+def _check_range_bins(text: str, count: float) -> None:
+    """The range's ``count`` of steps is a whole number of at most MAX_BINS bins."""
     if not math.isfinite(count) or count > MAX_BINS + 1:
         raise SpecError(over_limit(f"range {text!r} with {count:.3g} bins", MAX_BINS, "MAX_BINS"))
     if abs(count - round(count)) > 1e-9 * max(1.0, count):
@@ -163,7 +179,6 @@ def parse_range(text: str) -> tuple[float, float, float]:
         raise SpecError(
             over_limit(f"range {text!r} with {round(count)} bins", MAX_BINS, "MAX_BINS")
         )
-    return lo, hi, step
 
 
 def parse_expression(text: str, quantities: Mapping[str, Linear] | None = None) -> Linear:
@@ -215,14 +230,21 @@ def parse_feature(
         return LaneFeature(f.norm, f.known(m.group(1)), t)
     m = _BINS.match(f.norm)
     if m:
-        expr = parse_expression(m.group(1), quantities)
-        for term in expr.terms:
-            f.known(term.actor)
-            if term.time is not None:
-                f.check_time(term.time)
-        lo, hi, width = parse_range(m.group(2))
-        return BinsFeature(f.norm, expr, lo, hi, width)
+        return _bins_feature(f, m.group(1), m.group(2), quantities)
     raise SpecError(f"{f.norm!r} is not a feature; features are {FORMS}")
+
+
+def _bins_feature(
+    f: _FeatureText, expression: str, bins: str, quantities: Mapping[str, Linear] | None
+) -> BinsFeature:
+    """``EXPR in LO:HI:WIDTH``, its actors known and its times checked."""
+    expr = parse_expression(expression, quantities)
+    for term in expr.terms:
+        f.known(term.actor)
+        if term.time is not None:
+            f.check_time(term.time)
+    lo, hi, width = parse_range(bins)
+    return BinsFeature(f.norm, expr, lo, hi, width)
 
 
 @dataclass(frozen=True, slots=True)
