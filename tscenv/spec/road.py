@@ -231,25 +231,8 @@ class RoadSpec:
             raise FormatError("the scenario's road is malformed: field 'type' is missing")
         kwargs: dict[str, Any] = {"kind": data["type"]}
         for name in _JSON_FIELDS:
-            if name not in data:
-                continue
-            value = data[name]
-            whole = name in ("lanes", "bays")
-            if not _is_number(value) or (
-                whole and isinstance(value, float) and not value.is_integer()
-            ):
-                kind = "a whole number" if whole else "a number"
-                raise FormatError(
-                    f"the scenario's road is malformed: {name}: must be {kind}, got {value!r}"
-                )
-            if abs(value) > MAX_MAGNITUDE:  # int() of a huge float is a huge int
-                most = {"lanes": MAX_LANES, "bays": MAX_BAYS}.get(name, MAX_MAGNITUDE)
-                limit = f"MAX_{name.upper()}" if whole else "MAX_MAGNITUDE"
-                raise FormatError(
-                    f"the scenario's road is malformed: {name}: "
-                    + over_limit(f"{float(value):g}", most, limit)
-                )
-            kwargs[name] = int(value) if whole else float(value)
+            if name in data:
+                kwargs[name] = _json_field(name, data[name])
         try:
             return cls(**kwargs)
         except SpecError as exc:
@@ -279,6 +262,36 @@ class RoadSpec:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _json_field(name: str, value: Any) -> int | float:
+    """A recorded road's field ``name``: a number (a whole one for a count) within its limit.
+
+    Raises:
+        FormatError: The value is not such a number.
+    """
+    from tscenv.errors import FormatError
+
+    whole = name in ("lanes", "bays")
+    if not _is_json_number(value, whole=whole):
+        kind = "a whole number" if whole else "a number"
+        raise FormatError(
+            f"the scenario's road is malformed: {name}: must be {kind}, got {value!r}"
+        )
+    if abs(value) > MAX_MAGNITUDE:  # int() of a huge float is a huge int
+        most = {"lanes": MAX_LANES, "bays": MAX_BAYS}.get(name, MAX_MAGNITUDE)
+        limit = f"MAX_{name.upper()}" if whole else "MAX_MAGNITUDE"
+        raise FormatError(
+            f"the scenario's road is malformed: {name}: "
+            + over_limit(f"{float(value):g}", most, limit)
+        )
+    return int(value) if whole else float(value)
+
+
+def _is_json_number(value: Any, *, whole: bool) -> bool:
+    """Whether ``value`` is a number, and with ``whole`` one of a whole value."""
+    fraction = whole and isinstance(value, float) and not value.is_integer()
+    return _is_number(value) and not fraction
 
 
 def _check_counts(road: RoadSpec) -> None:
