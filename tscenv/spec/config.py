@@ -48,16 +48,29 @@ class EncodingConfig:
     reading floats (``docs/encoding.md``) """
 
     def __post_init__(self) -> None:
+        self._check_degree()
+        self._check_choices()
+        self._check_continuity()
+        self._check_margins()
+
+    def _check_degree(self) -> None:
+        """The degree is an integer from 2 to MAX_DEGREE."""
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or self.degree < 2:
             raise SpecError(f"must be an integer >= 2, got {self.degree!r}", key="degree")
         if self.degree > MAX_DEGREE:
             raise SpecError(
                 over_limit(f"degree {self.degree}", MAX_DEGREE, "MAX_DEGREE"), key="degree"
             )
+
+    def _check_choices(self) -> None:
+        """``acc_bound`` and ``continuity`` are among their choices."""
         for key, choices in (("acc_bound", AccBound), ("continuity", Continuity)):
             problem = choice_problem(getattr(self, key), get_args(choices))
             if problem:
                 raise SpecError(problem, key=key)
+
+    def _check_continuity(self) -> None:
+        """C2 has a degree of 3 or more; a steering-rate bound is valid (and has C2)."""
         if self.continuity == "C2" and self.degree < 3:
             raise SpecError(
                 f"C2 needs degree >= 3 (a quadratic slice has a constant second derivative, so C2 "
@@ -67,6 +80,9 @@ class EncodingConfig:
             )
         if self.steering_rate_max is not None:
             self._check_steering_rate(self.steering_rate_max)
+
+    def _check_margins(self) -> None:
+        """``turn_speed_min`` is positive and ``key_margin`` lies in (0, MAX_KEY_MARGIN]."""
         if not self.turn_speed_min > 0 or not math.isfinite(self.turn_speed_min):
             raise SpecError(
                 f"must be a positive number, got {self.turn_speed_min!r}", key="turn_speed_min"
