@@ -158,13 +158,7 @@ class VehicleParams:
         """Build from a ``params`` object; unknown keys raise ``SpecError``."""
         values = dict(data)
         for key, value in values.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise SpecError(f"must be a number, got {value!r}", key=key)
-            try:
-                if not math.isfinite(float(value)):
-                    raise SpecError(f"must be a finite number, got {value!r}", key=key)
-            except OverflowError:
-                raise SpecError("is too large for a number", key=key) from None
+            _check_json_number(key, value)
         if "max_steering_deg" in values:
             values["max_steering"] = math.radians(float(values.pop("max_steering_deg")))
         allowed = {f for f in cls.__dataclass_fields__}
@@ -242,6 +236,17 @@ class HeadingInterval:
             return self.label
         lo, hi = self.degrees()
         return f"[{lo:g}, {hi:g}] deg"
+
+
+def _check_json_number(key: str, value: Any) -> None:
+    """The ``params`` value at ``key`` is a finite number (not a boolean)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SpecError(f"must be a number, got {value!r}", key=key)
+    try:
+        if not math.isfinite(float(value)):
+            raise SpecError(f"must be a finite number, got {value!r}", key=key)
+    except OverflowError:
+        raise SpecError("is too large for a number", key=key) from None
 
 
 def _require_finite(name: str, value: float) -> None:
