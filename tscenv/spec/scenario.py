@@ -12,6 +12,7 @@ from tscenv.spec.limits import MAX_DURATION, MAX_SLICES, over_limit
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scene import (
     All,
+    Atom,
     Formula,
     InRegion,
     Linear,
@@ -168,14 +169,14 @@ class ScenarioSpec:
         """Return the coverage features: ``coverage`` if given, else the default projection."""
         if self.coverage:
             return self.coverage
-        boxes = list(self.road.regions().values())
+        x_range, y_range = _extent(list(self.road.regions().values()))
         return default_features(
             DefaultInputs(
                 moving=tuple(a.name for a in self.moving),
                 reversing=tuple(a.name for a in self.moving if a.reverse),
                 speed_ranges={a.name: self.initial_speed_range(a) for a in self.moving},
-                x_range=(min(b.xlo for b in boxes), max(b.xhi for b in boxes)),
-                y_range=(min(b.ylo for b in boxes), max(b.yhi for b in boxes)),
+                x_range=x_range,
+                y_range=y_range,
                 quantities=self.quantities,
             )
         )
@@ -197,13 +198,7 @@ class ScenarioSpec:
 
     def __post_init__(self) -> None:
         names = [a.name for a in self.actors]
-        if len(set(names)) != len(names):
-            raise SpecError(f"actor names must be unique, got {names}", file=self.source)
-        if not self.scenes:
-            raise SpecError("a scenario needs at least one scene", file=self.source, key="scenes")
-        scene_names = [s.name for s in self.scenes]
-        if len(set(scene_names)) != len(scene_names):
-            raise SpecError(f"scene names must be unique, got {scene_names}", file=self.source)
+        self._check_names(names)
         if not any(a.static is None for a in self.actors):
             raise SpecError("a scenario needs at least one moving actor", file=self.source)
         self._check_atoms(names)
@@ -211,6 +206,16 @@ class ScenarioSpec:
 
         if not self.collisions:
             self._check_static_bodies()
+
+    def _check_names(self, names: list[str]) -> None:
+        """Refuse repeated actor ``names``, no scene at all, or repeated scene names."""
+        if len(set(names)) != len(names):
+            raise SpecError(f"actor names must be unique, got {names}", file=self.source)
+        if not self.scenes:
+            raise SpecError("a scenario needs at least one scene", file=self.source, key="scenes")
+        scene_names = [s.name for s in self.scenes]
+        if len(set(scene_names)) != len(scene_names):
+            raise SpecError(f"scene names must be unique, got {scene_names}", file=self.source)
 
     def _check_atoms(self, names: list[str]) -> None:
         """Refuse an atom that names an unknown actor, lane or region."""
@@ -222,22 +227,33 @@ class ScenarioSpec:
         formulas += [("constraints", None, c) for c in self.constraints]
         for where, line, formula in formulas:
             for atom in atoms_of(formula):
-                for actor in actors_of(atom):
-                    if actor not in names:
-                        raise SpecError(
-                            f"{where}: atom {atom.text!r} names unknown actor {actor!r}; "
-                            f"actors: {', '.join(names)}",
-                            file=self.source,
-                            line=line,
-                        )
-                if isinstance(atom, InRegion) and atom.region not in regions:
-                    raise SpecError(
-                        f"{where}: atom {atom.text!r} names unknown lane or region "
-                        f"{atom.region!r}; this {self.road.kind} road has: "
-                        f"{', '.join(sorted(regions))}",
-                        file=self.source,
-                        line=line,
-                    )
+                self._check_atom(atom, names, regions, where, line)
+
+    def _check_atom(
+        self,
+        atom: Atom,
+        names: list[str],
+        regions: dict[str, Box],
+        where: str,
+        line: int | None,
+    ) -> None:
+        """Refuse ``atom`` (found at ``where``, ``line``) if it names an unknown actor or region."""
+        for actor in actors_of(atom):
+            if actor not in names:
+                raise SpecError(
+                    f"{where}: atom {atom.text!r} names unknown actor {actor!r}; "
+                    f"actors: {', '.join(names)}",
+                    file=self.source,
+                    line=line,
+                )
+        if isinstance(atom, InRegion) and atom.region not in regions:
+            raise SpecError(
+                f"{where}: atom {atom.text!r} names unknown lane or region "
+                f"{atom.region!r}; this {self.road.kind} road has: "
+                f"{', '.join(sorted(regions))}",
+                file=self.source,
+                line=line,
+            )
 
     def _check_constraint_times(self) -> None:
         """Refuse a constraint's time that is no slice boundary of the shortest horizon."""
@@ -288,6 +304,13 @@ class ScenarioSpec:
     def moving(self) -> tuple[ActorSpec, ...]:
         """The actors that move (not static obstacles)."""
         return tuple(a for a in self.actors if a.static is None)
+
+
+def _extent(boxes: list[Box]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The x range and the y range that ``boxes`` span together."""
+    x_range = (min(b.xlo for b in boxes), max(b.xhi for b in boxes))
+    y_range = (min(b.ylo for b in boxes), max(b.yhi for b in boxes))
+    return x_range, y_range
 
 
 def _corners(actor: ActorSpec) -> list[tuple[float, float]]:
