@@ -9,7 +9,7 @@ same function.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 
@@ -27,17 +27,25 @@ def class_key(features: Sequence[tuple[str, str]], record: Mapping[str, Any]) ->
 
 
 def _part(kind: str, text: str, value: Any) -> str:
+    """The class-key part of one feature: ``text=value``, or the scene runs for ``scenes``."""
     if kind == "scenes":
         return f"scenes={_runs([str(v) for v in value])}"
-    if kind == "headings":
-        return f"{text}={','.join(str(v) for v in value)}"
-    if kind == "reverse":
-        return f"{text}={''.join(str(v) for v in value)}"
-    if kind == "lane":
-        return f"{text}={_labels(value)}"
-    if kind == "lanes":
-        return f"{text}={','.join(_labels(v) for v in value)}"
-    return f"{text}={bin_label(value)}"
+    return f"{text}={_VALUE_TEXTS.get(kind, bin_label)(value)}"
+
+
+def _headings_text(value: Sequence[Any]) -> str:
+    """The heading interval of every slice, by comma."""
+    return ",".join(str(v) for v in value)
+
+
+def _reverse_text(value: Sequence[Any]) -> str:
+    """The reverse flag of every slice, run together."""
+    return "".join(str(v) for v in value)
+
+
+def _lanes_text(value: Sequence[Sequence[str]]) -> str:
+    """The lanes of every slice, by comma."""
+    return ",".join(_labels(v) for v in value)
 
 
 def bin_label(bounds: Sequence[float | None] | None) -> str:
@@ -72,6 +80,15 @@ def _runs(labels: list[str]) -> str:
             out.append(f"{label}*{count}")
             count = 0
     return ",".join(out)
+
+
+_VALUE_TEXTS: dict[str, Callable[[Any], str]] = {
+    "headings": _headings_text,
+    "reverse": _reverse_text,
+    "lane": _labels,
+    "lanes": _lanes_text,
+}
+""" How the value of each kind of feature is written in the key (a bin's, by default) """
 
 
 __all__ = ["bin_label", "class_key", "number"]
