@@ -72,39 +72,74 @@ def check_labels(name: str, traj: ActorTrajectory, margin: float) -> list[KeyFai
     half = margin / 2
     intervals = [HeadingRange.from_degrees(b) for b in traj.intervals_deg]
     order = label_order(intervals)
-    rank = {j: pos for pos, j in enumerate(order)}
     points = traj.control_points()
     n = points.shape[1] - 1
     derivative = n * (points[:, 1:, :] - points[:, :-1, :])
     out: list[KeyFailure] = []
-    for i, (curve, j) in enumerate(zip(traj.slices, label_indices(traj), strict=True)):
-        if j is None:
-            lo, hi = curve.heading_interval_deg
-            out.append(
-                KeyFailure(
-                    check="heading_label",
-                    message=f"interval [{lo!r}, {hi!r}] deg is not one of the actor's "
-                    f"heading_intervals_deg {[list(b) for b in traj.intervals_deg]}",
-                    actor=name,
-                    slice=i,
-                )
-            )
+    for i, j in enumerate(label_indices(traj)):
+        out += _slice_failures(name, i, traj, j, intervals, order, derivative[i], half)
+    return out
+
+
+def _slice_failures(
+    name: str,
+    i: int,
+    traj: ActorTrajectory,
+    j: int | None,
+    intervals: list[HeadingRange],
+    order: list[int],
+    derivative: FloatArray,
+    half: float,
+) -> list[KeyFailure]:
+    """The failures of slice i, labelled j (None: unlisted), whose derivative points are given."""
+    if j is None:
+        return [_unlisted(name, i, traj)]
+    curve = traj.slices[i]
+    sign = -1.0 if curve.reverse else 1.0
+    earlier = order[: order.index(j)]
+    out = _earlier_holders(name, i, traj, intervals, earlier, j, derivative, sign, half)
+    if curve.reverse:
+        out += _standing_reverse(name, i, curve.points, half)
+    return out
+
+
+def _unlisted(name: str, i: int, traj: ActorTrajectory) -> KeyFailure:
+    """The failure of slice i, whose recorded interval is not one of the actor's set."""
+    lo, hi = traj.slices[i].heading_interval_deg
+    return KeyFailure(
+        check="heading_label",
+        message=f"interval [{lo!r}, {hi!r}] deg is not one of the actor's "
+        f"heading_intervals_deg {[list(b) for b in traj.intervals_deg]}",
+        actor=name,
+        slice=i,
+    )
+
+
+def _earlier_holders(
+    name: str,
+    i: int,
+    traj: ActorTrajectory,
+    intervals: list[HeadingRange],
+    earlier: list[int],
+    j: int,
+    derivative: FloatArray,
+    sign: float,
+    half: float,
+) -> list[KeyFailure]:
+    """The failures of slice i, labelled j, for each ``earlier`` interval that holds it."""
+    out: list[KeyFailure] = []
+    b = intervals[j]
+    for k in earlier:
+        a = intervals[k]
+        if not a.overlaps(b):
             continue
-        sign = -1.0 if curve.reverse else 1.0
-        for k in order[: rank[j]]:
-            a, b = intervals[k], intervals[j]
-            if not a.overlaps(b):
-                continue
-            if a.straight and b.straight:
-                # Overlapping straight intervals have one heading (to 1e-12 rad): the first is
-                # used. Straight ones of different headings do not overlap, and meet only where
-                # the actor stands, which continuity settles.
-                out.append(_relabelled(name, i, traj, j, k, "it repeats"))
-                continue
-            if not _outside(a, derivative[i], sign, half):
-                out.append(_relabelled(name, i, traj, j, k, "the slice lies in"))
-        if curve.reverse:
-            out += _standing_reverse(name, i, points[i], half)
+        if a.straight and b.straight:
+            # Overlapping straight intervals have one heading (to 1e-12 rad): the first is
+            # used. Straight ones of different headings do not overlap, and meet only where
+            # the actor stands, which continuity settles.
+            out.append(_relabelled(name, i, traj, j, k, "it repeats"))
+        elif not _outside(a, derivative, sign, half):
+            out.append(_relabelled(name, i, traj, j, k, "the slice lies in"))
     return out
 
 
