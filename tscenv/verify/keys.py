@@ -105,6 +105,19 @@ def check_key(
         return KeyReport(
             scenario_id=sc.id, check="full", margin=margin, failures=(*failures, *unfit)
         )
+    features = spec.features() if features is None else features
+    return _full_report(spec, sc, static, margin, failures, features)
+
+
+def _full_report(
+    spec: ScenarioSpec,
+    sc: ConcreteScenario,
+    static: Mapping[str, bool],
+    margin: float,
+    failures: list[KeyFailure],
+    features: Sequence[Feature],
+) -> KeyReport:
+    """The ``full`` report of a scenario that fits its spec, after the label ``failures``."""
     bounds = {
         name: actor_bounds(sc.actors[name], sc.slice_duration, static=static[name])
         for name in static
@@ -113,24 +126,10 @@ def check_key(
     scenes = _canonical_scenes(spec, bounds, margin, hull)
     failures += _split_failures(sc, scenes)
     reader = FeatureReader(spec, sc, bounds, scenes=scenes, margin=margin, hull=hull)
-    features = spec.features() if features is None else features
     record, found = _read_features(reader, features)
     failures += found
-    # A scenario that records no class (``tscenv solve``'s) has no key to disagree with; its
-    # labels and split are still checked, and its recomputed key still counts for duplicates.
-    keyed = bool(sc.class_key or sc.features)
-    if keyed:
-        failures += _record_failures(sc, features, record)
-    key = None
-    if len(record) == len(features):
-        key = class_key([(f.kind, f.text) for f in features], record)
-        if keyed and key != sc.class_key:
-            failures.append(
-                KeyFailure(
-                    check="class_key",
-                    message=f"recorded {sc.class_key!r}, recomputed {key!r}",
-                )
-            )
+    key, found = _recomputed_key(sc, features, record)
+    failures += found
     return KeyReport(
         scenario_id=sc.id,
         check="full",
@@ -140,6 +139,27 @@ def check_key(
         features=record,
         scene_of_slice=scenes,
     )
+
+
+def _recomputed_key(
+    sc: ConcreteScenario, features: Sequence[Feature], record: Mapping[str, Any]
+) -> tuple[str | None, list[KeyFailure]]:
+    """The key of ``record`` (None: a feature is unread), and where the recorded one differs."""
+    # A scenario that records no class (``tscenv solve``'s) has no key to disagree with; its
+    # labels and split are still checked, and its recomputed key still counts for duplicates.
+    keyed = bool(sc.class_key or sc.features)
+    failures = _record_failures(sc, features, record) if keyed else []
+    if len(record) != len(features):
+        return None, failures
+    key = class_key([(f.kind, f.text) for f in features], record)
+    if keyed and key != sc.class_key:
+        failures.append(
+            KeyFailure(
+                check="class_key",
+                message=f"recorded {sc.class_key!r}, recomputed {key!r}",
+            )
+        )
+    return key, failures
 
 
 def _canonical_scenes(
@@ -190,21 +210,7 @@ def check_library(
     reports = [check_key(spec, sc, features=features) for sc in scenarios]
     extra: dict[int, list[KeyFailure]] = {}
     if spec is not None:
-        first: dict[str, int] = {}
-        for i, r in enumerate(reports):
-            if r.class_key is None:
-                continue
-            if r.class_key in first:
-                other = scenarios[first[r.class_key]].id
-                extra.setdefault(i, []).append(
-                    KeyFailure(
-                        check="duplicate_key",
-                        message=f"the same recomputed class key as {other}",
-                        other=other,
-                    )
-                )
-            else:
-                first[r.class_key] = i
+        _add_duplicate_keys(extra, reports, scenarios)
     for i, j in duplicate_motions(scenarios):
         other = scenarios[i].id
         extra.setdefault(j, []).append(
@@ -219,6 +225,29 @@ def check_library(
         dataclasses.replace(r, failures=(*r.failures, *extra.get(i, ())))
         for i, r in enumerate(reports)
     ]
+
+
+def _add_duplicate_keys(
+    extra: dict[int, list[KeyFailure]],
+    reports: Sequence[KeyReport],
+    scenarios: Sequence[ConcreteScenario],
+) -> None:
+    """Add to ``extra`` a ``duplicate_key`` failure for each report repeating an earlier key."""
+    first: dict[str, int] = {}
+    for i, r in enumerate(reports):
+        if r.class_key is None:
+            continue
+        if r.class_key in first:
+            other = scenarios[first[r.class_key]].id
+            extra.setdefault(i, []).append(
+                KeyFailure(
+                    check="duplicate_key",
+                    message=f"the same recomputed class key as {other}",
+                    other=other,
+                )
+            )
+        else:
+            first[r.class_key] = i
 
 
 def _unfit(
@@ -236,16 +265,20 @@ def _unfit(
                 f"{list(sc.actors)}",
             )
         )
-    for name, is_static in static.items():
-        if name in sc.actors and sc.actors[name].static != is_static:
-            out.append(
-                KeyFailure(
-                    check="key_input",
-                    message="static in the " + ("spec" if is_static else "scenario") + " only",
-                    actor=name,
-                )
-            )
-    return out
+    return out + _static_mismatches(sc, static)
+
+
+def _static_mismatches(sc: ConcreteScenario, static: Mapping[str, bool]) -> list[KeyFailure]:
+    """Failures for the actors of both that are static in only one of spec and scenario."""
+    return [
+        KeyFailure(
+            check="key_input",
+            message="static in the " + ("spec" if is_static else "scenario") + " only",
+            actor=name,
+        )
+        for name, is_static in static.items()
+        if name in sc.actors and sc.actors[name].static != is_static
+    ]
 
 
 def _split_failures(sc: ConcreteScenario, scenes: tuple[str, ...] | None) -> list[KeyFailure]:
