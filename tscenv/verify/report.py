@@ -176,16 +176,12 @@ class VerifyReport:
         lines += format_margins(self.max_ratio, self.min_gap)
         if self.key_check:
             lines.append(f"class key checks: {KEY_CHECK_LABELS[self.key_check]}")
-        if self.violations:
-            lines.append(
-                format_violations([(self.scenario_id, v) for v in self.violations], max_violations)
-            )
-        if self.key_failures:
-            rows = [(self.scenario_id, f) for f in self.key_failures]
-            lines.append(format_key_failures(rows, max_violations))
-        if self.record_failures:
-            records = [(self.scenario_id, f) for f in self.record_failures]
-            lines.append(format_record_failures(records, max_violations))
+        lines += _failure_tables(
+            [(self.scenario_id, v) for v in self.violations],
+            [(self.scenario_id, f) for f in self.key_failures],
+            [(self.scenario_id, f) for f in self.record_failures],
+            max_violations,
+        )
         return "\n".join(lines)
 
     def to_json_dict(self) -> dict[str, Any]:
@@ -266,19 +262,23 @@ class LibraryReport:
         if self.reports:
             lines += format_margins(self.max_ratio, self.min_gap)
         lines += self._key_verdicts()
-        rows = [(r.scenario_id, v) for r in self.failed for v in r.violations]
-        if rows:
-            lines.append(format_violations(rows, max_violations))
-        failures = [(r.scenario_id, f) for r in self.reports for f in r.key_failures]
-        if failures:
-            lines.append(format_key_failures(failures, max_violations))
-        records = [(LIBRARY_SCOPE, f) for f in self.failures]
-        records += [(r.scenario_id, f) for r in self.reports for f in r.record_failures]
+        lines += _failure_tables(*self._failure_rows(), max_violations)
+        # With no scenario and no library failure every table above is empty.
         if not self.reports and not self.failures:
             lines.append("no scenario was checked: the library is empty or could not be read")
-        if records:
-            lines.append(format_record_failures(records, max_violations))
         return "\n".join(lines)
+
+    def _failure_rows(
+        self,
+    ) -> tuple[
+        list[tuple[str, Violation]], list[tuple[str, KeyFailure]], list[tuple[str, RecordFailure]]
+    ]:
+        """Return every violation, class-key and record failure, by scenario id (or scope)."""
+        violations = [(r.scenario_id, v) for r in self.failed for v in r.violations]
+        key_failures = [(r.scenario_id, f) for r in self.reports for f in r.key_failures]
+        records = [(LIBRARY_SCOPE, f) for f in self.failures]
+        records += [(r.scenario_id, f) for r in self.reports for f in r.record_failures]
+        return violations, key_failures, records
 
     def _key_verdicts(self) -> list[str]:
         """One line per level of class-key checks that ran: how many scenarios, and the verdict."""
@@ -305,6 +305,23 @@ class LibraryReport:
             "library_failures": [f.to_json_dict() for f in self.failures],
             "reports": [r.to_json_dict() for r in self.reports],
         }
+
+
+def _failure_tables(
+    violations: Sequence[tuple[str, Violation]],
+    key_failures: Sequence[tuple[str, KeyFailure]],
+    records: Sequence[tuple[str, RecordFailure]],
+    max_rows: int,
+) -> list[str]:
+    """Return the violation, class-key and record tables of a summary, each only if it has rows."""
+    tables = []
+    if violations:
+        tables.append(format_violations(violations, max_rows))
+    if key_failures:
+        tables.append(format_key_failures(key_failures, max_rows))
+    if records:
+        tables.append(format_record_failures(records, max_rows))
+    return tables
 
 
 def format_margins(max_ratio: Mapping[str, float], min_gap: float | None) -> list[str]:
