@@ -19,6 +19,7 @@ form one window (a slice, or one instant online): ``reversing`` holds where the 
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -316,17 +317,35 @@ class _Judge:
 
     def node(self, formula: Formula) -> tuple[BoolArray, FloatArray]:
         """Return (holds, margin) per sample of a formula (``All``: least, ``Any``: most)."""
-        if isinstance(formula, (All, Any)):
-            m = len(next(iter(self.actors.values())))
-            parts = [self.node(item) for item in formula.items]
-            if isinstance(formula, All):
-                holds = np.all([h for h, _ in parts], axis=0) if parts else np.ones(m, np.bool_)
-                margin = np.min([g for _, g in parts], axis=0) if parts else np.full(m, np.inf)
-            else:
-                holds = np.any([h for h, _ in parts], axis=0) if parts else np.zeros(m, np.bool_)
-                margin = np.max([g for _, g in parts], axis=0) if parts else np.full(m, -np.inf)
-            return np.asarray(holds, np.bool_), np.asarray(margin, np.float64)
+        if isinstance(formula, All):
+            return self._all(formula.items)
+        if isinstance(formula, Any):
+            return self._any(formula.items)
         return self.atom(formula)
+
+    def _n_samples(self) -> int:
+        """The number of samples in the window."""
+        return len(next(iter(self.actors.values())))
+
+    def _all(self, items: Sequence[Formula]) -> tuple[BoolArray, FloatArray]:
+        """Return (holds, margin) of a conjunction: where every item holds, the least margin."""
+        m = self._n_samples()
+        parts = [self.node(item) for item in items]
+        if not parts:
+            return np.ones(m, np.bool_), np.full(m, np.inf)
+        holds = np.all([h for h, _ in parts], axis=0)
+        margin = np.min([g for _, g in parts], axis=0)
+        return np.asarray(holds, np.bool_), np.asarray(margin, np.float64)
+
+    def _any(self, items: Sequence[Formula]) -> tuple[BoolArray, FloatArray]:
+        """Return (holds, margin) of a disjunction: where some item holds, the most margin."""
+        m = self._n_samples()
+        parts = [self.node(item) for item in items]
+        if not parts:
+            return np.zeros(m, np.bool_), np.full(m, -np.inf)
+        holds = np.any([h for h, _ in parts], axis=0)
+        margin = np.max([g for _, g in parts], axis=0)
+        return np.asarray(holds, np.bool_), np.asarray(margin, np.float64)
 
     def att(self, actor: str, name: str) -> FloatArray:
         """An attribute of an actor per sample."""
@@ -334,48 +353,90 @@ class _Judge:
 
     def atom(self, atom: Atom) -> tuple[BoolArray, FloatArray]:
         """Return (holds, margin) per sample of one atom."""
-        speed_atom = isinstance(atom, (Speed, Stopped, Reversing))
-        if isinstance(atom, Linear):
-            values = (t.coefficient * self.att(t.actor, t.attribute) for t in atom.terms)
-            value = np.asarray(sum(values, atom.constant), dtype=np.float64)
-            margin = {">=": value, "<=": -value, "==": -np.abs(value)}[atom.op]
-        elif isinstance(atom, InRegion):
-            corners = self.actors[atom.actor].corners()
-            margin = box_depth(corners, self.regions[atom.region]).min(axis=-1)
-        elif isinstance(atom, AheadOf):
-            a, b, axis = atom.a, atom.b, atom.axis
-            gap = {
-                "x": lambda: self.att(a, "rear") - self.att(b, "front"),
-                "-x": lambda: self.att(b, "rear") - self.att(a, "front"),
-                "y": lambda: self.att(a, "right") - self.att(b, "left"),
-                "-y": lambda: self.att(b, "right") - self.att(a, "left"),
-            }[axis]()
-            margin = gap - atom.gap
-        elif isinstance(atom, (TimeGap, Headway)):
-            gap = self.att(atom.b, "rear") - self.att(atom.a, "front")
-            lead = self.att(atom.b, "v") if isinstance(atom, TimeGap) else 0.0
-            closing = self.att(atom.a, "v") - lead
-            margin = np.minimum(gap, gap - atom.seconds * closing)
-        elif isinstance(atom, Speed):
-            v = self.att(atom.actor, "v")
-            margin = np.minimum(v - atom.lo, atom.hi - v)
-        elif isinstance(atom, Stopped):
-            margin = -self.att(atom.actor, "v")
-        elif isinstance(atom, Reversing):
-            backwards = -self.actors[atom.actor].signed_speed
-            if self.instants:  # a window of one sample: backwards there, or not at all
-                moving = backwards > self.speed_tol
-                return moving, np.where(moving, backwards, backwards - self.speed_tol)
-            margin = backwards.copy()
-            if not np.any(backwards > self.speed_tol):
-                margin = np.minimum(margin, backwards.max() - self.speed_tol)
-                return np.zeros(len(margin), np.bool_), np.asarray(margin, np.float64)
-        elif isinstance(atom, NoOverlap):
-            margin = separation(self.actors[atom.a].corners(), self.actors[atom.b].corners())
-        else:  # pragma: no cover - the Atom union is exhaustive
+        judge = _ATOM_JUDGES.get(type(atom))
+        if judge is None:  # pragma: no cover - the Atom union is exhaustive
             raise TypeError(f"unknown atom {atom!r}")
+        return judge(self, atom)
+
+    def _distance(self, margin: ArrayLike) -> tuple[BoolArray, FloatArray]:
+        """Return (holds, margin) of a distance margin: it holds where it is >= -tol."""
         margin = np.asarray(margin, dtype=np.float64)
-        return margin >= -(self.speed_tol if speed_atom else self.tol), margin
+        return margin >= -self.tol, margin
+
+    def _speed_margin(self, margin: ArrayLike) -> tuple[BoolArray, FloatArray]:
+        """Return (holds, margin) of a speed margin: it holds where it is >= -speed_tol."""
+        margin = np.asarray(margin, dtype=np.float64)
+        return margin >= -self.speed_tol, margin
+
+    def _linear(self, atom: Linear) -> tuple[BoolArray, FloatArray]:
+        """Judge ``sum(c * attribute) + c0`` against 0 with the atom's relation."""
+        values = (t.coefficient * self.att(t.actor, t.attribute) for t in atom.terms)
+        value = np.asarray(sum(values, atom.constant), dtype=np.float64)
+        return self._distance({">=": value, "<=": -value, "==": -np.abs(value)}[atom.op])
+
+    def _in_region(self, atom: InRegion) -> tuple[BoolArray, FloatArray]:
+        """Judge the actor's four corners inside the region's box."""
+        corners = self.actors[atom.actor].corners()
+        return self._distance(box_depth(corners, self.regions[atom.region]).min(axis=-1))
+
+    def _ahead_of(self, atom: AheadOf) -> tuple[BoolArray, FloatArray]:
+        """Judge ``a``'s trailing edge at least ``gap`` ahead of ``b``'s leading edge."""
+        a, b, axis = atom.a, atom.b, atom.axis
+        gap = {
+            "x": lambda: self.att(a, "rear") - self.att(b, "front"),
+            "-x": lambda: self.att(b, "rear") - self.att(a, "front"),
+            "y": lambda: self.att(a, "right") - self.att(b, "left"),
+            "-y": lambda: self.att(b, "right") - self.att(a, "left"),
+        }[axis]()
+        return self._distance(gap - atom.gap)
+
+    def _time_gap(self, atom: TimeGap | Headway) -> tuple[BoolArray, FloatArray]:
+        """Judge ``b`` ahead of ``a`` by the time gap (closing speed) or headway (a's speed)."""
+        gap = self.att(atom.b, "rear") - self.att(atom.a, "front")
+        lead = self.att(atom.b, "v") if isinstance(atom, TimeGap) else 0.0
+        closing = self.att(atom.a, "v") - lead
+        return self._distance(np.minimum(gap, gap - atom.seconds * closing))
+
+    def _speed(self, atom: Speed) -> tuple[BoolArray, FloatArray]:
+        """Judge the actor's speed within [lo, hi]."""
+        v = self.att(atom.actor, "v")
+        return self._speed_margin(np.minimum(v - atom.lo, atom.hi - v))
+
+    def _stopped(self, atom: Stopped) -> tuple[BoolArray, FloatArray]:
+        """Judge the actor standing still: its speed is 0."""
+        return self._speed_margin(-self.att(atom.actor, "v"))
+
+    def _reversing(self, atom: Reversing) -> tuple[BoolArray, FloatArray]:
+        """Judge the actor driving backwards, and in a window only if it moves backwards."""
+        backwards = -self.actors[atom.actor].signed_speed
+        if self.instants:  # a window of one sample: backwards there, or not at all
+            moving = backwards > self.speed_tol
+            return moving, np.where(moving, backwards, backwards - self.speed_tol)
+        margin = backwards.copy()
+        if not np.any(backwards > self.speed_tol):
+            margin = np.minimum(margin, backwards.max() - self.speed_tol)
+            return np.zeros(len(margin), np.bool_), np.asarray(margin, np.float64)
+        return self._speed_margin(margin)
+
+    def _no_overlap(self, atom: NoOverlap) -> tuple[BoolArray, FloatArray]:
+        """Judge the two bodies apart by their separating-axis gap."""
+        return self._distance(
+            separation(self.actors[atom.a].corners(), self.actors[atom.b].corners())
+        )
+
+
+_ATOM_JUDGES: dict[type[Atom], Callable[[_Judge, typing.Any], tuple[BoolArray, FloatArray]]] = {
+    Linear: _Judge._linear,
+    InRegion: _Judge._in_region,
+    AheadOf: _Judge._ahead_of,
+    TimeGap: _Judge._time_gap,
+    Headway: _Judge._time_gap,
+    Speed: _Judge._speed,
+    Stopped: _Judge._stopped,
+    Reversing: _Judge._reversing,
+    NoOverlap: _Judge._no_overlap,
+}
+""" The judge of each kind of atom """
 
 
 class SceneTracker:
@@ -460,13 +521,11 @@ class SceneTracker:
         self, j: int, t: float, always: Sequence[bool], holds: Callable[[int, int], bool]
     ) -> None:
         """Advance by sample ``j`` (at ``t``), given its ``always`` truths and scenes' ``holds``."""
-        for formula, ok in zip(self.spec.always, always, strict=True):
-            if not ok:
-                self._fail(t, f"always: {formula_text(formula)} fails")
-                return
-        previous = self._reachable if self._started else frozenset({-1})
-        candidates = sorted({k for k in previous if k >= 0} | {k + 1 for k in previous})
-        scenes: Sequence[int] = [k for k in candidates if k < len(self.spec.scenes)]
+        broken = self._broken_always(always)
+        if broken is not None:
+            self._fail(t, f"always: {formula_text(broken)} fails")
+            return
+        scenes = self._candidates()
         self._reachable = frozenset(k for k in scenes if holds(k, j))
         self._started = True
         if not self._reachable:
@@ -474,6 +533,19 @@ class SceneTracker:
             self._fail(t, f"none of the scenes that may come next holds: {names}")
             return
         self.reached = max(self.reached, self.current)
+
+    def _broken_always(self, always: Sequence[bool]) -> Formula | None:
+        """Return the first ``always`` formula that fails at the sample (None: all hold)."""
+        for formula, ok in zip(self.spec.always, always, strict=True):
+            if not ok:
+                return formula
+        return None
+
+    def _candidates(self) -> list[int]:
+        """Return the scenes the next sample may be in: each reachable one and its successor."""
+        previous = self._reachable if self._started else frozenset({-1})
+        candidates = sorted({k for k in previous if k >= 0} | {k + 1 for k in previous})
+        return [k for k in candidates if k < len(self.spec.scenes)]
 
     def _fail(self, t: float, message: str) -> None:
         self.violation, self.violation_time = message, t
