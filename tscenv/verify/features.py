@@ -17,19 +17,28 @@ value*: every term the midpoint of its lower and upper bound at its instant
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.spec.coverage import BinsFeature, Feature
+from tscenv.spec.coverage import (
+    BinsFeature,
+    Feature,
+    HeadingsFeature,
+    LaneFeature,
+    LanesFeature,
+    ReverseFeature,
+    ScenesFeature,
+)
 from tscenv.spec.road import Box
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
-from tscenv.verify.bounds import ActorBounds, FloatArray
+from tscenv.verify.bounds import ActorBounds, BoolArray, FloatArray
 from tscenv.verify.labels import label_indices
 from tscenv.verify.report import KeyFailure
+from tscenv.verify.split import implied_sides
 
 
 class FeatureReader:
@@ -61,24 +70,34 @@ class FeatureReader:
 
     def value(self, f: Feature) -> tuple[Any, list[KeyFailure]]:
         """Return the value of ``f`` (None if it cannot be computed) and its failures."""
-        if f.kind == "scenes":
-            return (None if self.scenes is None else list(self.scenes)), []
-        if f.kind in ("headings", "reverse"):
-            if self.bounds[f.actor].static:
-                return None, [KeyFailure(check="key_input", message=f"{f.text}: static actor")]
-            if f.kind == "reverse":
-                return ["R" if r else "F" for r in self.bounds[f.actor].reverse], []
-            labels = label_indices(self.sc.actors[f.actor])
-            if any(j is None for j in labels):
-                return None, []  # a heading_label failure names the slice
-            return labels, []
-        if f.kind == "lane":
-            i, k = self._place(f.time)
-            return self._lanes(f.actor, self.bounds[f.actor].points[i, k][None, :])[0], []
-        if f.kind == "lanes":
-            points = self.bounds[f.actor].points
-            return self._lanes(f.actor, np.concatenate([points[:, 0, :], points[-1:, -1, :]])), []
-        return self._bin(f)
+        return _FEATURE_VALUES.get(f.kind, FeatureReader._bin)(self, f)
+
+    def _scenes_value(self, f: ScenesFeature) -> tuple[list[str] | None, list[KeyFailure]]:
+        """The scene of every slice (None: no valid split)."""
+        return (None if self.scenes is None else list(self.scenes)), []
+
+    def _slice_labels(
+        self, f: HeadingsFeature | ReverseFeature
+    ) -> tuple[list[str] | list[int | None] | None, list[KeyFailure]]:
+        """Per slice: the heading interval's index, or ``F`` / ``R`` (a static actor has none)."""
+        if self.bounds[f.actor].static:
+            return None, [KeyFailure(check="key_input", message=f"{f.text}: static actor")]
+        if f.kind == "reverse":
+            return ["R" if r else "F" for r in self.bounds[f.actor].reverse], []
+        labels = label_indices(self.sc.actors[f.actor])
+        if any(j is None for j in labels):
+            return None, []  # a heading_label failure names the slice
+        return labels, []
+
+    def _lane_value(self, f: LaneFeature) -> tuple[list[str], list[KeyFailure]]:
+        """The lane regions holding the actor's reference point at the feature's time."""
+        i, k = self._place(f.time)
+        return self._lanes(f.actor, self.bounds[f.actor].points[i, k][None, :])[0], []
+
+    def _lanes_value(self, f: LanesFeature) -> tuple[list[list[str]], list[KeyFailure]]:
+        """The lane regions holding the actor's reference point at every slice boundary."""
+        points = self.bounds[f.actor].points
+        return self._lanes(f.actor, np.concatenate([points[:, 0, :], points[-1:, -1, :]])), []
 
     def _place(self, t: float) -> tuple[int, int]:
         """(slice, control point) of the slice boundary at ``t`` seconds (inf: the end)."""
@@ -90,25 +109,24 @@ class FeatureReader:
         """Per point (m, 2): the lane regions holding it, each side >= -mu / 2 (else ``none``)."""
         hull = None if self.bounds[actor].static else self.hull
         x, y = points[:, 0], points[:, 1]
-        inside = []
-        for name in self.lane_names:
-            box = self.regions[name]
-            sides = (
-                (x - box.xlo, hull is not None and box.xlo <= hull.xlo),
-                (box.xhi - x, hull is not None and box.xhi >= hull.xhi),
-                (y - box.ylo, hull is not None and box.ylo <= hull.ylo),
-                (box.yhi - y, hull is not None and box.yhi >= hull.yhi),
-            )
-            holds = np.ones(len(points), dtype=bool)
-            for e, implied in sides:
-                if not implied:  # a side the road's hull implies cannot fail
-                    holds &= e >= -self.margin / 2
-            inside.append(holds)
+        inside = [self._in_lane(self.regions[name], x, y, hull) for name in self.lane_names]
         return [
             [name for name, holds in zip(self.lane_names, inside, strict=True) if holds[m]]
             or ["none"]
             for m in range(len(points))
         ]
+
+    def _in_lane(self, box: Box, x: FloatArray, y: FloatArray, hull: Box | None) -> BoolArray:
+        """Per point: each side of ``box`` the hull does not imply is >= -mu / 2."""
+        holds = np.ones(len(x), dtype=bool)
+        for e, implied in zip(
+            (x - box.xlo, box.xhi - x, y - box.ylo, box.yhi - y),
+            implied_sides(box, hull),
+            strict=True,
+        ):
+            if not implied:  # a side the road's hull implies cannot fail
+                holds &= e >= -self.margin / 2
+        return holds
 
     def point_value(self, expr: Linear) -> float:
         """``sum(terms) + constant``, each term the midpoint of its bounds at its instant."""
@@ -137,6 +155,16 @@ class FeatureReader:
             f"the bin edge {edge:g}, where the encoding puts no value",
         )
         return cell, [failure]
+
+
+_FEATURE_VALUES: dict[str, Callable[[FeatureReader, Any], tuple[Any, list[KeyFailure]]]] = {
+    "scenes": FeatureReader._scenes_value,
+    "headings": FeatureReader._slice_labels,
+    "reverse": FeatureReader._slice_labels,
+    "lane": FeatureReader._lane_value,
+    "lanes": FeatureReader._lanes_value,
+}
+""" The reader of each kind of feature but binned expressions (``FeatureReader._bin``) """
 
 
 def bin_of(

@@ -27,7 +27,8 @@ valid split of the whole run allows (:func:`canonical_split`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import typing
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -62,6 +63,16 @@ def road_hull(road: RoadSpec) -> Box:
         min(b.ylo for b in boxes),
         max(b.yhi for b in boxes),
     )
+
+
+def implied_sides(box: Box, hull: Box | None) -> tuple[bool, bool, bool, bool]:
+    """Which sides of ``box`` (xlo, xhi, ylo, yhi) lie beyond ``hull``'s (none without a hull).
+
+    A body the road keeps inside the hull cannot cross such a side, so a test leaves it out.
+    """
+    if hull is None:
+        return False, False, False, False
+    return box.xlo <= hull.xlo, box.xhi >= hull.xhi, box.ylo <= hull.ylo, box.yhi >= hull.yhi
 
 
 class SceneTruth:
@@ -123,44 +134,61 @@ class SceneTruth:
 
     def atom(self, atom: Atom) -> BoolArray:
         """Per slice: ``atom`` holds on the whole slice."""
-        if isinstance(atom, Linear):
-            sign = 1.0 if atom.op == ">=" else -1.0
-            terms = [(sign * t.coefficient, t.actor, t.attribute) for t in atom.terms]
-            return self.relation(sign * atom.constant, *terms)
-        if isinstance(atom, InRegion):
-            return self.in_box(atom.actor, self.regions[atom.region])
-        if isinstance(atom, AheadOf):
-            a, b, g = atom.a, atom.b, -atom.gap
-            edges = {
-                "x": ((a, "rear"), (b, "front")),
-                "-x": ((b, "rear"), (a, "front")),
-                "y": ((a, "right"), (b, "left")),
-                "-y": ((b, "right"), (a, "left")),
-            }[atom.axis]
-            (plus, plus_edge), (minus, minus_edge) = edges
-            return self.relation(g, (1.0, plus, plus_edge), (-1.0, minus, minus_edge))
-        if isinstance(atom, (TimeGap, Headway)):
-            a, b, t = atom.a, atom.b, atom.seconds
-            gap: list[LinearTerm] = [(1.0, b, "rear"), (-1.0, a, "front")]
-            closing: list[LinearTerm] = [(-t, a, "v")]
-            if isinstance(atom, TimeGap):
-                closing.append((t, b, "v"))
-            return self.relation(0.0, *gap) & self.relation(0.0, *gap, *closing)
-        if isinstance(atom, Speed):
-            v = atom.actor
-            return self.relation(-atom.lo, (1.0, v, "v")) & self.relation(atom.hi, (-1.0, v, "v"))
-        if isinstance(atom, Stopped):
-            actor = self.bounds[atom.actor]
-            if actor.static:
-                return np.ones(self.n_slices, dtype=bool)
-            d = actor.displacement.reshape(self.n_slices, -1)
-            return self.holds(np.concatenate([d, -d], axis=1))
-        if isinstance(atom, Reversing):
-            actor = self.bounds[atom.actor]
-            if actor.static:
-                return np.zeros(self.n_slices, dtype=bool)
-            return np.asarray(actor.reverse & self.moving(atom.actor), dtype=bool)
-        assert isinstance(atom, NoOverlap)
+        return _ATOM_TRUTH[type(atom)](self, atom)
+
+    def _linear(self, atom: Linear) -> BoolArray:
+        """Per slice: the linear relation holds (``<=`` read as ``>=`` of the negation)."""
+        sign = 1.0 if atom.op == ">=" else -1.0
+        terms = [(sign * t.coefficient, t.actor, t.attribute) for t in atom.terms]
+        return self.relation(sign * atom.constant, *terms)
+
+    def _in_region(self, atom: InRegion) -> BoolArray:
+        """Per slice: the actor's body lies in the named region."""
+        return self.in_box(atom.actor, self.regions[atom.region])
+
+    def _ahead_of(self, atom: AheadOf) -> BoolArray:
+        """Per slice: ``a``'s trailing edge is ``gap`` ahead of ``b``'s leading one on the axis."""
+        a, b, g = atom.a, atom.b, -atom.gap
+        edges = {
+            "x": ((a, "rear"), (b, "front")),
+            "-x": ((b, "rear"), (a, "front")),
+            "y": ((a, "right"), (b, "left")),
+            "-y": ((b, "right"), (a, "left")),
+        }[atom.axis]
+        (plus, plus_edge), (minus, minus_edge) = edges
+        return self.relation(g, (1.0, plus, plus_edge), (-1.0, minus, minus_edge))
+
+    def _time_gap(self, atom: TimeGap | Headway) -> BoolArray:
+        """Per slice: ``b`` is ahead of ``a`` and the gap covers the time gap or headway."""
+        a, b, t = atom.a, atom.b, atom.seconds
+        gap: list[LinearTerm] = [(1.0, b, "rear"), (-1.0, a, "front")]
+        closing: list[LinearTerm] = [(-t, a, "v")]
+        if isinstance(atom, TimeGap):
+            closing.append((t, b, "v"))
+        return self.relation(0.0, *gap) & self.relation(0.0, *gap, *closing)
+
+    def _speed(self, atom: Speed) -> BoolArray:
+        """Per slice: the actor's speed lies in [lo, hi]."""
+        v = atom.actor
+        return self.relation(-atom.lo, (1.0, v, "v")) & self.relation(atom.hi, (-1.0, v, "v"))
+
+    def _stopped(self, atom: Stopped) -> BoolArray:
+        """Per slice: the actor stands still (a parked obstacle always does)."""
+        actor = self.bounds[atom.actor]
+        if actor.static:
+            return np.ones(self.n_slices, dtype=bool)
+        d = actor.displacement.reshape(self.n_slices, -1)
+        return self.holds(np.concatenate([d, -d], axis=1))
+
+    def _reversing(self, atom: Reversing) -> BoolArray:
+        """Per slice: the actor moves with its reverse flag set (a parked obstacle never does)."""
+        actor = self.bounds[atom.actor]
+        if actor.static:
+            return np.zeros(self.n_slices, dtype=bool)
+        return np.asarray(actor.reverse & self.moving(atom.actor), dtype=bool)
+
+    def _no_overlap(self, atom: NoOverlap) -> BoolArray:
+        """Per slice: one of the four separations of the two bodies holds."""
         a, b = atom.a, atom.b
         return (
             self.relation(0.0, (1.0, b, "rear"), (-1.0, a, "front"))
@@ -181,15 +209,33 @@ class SceneTruth:
         """Per slice: the body of ``name`` lies in ``box`` (sides the hull implies left out)."""
         hull = None if self.bounds[name].static else self.hull
         out = np.ones(self.n_slices, dtype=bool)
-        for attribute, bound, sign, implied in (
-            ("rear", box.xlo, 1.0, hull is not None and box.xlo <= hull.xlo),
-            ("front", box.xhi, -1.0, hull is not None and box.xhi >= hull.xhi),
-            ("right", box.ylo, 1.0, hull is not None and box.ylo <= hull.ylo),
-            ("left", box.yhi, -1.0, hull is not None and box.yhi >= hull.yhi),
+        for (attribute, bound, sign), implied in zip(
+            (
+                ("rear", box.xlo, 1.0),
+                ("front", box.xhi, -1.0),
+                ("right", box.ylo, 1.0),
+                ("left", box.yhi, -1.0),
+            ),
+            implied_sides(box, hull),
+            strict=True,
         ):
             if abs(bound) != float("inf") and not implied:
                 out &= self.relation(-sign * bound, (sign, name, attribute))
         return out
+
+
+_ATOM_TRUTH: dict[type[Atom], Callable[[SceneTruth, typing.Any], BoolArray]] = {
+    Linear: SceneTruth._linear,
+    InRegion: SceneTruth._in_region,
+    AheadOf: SceneTruth._ahead_of,
+    TimeGap: SceneTruth._time_gap,
+    Headway: SceneTruth._time_gap,
+    Speed: SceneTruth._speed,
+    Stopped: SceneTruth._stopped,
+    Reversing: SceneTruth._reversing,
+    NoOverlap: SceneTruth._no_overlap,
+}
+""" The reader of each kind of atom """
 
 
 def canonical_split(truth: BoolArray) -> list[int] | None:
@@ -219,4 +265,4 @@ def canonical_split(truth: BoolArray) -> list[int] | None:
     return split
 
 
-__all__ = ["SceneTruth", "canonical_split", "road_hull"]
+__all__ = ["SceneTruth", "canonical_split", "implied_sides", "road_hull"]
