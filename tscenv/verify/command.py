@@ -108,7 +108,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 class _Refused(Exception):
-    """``--spec`` or ``--feature`` cannot be used (the message says which and why)."""
+    """``--samples``, ``--spec`` or ``--feature`` cannot be used (the message says which, why)."""
 
 
 def _spec(args: argparse.Namespace) -> ScenarioSpec | None:
@@ -141,19 +141,44 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     out = out or sys.stdout
     err = err or sys.stderr
     try:
-        config = VerifyConfig(
-            samples_per_slice=args.samples, check_overlap=not getattr(args, "no_overlap", False)
-        )
-    except TscenvError as exc:
-        print(f"tscenv verify: error: --samples {exc}", file=err)
-        return EXIT_UNREADABLE
-    try:
+        config = _config(args)
         spec = _spec(args)
     except _Refused as exc:
         print(f"tscenv verify: error: {exc}", file=err)
         return EXIT_UNREADABLE
     library, unreadable, monitor_failed = _check_files(args, config, spec, out, err)
-    print(library.summary(max_violations=args.max_violations), file=out)
+    _print_verdicts(library, spec, unreadable, monitor_failed, args.max_violations, out)
+    if args.json_report is not None and not _write_report(
+        args.json_report, library, unreadable, err
+    ):
+        return EXIT_UNREADABLE
+    return _exit_status(library, unreadable, monitor_failed)
+
+
+def _config(args: argparse.Namespace) -> VerifyConfig:
+    """The verifier's configuration from ``--samples`` and ``--no-overlap``.
+
+    Raises:
+        _Refused: ``--samples`` is not a valid number of samples.
+    """
+    try:
+        return VerifyConfig(
+            samples_per_slice=args.samples, check_overlap=not getattr(args, "no_overlap", False)
+        )
+    except TscenvError as exc:
+        raise _Refused(f"--samples {exc}") from None
+
+
+def _print_verdicts(
+    library: LibraryReport,
+    spec: ScenarioSpec | None,
+    unreadable: int,
+    monitor_failed: int,
+    max_violations: int,
+    out: TextIO,
+) -> None:
+    """Print the library's summary, the scene monitor's verdict and the unreadable files."""
+    print(library.summary(max_violations=max_violations), file=out)
     if spec is not None:
         print(
             f"scene monitor ({spec.name}): "
@@ -162,14 +187,22 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
         )
     if unreadable:
         print(f"{unreadable} input file(s) could not be read", file=out)
-    if args.json_report is not None:
-        data = library.to_json_dict()
-        data["unreadable_files"] = unreadable
-        try:
-            args.json_report.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-        except OSError as exc:
-            print(f"tscenv verify: error: {args.json_report}: cannot write: {exc}", file=err)
-            return EXIT_UNREADABLE
+
+
+def _write_report(path: Path, library: LibraryReport, unreadable: int, err: TextIO) -> bool:
+    """Write the library's JSON report to ``path``; False (the error printed) if it cannot."""
+    data = library.to_json_dict()
+    data["unreadable_files"] = unreadable
+    try:
+        path.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    except OSError as exc:
+        print(f"tscenv verify: error: {path}: cannot write: {exc}", file=err)
+        return False
+    return True
+
+
+def _exit_status(library: LibraryReport, unreadable: int, monitor_failed: int) -> int:
+    """The exit status: an unreadable input, else any violation or monitor failure, else OK."""
     if unreadable:
         return EXIT_UNREADABLE
     return EXIT_OK if library.ok and not monitor_failed else EXIT_VIOLATION
