@@ -78,26 +78,39 @@ def spec_intervals(actor: ActorSpec, traj: ActorTrajectory) -> FloatArray:
 def conformance_failures(spec: ScenarioSpec, sc: ConcreteScenario) -> list[RecordFailure]:
     """Every difference between what ``sc`` records and what ``spec`` states (module doc)."""
     where = _spec_name(spec)
-    out: list[RecordFailure] = []
-    names = [a.name for a in spec.actors]
-    missing = [n for n in names if n not in sc.actors]
-    unknown = [n for n in sc.actors if n not in names]
-    if missing or unknown:
-        parts = [f"lacks {', '.join(missing)}"] if missing else []
-        parts += [f"has {', '.join(unknown)}, which the spec has not"] if unknown else []
-        out.append(
-            RecordFailure(
-                check="spec_actors",
-                message=f"the scenario {' and '.join(parts)} (actors of {where}: "
-                f"{', '.join(names)}); verify the library against the spec it was sampled from",
-            )
-        )
+    out = _actor_set_failures(spec, sc, where)
     for actor in spec.actors:
         if actor.name in sc.actors:
             out += _actor_failures(actor, sc.actors[actor.name], where)
     out += _road_failures(spec, sc.road, where)
     out += _encoding_failures(spec, sc, where)
     return out
+
+
+def _actor_set_failures(
+    spec: ScenarioSpec, sc: ConcreteScenario, where: str
+) -> list[RecordFailure]:
+    """The failure of a scenario that lacks an actor of the spec or has one it has not."""
+    names = [a.name for a in spec.actors]
+    missing = [n for n in names if n not in sc.actors]
+    unknown = [n for n in sc.actors if n not in names]
+    if not (missing or unknown):
+        return []
+    return [
+        RecordFailure(
+            check="spec_actors",
+            message=f"the scenario {' and '.join(_mismatch_parts(missing, unknown))} "
+            f"(actors of {where}: "
+            f"{', '.join(names)}); verify the library against the spec it was sampled from",
+        )
+    ]
+
+
+def _mismatch_parts(missing: Sequence[str], unknown: Sequence[str]) -> list[str]:
+    """The clauses of the message: the actors the scenario lacks, and those it has in excess."""
+    parts = [f"lacks {', '.join(missing)}"] if missing else []
+    parts += [f"has {', '.join(unknown)}, which the spec has not"] if unknown else []
+    return parts
 
 
 def _actor_failures(actor: ActorSpec, traj: ActorTrajectory, where: str) -> list[RecordFailure]:
@@ -142,38 +155,45 @@ def _actor_failures(actor: ActorSpec, traj: ActorTrajectory, where: str) -> list
 
 def _interval_failures(actor: ActorSpec, traj: ActorTrajectory, where: str) -> list[RecordFailure]:
     """The recorded heading intervals (the actor's set, each slice's) are the spec's, widened."""
-    out = []
-    spec_set = [f"[{lo:g}, {hi:g}]" for lo, hi in (iv.degrees() for iv in actor.intervals)]
+    return _set_failures(actor, traj, where) + _slice_interval_failures(actor, traj)
+
+
+def _set_failures(actor: ActorSpec, traj: ActorTrajectory, where: str) -> list[RecordFailure]:
+    """The recorded interval set has the spec's number of intervals, each the spec's, widened."""
     if traj.intervals_deg and len(traj.intervals_deg) != len(actor.intervals):
-        out.append(
+        spec_set = [f"[{lo:g}, {hi:g}]" for lo, hi in (iv.degrees() for iv in actor.intervals)]
+        return [
             RecordFailure(
                 check="spec_headings",
                 message=f"{len(traj.intervals_deg)} heading intervals recorded, "
                 f"{len(actor.intervals)} in {where} ({', '.join(spec_set)} deg)",
                 actor=actor.name,
             )
-        )
-    else:
-        for k, (recorded, interval) in enumerate(
-            zip(traj.intervals_deg, actor.intervals, strict=False)
-        ):
-            excess = _excess(interval, recorded)
-            if excess is not None:
-                out.append(_wide(actor.name, f"heading interval {k}", recorded, interval, excess))
+        ]
+    out = []
+    for k, (recorded, interval) in enumerate(
+        zip(traj.intervals_deg, actor.intervals, strict=False)
+    ):
+        excess = _excess(interval, recorded)
+        if excess is not None:
+            out.append(_wide(actor.name, f"heading interval {k}", recorded, interval, excess))
+    return out
+
+
+def _slice_interval_failures(actor: ActorSpec, traj: ActorTrajectory) -> list[RecordFailure]:
+    """The first slice whose recorded interval is not the spec's nearest, widened (and how many)."""
     bad = []
     for i, curve in enumerate(traj.slices):
         chosen = _nearest(actor.intervals, curve.heading_interval_deg)
         excess = _excess(chosen, curve.heading_interval_deg)
         if excess is not None:
             bad.append((i, curve.heading_interval_deg, chosen, excess))
-    if bad:
-        i, recorded, chosen, excess = bad[0]
-        more = f" (and {len(bad) - 1} more slices)" if len(bad) > 1 else ""
-        failure = _wide(actor.name, f"slice {i}'s heading interval", recorded, chosen, excess)
-        out.append(
-            RecordFailure(check=failure.check, message=failure.message + more, actor=actor.name)
-        )
-    return out
+    if not bad:
+        return []
+    i, recorded, chosen, excess = bad[0]
+    more = f" (and {len(bad) - 1} more slices)" if len(bad) > 1 else ""
+    failure = _wide(actor.name, f"slice {i}'s heading interval", recorded, chosen, excess)
+    return [RecordFailure(check=failure.check, message=failure.message + more, actor=actor.name)]
 
 
 def _excess(interval: HeadingInterval, recorded: tuple[float, float]) -> float | None:
@@ -242,14 +262,19 @@ def _same(a: Any, b: Any) -> bool:
     """Equal JSON values; numbers up to ``PARAM_TOLERANCE`` relative."""
     numbers = (int, float)
     if isinstance(a, numbers) and isinstance(b, numbers):
-        if isinstance(a, bool) or isinstance(b, bool):
-            return a is b
-        return math.isclose(a, b, rel_tol=PARAM_TOLERANCE, abs_tol=0.0)
+        return _same_number(a, b)
     if isinstance(a, Mapping) and isinstance(b, Mapping):
         return not _differences(a, b)
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
     return bool(a == b)
+
+
+def _same_number(a: float, b: float) -> bool:
+    """Equal JSON numbers: booleans only the same one, others up to ``PARAM_TOLERANCE``."""
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    return math.isclose(a, b, rel_tol=PARAM_TOLERANCE, abs_tol=0.0)
 
 
 def _nearest(
