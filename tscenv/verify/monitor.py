@@ -20,7 +20,7 @@ window of ``reversing``), every ``always`` formula, the time constraints, the dr
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -237,18 +237,18 @@ def monitor_scenario(
     margins: dict[str, float] = {}
     failures += _constraint_failures(spec, sc, tol, vtol, margins)
     failures += _slice_failures(spec, sc, actors, m, tol, vtol, margins)
-    realised = tuple(
-        name
-        for k, name in enumerate(sc.scene_of_slice)
-        if k == 0 or sc.scene_of_slice[k - 1] != name
-    )
     return MonitorReport(
         scenario_id=sc.id,
         failures=tuple(failures),
-        scenes_realised=realised,
+        scenes_realised=_scenes_realised(sc.scene_of_slice),
         min_margin=margins,
         samples_per_slice=m,
     )
+
+
+def _scenes_realised(order: Sequence[str]) -> tuple[str, ...]:
+    """The scenes in the order ``scene_of_slice`` runs through them (repeats collapsed)."""
+    return tuple(name for k, name in enumerate(order) if k == 0 or order[k - 1] != name)
 
 
 def _note(margins: dict[str, float], kind: str, margin: FloatArray) -> None:
@@ -334,26 +334,54 @@ def _slice_checks(
     speed_tol: float,
 ) -> list[_Check]:
     """Evaluate the scene, ``always``, road and overlap checks on one slice's samples."""
-    out: list[_Check] = []
+    out = _formula_checks(spec, window, scene, tol, speed_tol)
+    if spec.on_road:
+        out += _road_checks(spec, window, tol)
+    if not spec.collisions:
+        out += _overlap_checks(window, tol)
+    return out
+
+
+def _formula_checks(
+    spec: ScenarioSpec,
+    window: Mapping[str, SampledActor],
+    scene: SceneSpec | None,
+    tol: float,
+    speed_tol: float,
+) -> list[_Check]:
+    """The units of the scene's formula (if any), then of every ``always`` formula."""
     formulas: list[tuple[FailureKind, Formula]] = [("always", f) for f in spec.always]
     if scene is not None:
         formulas.insert(0, ("scene", scene.formula))
     regions = spec.all_regions()
-    for kind, formula in formulas:
-        for u in evaluate_units(formula, window, regions, tol=tol, speed_tol=speed_tol):
-            out.append(_Check(kind, u.text, u.actors, u.holds, u.margin, f"{u.text} fails"))
-    if spec.on_road:
-        for actor in spec.moving:
-            margin = road_margin(window[actor.name], spec.road)
-            message = f"{actor.name}'s body leaves the drivable area"
-            out.append(_Check("road", "on_road", (actor.name,), margin >= -tol, margin, message))
-    if not spec.collisions:
-        names = list(window)
-        for ia, a in enumerate(names):
-            for b in names[ia + 1 :]:
-                gap = separation(window[a].corners(), window[b].corners())
-                atom, message = f"no_overlap({a}, {b})", f"{a} and {b} overlap"
-                out.append(_Check("collision", atom, (a, b), gap >= -tol, gap, message))
+    return [
+        _Check(kind, u.text, u.actors, u.holds, u.margin, f"{u.text} fails")
+        for kind, formula in formulas
+        for u in evaluate_units(formula, window, regions, tol=tol, speed_tol=speed_tol)
+    ]
+
+
+def _road_checks(
+    spec: ScenarioSpec, window: Mapping[str, SampledActor], tol: float
+) -> list[_Check]:
+    """Each moving actor's body stays on the drivable area."""
+    out: list[_Check] = []
+    for actor in spec.moving:
+        margin = road_margin(window[actor.name], spec.road)
+        message = f"{actor.name}'s body leaves the drivable area"
+        out.append(_Check("road", "on_road", (actor.name,), margin >= -tol, margin, message))
+    return out
+
+
+def _overlap_checks(window: Mapping[str, SampledActor], tol: float) -> list[_Check]:
+    """Every pair of actors' bodies stays apart."""
+    out: list[_Check] = []
+    names = list(window)
+    for ia, a in enumerate(names):
+        for b in names[ia + 1 :]:
+            gap = separation(window[a].corners(), window[b].corners())
+            atom, message = f"no_overlap({a}, {b})", f"{a} and {b} overlap"
+            out.append(_Check("collision", atom, (a, b), gap >= -tol, gap, message))
     return out
 
 
@@ -363,30 +391,41 @@ def _order_failures(spec: ScenarioSpec, sc: ConcreteScenario) -> list[MonitorFai
     if not order:
         return [MonitorFailure(kind="order", message="the scenario records no scene_of_slice")]
     index = {s.name: k for k, s in enumerate(spec.scenes)}
+    unknown = [
+        (i, f"unknown scene {name!r}; the spec has {', '.join(index)}")
+        for i, name in enumerate(order)
+        if name not in index
+    ]
+    problems = unknown or _sequence_problems(spec, order, index)
+    return [
+        MonitorFailure(
+            kind="order", scene=order[i], slice=i, time=i * sc.slice_duration, message=message
+        )
+        for i, message in problems
+    ]
+
+
+def _sequence_problems(
+    spec: ScenarioSpec, order: Sequence[str], index: Mapping[str, int]
+) -> list[tuple[int, str]]:
+    """(slice, message) where known scenes do not start first, end last, or keep their order."""
     last = len(spec.scenes) - 1
-    out: list[MonitorFailure] = []
-
-    def fail(i: int | None, message: str) -> None:
-        scene = order[i] if i is not None else ""
-        time = None if i is None else i * sc.slice_duration
-        out.append(MonitorFailure(kind="order", scene=scene, slice=i, time=time, message=message))
-
-    for i, name in enumerate(order):
-        if name not in index:
-            fail(i, f"unknown scene {name!r}; the spec has {', '.join(index)}")
-    if out:
-        return out
+    out: list[tuple[int, str]] = []
     if index[order[0]] != 0:
-        fail(0, f"starts with {order[0]!r}, not the first scene {spec.scenes[0].name!r}")
+        out.append((0, f"starts with {order[0]!r}, not the first scene {spec.scenes[0].name!r}"))
     if index[order[-1]] != last:
-        fail(
-            len(order) - 1,
-            f"ends with {order[-1]!r}, not the last scene {spec.scenes[last].name!r}",
+        out.append(
+            (
+                len(order) - 1,
+                f"ends with {order[-1]!r}, not the last scene {spec.scenes[last].name!r}",
+            )
         )
     for i in range(1, len(order)):
         step = index[order[i]] - index[order[i - 1]]
         if step not in (0, 1):
-            fail(i, f"{order[i - 1]!r} is followed by {order[i]!r}: scenes must keep their order")
+            out.append(
+                (i, f"{order[i - 1]!r} is followed by {order[i]!r}: scenes must keep their order")
+            )
     return out
 
 
