@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from tscenv.errors import FormatError
@@ -185,21 +185,39 @@ def _non_finite(value: Any, path: str, found: list[str]) -> None:
 
 
 def _encoding(extra: Mapping[str, Any]) -> list[RecordFailure]:
-    problems = []
-    if "key_margin" in extra:
-        margin = extra["key_margin"]
-        if not (_is_number(margin) and 0 < margin <= MAX_KEY_MARGIN):
-            problems.append(f"key_margin must be a number in (0, {MAX_KEY_MARGIN:g}] m")
-    if extra.get("continuity", "C1") not in ("C1", "C2"):
-        problems.append("continuity must be 'C1' or 'C2'")
-    if "steering_rate_max_deg" in extra:
-        rate = extra["steering_rate_max_deg"]
-        if not (_is_number(rate) and math.isfinite(rate) and rate > 0):
-            problems.append("steering_rate_max_deg must be a positive number [deg/s]")
+    """Failures of the encoding settings the scenario records (each checked where present)."""
     return [
         RecordFailure(check="encoding", message=f"{p} (as tscenv sample records it); {RESAMPLE}")
-        for p in problems
+        for key, valid, p in _ENCODING_RULES
+        if key in extra and not valid(extra[key])
     ]
+
+
+def _valid_key_margin(value: Any) -> bool:
+    """A key margin is a number in (0, MAX_KEY_MARGIN]."""
+    return _is_number(value) and 0 < value <= MAX_KEY_MARGIN
+
+
+def _valid_continuity(value: Any) -> bool:
+    """Continuity is C1 or C2."""
+    return value in ("C1", "C2")
+
+
+def _valid_steering_rate(value: Any) -> bool:
+    """A steering rate limit is a positive finite number."""
+    return _is_number(value) and math.isfinite(value) and value > 0
+
+
+_ENCODING_RULES: tuple[tuple[str, Callable[[Any], bool], str], ...] = (
+    ("key_margin", _valid_key_margin, f"key_margin must be a number in (0, {MAX_KEY_MARGIN:g}] m"),
+    ("continuity", _valid_continuity, "continuity must be 'C1' or 'C2'"),
+    (
+        "steering_rate_max_deg",
+        _valid_steering_rate,
+        "steering_rate_max_deg must be a positive number [deg/s]",
+    ),
+)
+""" (setting, test, what it must be) of every encoding setting a scenario may record """
 
 
 def _ego(sc: ConcreteScenario) -> list[RecordFailure]:
