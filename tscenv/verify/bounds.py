@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,13 +189,7 @@ def actor_bounds(traj: ActorTrajectory, slice_duration: float, *, static: bool) 
     if static:
         speed_lo = speed_hi = np.zeros((n_slices, n))
     else:
-        d = n * (points[:, 1:, :] - points[:, :-1, :])
-        centre = np.array([r.centre for r in ranges])[:, None]
-        fwd = np.cos(centre) * d[..., 0] + np.sin(centre) * d[..., 1]  # X', (N, n)
-        fwd = np.where(reverse[:, None], -fwd, fwd)
-        sec = np.array([[1.0 if r.straight else 1.0 / math.cos(r.eta)] for r in ranges])
-        speed_lo = fwd / slice_duration
-        speed_hi = sec * fwd / slice_duration
+        speed_lo, speed_hi = _speed_bounds(points, ranges, reverse, slice_duration)
     x, y = points[..., 0], points[..., 1]
     lower = _attributes(x, y, outer, inner, speed_lo)
     upper = _attributes(x, y, inner, outer, speed_hi)
@@ -208,6 +202,23 @@ def actor_bounds(traj: ActorTrajectory, slice_duration: float, *, static: bool) 
         speed_lo=np.asarray(speed_lo, dtype=np.float64),
         speed_hi=np.asarray(speed_hi, dtype=np.float64),
     )
+
+
+def _speed_bounds(
+    points: FloatArray, ranges: Sequence[HeadingRange], reverse: BoolArray, slice_duration: float
+) -> tuple[FloatArray, FloatArray]:
+    """The speed's lower and upper Bernstein coefficients (N, n) of a moving actor [m/s].
+
+    The forward derivative ``X'`` along each slice's centre heading, over D, is the lower bound;
+    times ``1 / cos(eta)`` of a curved interval, the upper one.
+    """
+    n = points.shape[1] - 1
+    d = n * (points[:, 1:, :] - points[:, :-1, :])
+    centre = np.array([r.centre for r in ranges])[:, None]
+    fwd = np.cos(centre) * d[..., 0] + np.sin(centre) * d[..., 1]  # X', (N, n)
+    fwd = np.where(reverse[:, None], -fwd, fwd)
+    sec = np.array([[1.0 if r.straight else 1.0 / math.cos(r.eta)] for r in ranges])
+    return fwd / slice_duration, sec * fwd / slice_duration
 
 
 def _attributes(
