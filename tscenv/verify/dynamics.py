@@ -183,32 +183,47 @@ def _record(
 
 
 def _check_boundaries(samples: ActorSamples, config: VerifyConfig, out: ActorCheck) -> None:
-    rtol = config.rel_tol
+    """C0 and C1 at every slice boundary, and the direction and heading where the actor stands."""
     speed = samples.speed
     dp, dv, _ = config.noise(samples.points, samples.duration)
     for i in range(samples.points.shape[0] - 1):
         time = float(samples.t[i + 1, 0])
-        end, start = samples.points[i, -1], samples.points[i + 1, 0]
-        gap = float(np.hypot(*(end - start)))
-        if gap > 2.0 * max(dp[i], dp[i + 1]):
-            out.violations.append(_boundary(samples, i, time, "continuity_c0", gap, 0.0))
-        v_end, v_start = samples.velocity[i, -1], samples.velocity[i + 1, 0]
-        jump = float(np.hypot(*(v_end - v_start)))
-        if jump > 2.0 * max(dv[i], dv[i + 1]) + rtol * float(np.hypot(*v_end)):
-            out.violations.append(_boundary(samples, i, time, "continuity_c1", jump, 0.0))
-        boundary_speed = max(float(speed[i, -1]), float(speed[i + 1, 0]))
-        if boundary_speed > config.min_speed:
-            if samples.reverse[i] != samples.reverse[i + 1]:
-                out.violations.append(
-                    _boundary(samples, i, time, "direction_flip", boundary_speed, config.min_speed)
-                )
-            continue
-        left = _standstill_heading(samples, i, at_end=True, config=config)
-        right = _standstill_heading(samples, i + 1, at_end=False, config=config)
-        if left is not None and right is not None:
-            turn = abs(float(wrap_angle(np.asarray(left[0] - right[0]))))
-            if turn > config.heading_tol + left[1] + right[1]:
-                out.violations.append(_boundary(samples, i, time, "standstill_turn", turn, 0.0))
+        out.violations += _continuity(samples, i, time, dp, dv, config.rel_tol)
+        out.violations += _direction(samples, speed, i, time, config)
+
+
+def _continuity(
+    samples: ActorSamples, i: int, time: float, dp: FloatArray, dv: FloatArray, rtol: float
+) -> list[Violation]:
+    """Positions (C0) and velocities (C1) at the boundary after slice i agree within the noise."""
+    out: list[Violation] = []
+    end, start = samples.points[i, -1], samples.points[i + 1, 0]
+    gap = float(np.hypot(*(end - start)))
+    if gap > 2.0 * max(dp[i], dp[i + 1]):
+        out.append(_boundary(samples, i, time, "continuity_c0", gap, 0.0))
+    v_end, v_start = samples.velocity[i, -1], samples.velocity[i + 1, 0]
+    jump = float(np.hypot(*(v_end - v_start)))
+    if jump > 2.0 * max(dv[i], dv[i + 1]) + rtol * float(np.hypot(*v_end)):
+        out.append(_boundary(samples, i, time, "continuity_c1", jump, 0.0))
+    return out
+
+
+def _direction(
+    samples: ActorSamples, speed: FloatArray, i: int, time: float, config: VerifyConfig
+) -> list[Violation]:
+    """At the boundary after slice i: no reverse flip while moving, no turn while standing."""
+    boundary_speed = max(float(speed[i, -1]), float(speed[i + 1, 0]))
+    if boundary_speed > config.min_speed:
+        if samples.reverse[i] != samples.reverse[i + 1]:
+            return [_boundary(samples, i, time, "direction_flip", boundary_speed, config.min_speed)]
+        return []
+    left = _standstill_heading(samples, i, at_end=True, config=config)
+    right = _standstill_heading(samples, i + 1, at_end=False, config=config)
+    if left is not None and right is not None:
+        turn = abs(float(wrap_angle(np.asarray(left[0] - right[0]))))
+        if turn > config.heading_tol + left[1] + right[1]:
+            return [_boundary(samples, i, time, "standstill_turn", turn, 0.0)]
+    return []
 
 
 def check_c2(samples: ActorSamples, config: VerifyConfig) -> list[Violation]:
