@@ -63,6 +63,11 @@ class VerifyConfig:
     """ Whether to check that no two actors' bodies overlap """
 
     def __post_init__(self) -> None:
+        self._check_samples()
+        self._check_tolerances()
+
+    def _check_samples(self) -> None:
+        """Raise SpecError unless ``samples_per_slice`` is an integer >= 2."""
         if isinstance(self.samples_per_slice, bool) or not isinstance(self.samples_per_slice, int):
             raise SpecError("must be an integer", key="samples_per_slice")
         if self.samples_per_slice < 2:
@@ -70,6 +75,9 @@ class VerifyConfig:
                 f"must be >= 2 (both slice ends are sampled), got {self.samples_per_slice}",
                 key="samples_per_slice",
             )
+
+    def _check_tolerances(self) -> None:
+        """Raise SpecError unless every tolerance and limit is a finite number >= 0."""
         for f in fields(self):
             if f.name in ("samples_per_slice", "check_overlap"):
                 continue
