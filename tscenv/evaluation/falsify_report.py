@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -100,7 +101,6 @@ def plot_failures(report: FalsifyReport, spec: ScenarioSpec, path: Path) -> Path
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
 
     axes = binned(spec, spec.features())[:2]
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
@@ -108,45 +108,62 @@ def plot_failures(report: FalsifyReport, spec: ScenarioSpec, path: Path) -> Path
         ax.text(0.5, 0.5, "fewer than two binned features: no map", ha="center")
         ax.set_axis_off()
     else:
-        fx, fy = axes
-
-        def mid(sc: ConcreteScenario, f: Feature) -> float | None:
-            value = sc.features.get(f.text)
-            if not isinstance(value, list) or None in value:
-                return None
-            return (float(value[0]) + float(value[1])) / 2.0
-
-        for box in report.exhausted:
-            if fx.text in box and fy.text in box:
-                (x0, x1), (y0, y1) = box[fx.text], box[fy.text]
-                ax.add_patch(
-                    Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, hatch="//", ec="0.6", lw=0.5)
-                )
-        passed = [
-            (mid(o.scenario, fx), mid(o.scenario, fy)) for o in report.outcomes if o.mode is None
-        ]
-        pts = [(x, y) for x, y in passed if x is not None and y is not None]
-        if pts:
-            xs, ys = zip(*pts, strict=True)
-            ax.scatter(xs, ys, s=12, color="0.7", label="realised")
-        for mode, color in MODE_COLORS.items():
-            fail = [
-                (mid(o.scenario, fx), mid(o.scenario, fy))
-                for o in report.failures
-                if o.mode == mode
-            ]
-            pts = [(x, y) for x, y in fail if x is not None and y is not None]
-            if pts:
-                xs, ys = zip(*pts, strict=True)
-                ax.scatter(xs, ys, s=30, marker="x", color=color, label=f"failed: {mode}")
-        ax.set(xlabel=f"{fx.text} (bin centre)", ylabel=f"{fy.text} (bin centre)")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
+        _draw_map(ax, report, axes[0], axes[1])
     ax.set_title(f"{spec.name}: {len(report.failures)} failures in {len(report.outcomes)} played")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _draw_map(ax: Any, report: FalsifyReport, fx: Feature, fy: Feature) -> None:
+    """The map over ``fx`` and ``fy``: proved-empty boxes hatched, passes grey, failures by mode."""
+    _draw_exhausted(ax, report.exhausted, fx, fy)
+    passed = _points([o.scenario for o in report.outcomes if o.mode is None], fx, fy)
+    _scatter(ax, passed, s=12, color="0.7", label="realised")
+    for mode, color in MODE_COLORS.items():
+        failed = _points([o.scenario for o in report.failures if o.mode == mode], fx, fy)
+        _scatter(ax, failed, s=30, marker="x", color=color, label=f"failed: {mode}")
+    ax.set(xlabel=f"{fx.text} (bin centre)", ylabel=f"{fy.text} (bin centre)")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _scatter(ax: Any, points: Sequence[tuple[float, float]], **style: Any) -> None:
+    """Scatter ``points`` in ``style``; draw nothing (and no legend entry) if there are none."""
+    if points:
+        xs, ys = zip(*points, strict=True)
+        ax.scatter(xs, ys, **style)
+
+
+def _draw_exhausted(
+    ax: Any, boxes: Sequence[dict[str, tuple[float, float]]], fx: Feature, fy: Feature
+) -> None:
+    """Hatch every neighbourhood proved empty that spans both features."""
+    from matplotlib.patches import Rectangle
+
+    for box in boxes:
+        if fx.text in box and fy.text in box:
+            (x0, x1), (y0, y1) = box[fx.text], box[fy.text]
+            ax.add_patch(
+                Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, hatch="//", ec="0.6", lw=0.5)
+            )
+
+
+def _bin_centre(sc: ConcreteScenario, f: Feature) -> float | None:
+    """The centre of the bin ``sc`` realises for ``f``, or None if it realises none."""
+    value = sc.features.get(f.text)
+    if not isinstance(value, list) or None in value:
+        return None
+    return (float(value[0]) + float(value[1])) / 2.0
+
+
+def _points(
+    scenarios: Sequence[ConcreteScenario], fx: Feature, fy: Feature
+) -> list[tuple[float, float]]:
+    """The (x, y) bin centres of the scenarios that realise a bin of both features."""
+    centres = [(_bin_centre(sc, fx), _bin_centre(sc, fy)) for sc in scenarios]
+    return [(x, y) for x, y in centres if x is not None and y is not None]
 
 
 __all__ = ["MODE_COLORS", "plot_failures", "write_falsify"]
