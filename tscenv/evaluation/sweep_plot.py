@@ -46,27 +46,11 @@ def plot_sweep(
 
     ax_x = axes[0]
     ax_y = axes[1] if len(axes) > 1 else None
-    nx = len(ax_x.bins())
-    ny = len(ax_y.bins()) if ax_y else 1
-    height = max(3.0, 1.4 + 0.45 * ny) if ax_y else 1.9  # one row: a strip
-    fig, ax = plt.subplots(figsize=(max(6.0, 3.5 + 0.45 * nx), height))
+    fig, ax = plt.subplots(figsize=_figsize(ax_x, ax_y))
     cmap = plt.get_cmap("RdYlGn")
     for r in results:
         _draw_cell(ax, r, ax_y is not None, None if rates is None else rates.get(r.index), cmap)
-    for edge in ax_x.edges():  # cell borders
-        ax.axvline(edge, color="white", lw=1.5)
-    for edge in ax_y.edges() if ax_y else ():
-        ax.axhline(edge, color="white", lw=1.5)
-    ax.set_xlim(ax_x.lo, ax_x.hi)
-    ax.set_ylim(ax_y.lo if ax_y else 0, ax_y.hi if ax_y else 1)
-    ax.set_xlabel(axis_label(ax_x))
-    if ax_y:
-        ax.set_ylabel(axis_label(ax_y))
-        ax.set_yticks(ax_y.edges())
-    else:
-        ax.set_yticks([])
-    ax.set_xticks(ax_x.edges())
-    ax.tick_params(labelsize=7)
+    _draw_grid(ax, ax_x, ax_y)
     what = f"{agent} success [%] per feasible cell" if rates is not None else "feasibility"
     ax.set_title(f"{title}: {what}", fontsize=9)
     handles = _legend({r.verdict for r in results}, rates is not None, agent, cmap)
@@ -75,6 +59,33 @@ def plot_sweep(
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _figsize(ax_x: Axis, ax_y: Axis | None) -> tuple[float, float]:
+    """The figure's (width, height): wide enough for every column, one row drawn as a strip."""
+    nx = len(ax_x.bins())
+    height = max(3.0, 1.4 + 0.45 * len(ax_y.bins())) if ax_y else 1.9
+    return (max(6.0, 3.5 + 0.45 * nx), height)
+
+
+def _draw_grid(ax: Any, ax_x: Axis, ax_y: Axis | None) -> None:
+    """Cell borders, limits, labels and ticks at the bin edges (no y axis for a strip)."""
+    for edge in ax_x.edges():
+        ax.axvline(edge, color="white", lw=1.5)
+    if ax_y:
+        for edge in ax_y.edges():
+            ax.axhline(edge, color="white", lw=1.5)
+    ax.set_xlim(ax_x.lo, ax_x.hi)
+    ax.set_xlabel(axis_label(ax_x))
+    ax.set_xticks(ax_x.edges())
+    if ax_y:
+        ax.set_ylim(ax_y.lo, ax_y.hi)
+        ax.set_ylabel(axis_label(ax_y))
+        ax.set_yticks(ax_y.edges())
+    else:
+        ax.set_ylim(0, 1)
+        ax.set_yticks([])
+    ax.tick_params(labelsize=7)
 
 
 def _draw_cell(ax: Any, r: CellResult, two_axes: bool, rate: float | None, cmap: Any) -> None:
