@@ -74,29 +74,14 @@ def plot_by_feature(bins: Sequence[BinRate], path: Path, title: str) -> Path | N
     groups: dict[str, list[BinRate]] = {}
     for b in bins:
         groups.setdefault(b.feature, []).append(b)
-    # Features with few bins first: speeds and scene lengths read better than positions.
-    ranked = sorted((len(g), name) for name, g in groups.items() if len(g) >= 2)
-    shown = sorted(name for _, name in ranked[:MAX_PLOTS])
+    shown = _shown_features(groups)
     if not shown:
         return None
     cols = min(2, len(shown))
     rows = math.ceil(len(shown) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(6.0 * cols, 3.2 * rows), squeeze=False)
     for ax, name in zip(axes.flat, shown, strict=False):
-        g = coarsen(groups[name], MAX_BARS)
-        x = range(len(g))
-        rates = [b.success.value for b in g]
-        err = [
-            [r - b.success.low for r, b in zip(rates, g, strict=True)],
-            [b.success.high - r for r, b in zip(rates, g, strict=True)],
-        ]
-        ax.bar(x, rates, yerr=err, capsize=3, color="tab:blue", alpha=0.8)
-        for i, b in enumerate(g):
-            ax.text(i, 1.02, str(b.success.n), ha="center", fontsize=7)
-        ax.set_xticks(list(x), [b.bin for b in g], rotation=45 if len(g) > 6 else 0, fontsize=7)
-        ax.set_ylim(0, 1.1)
-        ax.set_ylabel("success")
-        ax.set_title(name, fontsize=9)
+        _draw_feature(ax, name, coarsen(groups[name], MAX_BARS))
     for ax in list(axes.flat)[len(shown) :]:
         ax.axis("off")
     fig.suptitle(f"{title}: success by feature bin (95 % Wilson intervals, n above bars)")
@@ -104,6 +89,30 @@ def plot_by_feature(bins: Sequence[BinRate], path: Path, title: str) -> Path | N
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def _shown_features(groups: Mapping[str, Sequence[BinRate]]) -> list[str]:
+    """The features to draw, by name: at most :data:`MAX_PLOTS` of those with >= 2 bins."""
+    # Features with few bins first: speeds and scene lengths read better than positions.
+    ranked = sorted((len(g), name) for name, g in groups.items() if len(g) >= 2)
+    return sorted(name for _, name in ranked[:MAX_PLOTS])
+
+
+def _draw_feature(ax: Any, name: str, g: Sequence[BinRate]) -> None:
+    """One panel: a bar per bin with its Wilson interval and its episode count above."""
+    x = range(len(g))
+    rates = [b.success.value for b in g]
+    err = [
+        [r - b.success.low for r, b in zip(rates, g, strict=True)],
+        [b.success.high - r for r, b in zip(rates, g, strict=True)],
+    ]
+    ax.bar(x, rates, yerr=err, capsize=3, color="tab:blue", alpha=0.8)
+    for i, b in enumerate(g):
+        ax.text(i, 1.02, str(b.success.n), ha="center", fontsize=7)
+    ax.set_xticks(list(x), [b.bin for b in g], rotation=45 if len(g) > 6 else 0, fontsize=7)
+    ax.set_ylim(0, 1.1)
+    ax.set_ylabel("success")
+    ax.set_title(name, fontsize=9)
 
 
 def write_report(
