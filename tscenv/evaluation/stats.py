@@ -32,20 +32,26 @@ class FeatureStats:
 
     def _with_empty_bins(self) -> Counter[str]:
         """The counts with the empty bins between the lowest and the highest one as zeros."""
-        m = re.fullmatch(r".* in (-?[\d.]+):(-?[\d.]+):([\d.]+)", self.name)
-        edges = [_order(item)[0] for item in self.counts.items()]
-        finite = [e for e in edges if math.isfinite(e)]
-        if m is None or not finite or self.per_slice:
+        width = self._bin_width()
+        finite = [e for e in (_order(item)[0] for item in self.counts.items()) if math.isfinite(e)]
+        if width is None or not finite:
             return self.counts
-        width = float(m.group(3))
         lo, hi = min(finite), max(finite)
-        if width <= 0 or (hi - lo) / width > 200:
+        if (hi - lo) / width > 200:
             return self.counts
         out = Counter(self.counts)
         for k in range(round((hi - lo) / width) + 1):
             edge = lo + k * width
             out.setdefault(f"[{edge:g}, {edge + width:g})", 0)
         return out
+
+    def _bin_width(self) -> float | None:
+        """The width of a binned expression's bins (``x in lo:hi:width``), None if not binned."""
+        m = re.fullmatch(r".* in (-?[\d.]+):(-?[\d.]+):([\d.]+)", self.name)
+        if m is None or self.per_slice:
+            return None
+        width = float(m.group(3))
+        return width if width > 0 else None
 
     def axis_label(self) -> str:
         """What the values are, with their unit."""
@@ -88,30 +94,47 @@ class LibraryStats:
 
 def library_stats(scenarios: Sequence[ConcreteScenario]) -> LibraryStats:
     """Compute the statistics of ``scenarios`` from their ``class_key`` and ``features``."""
-    features: dict[str, FeatureStats] = {}
-    firsts: dict[str, list[float]] = {}
-    for sc in scenarios:
-        for name, value in sc.features.items():
-            f = features.setdefault(name, FeatureStats(name))
-            if isinstance(value, list) and name.startswith(("scenes", "headings", "reverse")):
-                f.per_slice = True
-                f.counts.update(_slice_labels(sc, name, value))
-            elif name.startswith("lanes(") and isinstance(value, list):
-                f.counts[_lane_runs(value)] += 1
-            else:
-                f.counts[_label(value)] += 1
-        for k, scene in enumerate(sc.scene_of_slice):
-            if scene not in sc.scene_of_slice[:k]:
-                firsts.setdefault(scene, []).append(k / max(1, sc.n_slices))
-    if "scenes" in features:
-        features["scenes"].rank = {s: sum(v) / len(v) for s, v in firsts.items()}
     return LibraryStats(
         scenarios=len(scenarios),
         classes=len({sc.class_key for sc in scenarios}),
         abstracts=Counter(sc.abstract for sc in scenarios),
         n_slices=Counter(sc.n_slices for sc in scenarios),
-        features=list(features.values()),
+        features=_feature_stats(scenarios),
     )
+
+
+def _feature_stats(scenarios: Sequence[ConcreteScenario]) -> list[FeatureStats]:
+    """The histogram of every feature, scenes ranked by where they first come in a scenario."""
+    features: dict[str, FeatureStats] = {}
+    firsts: dict[str, list[float]] = {}
+    for sc in scenarios:
+        for name, value in sc.features.items():
+            _count(features.setdefault(name, FeatureStats(name)), sc, value)
+        for scene, share in _first_slices(sc).items():
+            firsts.setdefault(scene, []).append(share)
+    if "scenes" in features:
+        features["scenes"].rank = {s: sum(v) / len(v) for s, v in firsts.items()}
+    return list(features.values())
+
+
+def _count(f: FeatureStats, sc: ConcreteScenario, value: Any) -> None:
+    """Add one scenario's ``value`` of feature ``f``: per slice, as lane runs, or as one label."""
+    if isinstance(value, list) and f.name.startswith(("scenes", "headings", "reverse")):
+        f.per_slice = True
+        f.counts.update(_slice_labels(sc, f.name, value))
+    elif f.name.startswith("lanes(") and isinstance(value, list):
+        f.counts[_lane_runs(value)] += 1
+    else:
+        f.counts[_label(value)] += 1
+
+
+def _first_slices(sc: ConcreteScenario) -> dict[str, float]:
+    """Each scene's first slice in ``sc``, as a share of its slices (scene order)."""
+    firsts: dict[str, float] = {}
+    for k, scene in enumerate(sc.scene_of_slice):
+        if scene not in firsts:
+            firsts[scene] = k / max(1, sc.n_slices)
+    return firsts
 
 
 def plot_stats(stats: LibraryStats, path: Path) -> Path:
@@ -189,18 +212,23 @@ def _slice_labels(sc: ConcreteScenario, name: str, value: list[Any]) -> list[str
     """Per-slice values as a person reads them: heading intervals in degrees, not indices."""
     actor = name[name.find("(") + 1 : name.rfind(")")]
     if name.startswith("headings(") and actor in sc.actors:
-        out = []
-        for k, v in enumerate(value):
-            curve = sc.actors[actor].slices[k] if k < sc.n_slices else None
-            if curve is None:
-                out.append(str(v))
-                continue
-            lo, hi = (round(float(v), 1) + 0.0 for v in curve.heading_interval_deg)
-            out.append(f"[{lo:g}, {hi:g}] deg")  # widened by the exact rotation's 1e-5 deg
-        return out
+        return _heading_labels(sc, actor, value)
     if name.startswith("reverse("):
         return ["reverse" if v else "forward" for v in value]
     return [str(v) for v in value]
+
+
+def _heading_labels(sc: ConcreteScenario, actor: str, value: list[Any]) -> list[str]:
+    """An actor's heading interval of each slice in degrees (the value itself past the plan)."""
+    out = []
+    for k, v in enumerate(value):
+        curve = sc.actors[actor].slices[k] if k < sc.n_slices else None
+        if curve is None:
+            out.append(str(v))
+            continue
+        lo, hi = (round(float(v), 1) + 0.0 for v in curve.heading_interval_deg)
+        out.append(f"[{lo:g}, {hi:g}] deg")  # widened by the exact rotation's 1e-5 deg
+    return out
 
 
 def _lane_runs(value: list[Any]) -> str:
@@ -214,16 +242,27 @@ def _lane_runs(value: list[Any]) -> str:
 
 
 def _label(value: Any) -> str:
-    if (
-        isinstance(value, list)
-        and len(value) == 2
-        and all(v is None or isinstance(v, (int, float)) for v in value)
-    ):
+    """A feature's value as a histogram label: ``[lo, hi)`` for a bin, ``a+b`` for a list."""
+    if _is_bin(value):
         lo, hi = value
-        return f"[{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'})"
+        return f"[{_edge(lo, '-inf')}, {_edge(hi, 'inf')})"
     if isinstance(value, list):
         return "+".join(str(v) for v in value) or "none"
     return str(value)
+
+
+def _is_bin(value: Any) -> bool:
+    """Whether ``value`` is a bin ``[lo, hi]`` of numbers, ``None`` for an open end."""
+    return (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(v is None or isinstance(v, (int, float)) for v in value)
+    )
+
+
+def _edge(value: float | None, missing: str) -> str:
+    """A bin's edge as written, ``missing`` for an open end."""
+    return missing if value is None else f"{value:g}"
 
 
 def _order(item: tuple[str, int]) -> tuple[float, str]:
