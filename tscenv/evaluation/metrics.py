@@ -190,11 +190,6 @@ def coarsen(bins: Sequence[BinRate], max_bins: int) -> list[BinRate]:
 
 def summarize(rows: Sequence[Mapping[str, Any]]) -> EvaluationSummary:
     """Return the summary of episode rows (``tscenv.evaluation.episodes.EpisodeResult.row()``)."""
-    ttc = sorted(float(r["min_ttc"]) for r in rows if math.isfinite(float(r["min_ttc"])))
-    median = None
-    if ttc:
-        mid = len(ttc) // 2
-        median = ttc[mid] if len(ttc) % 2 else (ttc[mid - 1] + ttc[mid]) / 2
     return EvaluationSummary(
         episodes=len(rows),
         success=rate_of(rows, "success"),
@@ -206,10 +201,19 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> EvaluationSummary:
         mean_time_to_success=_mean(
             [float(r["time_to_success"]) for r in rows if r["time_to_success"] not in (None, "")]
         ),
-        median_min_ttc=median,
+        median_min_ttc=_median_min_ttc(rows),
         scenarios=len({r["scenario_id"] for r in rows}),
         by_feature=by_feature(rows),
     )
+
+
+def _median_min_ttc(rows: Sequence[Mapping[str, Any]]) -> float | None:
+    """The median of the episodes' finite minimum TTC [s], None if no episode has one."""
+    ttc = sorted(float(r["min_ttc"]) for r in rows if math.isfinite(float(r["min_ttc"])))
+    if not ttc:
+        return None
+    mid = len(ttc) // 2
+    return ttc[mid] if len(ttc) % 2 else (ttc[mid - 1] + ttc[mid]) / 2
 
 
 __all__ = [
