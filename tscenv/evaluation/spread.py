@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.axes import Axes
-from matplotlib.colors import Normalize
+from matplotlib.colors import Colormap, Normalize
 
 from tscenv.scenario.behaviour import GAP_BIN, Behaviour, scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
@@ -59,8 +59,30 @@ def plot_spread(
     norm = Normalize(0.0, duration)
     cmap = colormaps["viridis"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), gridspec_kw={"width_ratios": [2.2, 1, 1]})
+    _paths(axes[0], scenarios, changes, norm, cmap)
+    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes[0], pad=0.01)
+    bar.set_label("first lane change [s] (grey: none)")
+    _speeds(axes[1], scenarios)
+    _gaps(axes[2], behaviours)
+    distinct = len({b.key for b in behaviours})
+    heading = title or f"{scenarios[0].abstract}: {len(scenarios)} scenarios"
+    fig.suptitle(f"{heading}, {distinct} distinct behaviours (lanes over time, speeds, gaps)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _paths(
+    ax: Axes,
+    scenarios: Sequence[ConcreteScenario],
+    changes: Sequence[float | None],
+    norm: Normalize,
+    cmap: Colormap,
+) -> None:
+    """Every ego path coloured by its first lane change: in the plane on a crossing, else y(t)."""
     crossing = scenarios[0].road.get("type") == "crossing"
-    ax = axes[0]
     for sc, t_change in zip(scenarios, changes, strict=True):
         times = np.linspace(0.0, sc.duration, int(sc.duration * SAMPLES_PER_SECOND) + 1)
         state = actor_state(sc.actors["ego"], sc.slice_duration, times)
@@ -74,18 +96,6 @@ def plot_spread(
         ax.set_aspect("equal", adjustable="datalim")
     else:
         ax.set(xlabel="time [s]", ylabel="ego lateral position y [m]", title="ego paths")
-    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, pad=0.01)
-    bar.set_label("first lane change [s] (grey: none)")
-    _speeds(axes[1], scenarios)
-    _gaps(axes[2], behaviours)
-    distinct = len({b.key for b in behaviours})
-    heading = title or f"{scenarios[0].abstract}: {len(scenarios)} scenarios"
-    fig.suptitle(f"{heading}, {distinct} distinct behaviours (lanes over time, speeds, gaps)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def _speeds(ax: Axes, scenarios: Sequence[ConcreteScenario]) -> None:
