@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from tscenv.geometry.body import bbox_extremes, body_polygon
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario
-from tscenv.scenario.state import actor_state
+from tscenv.scenario.state import ActorState, actor_state
 
 ELONGATED = 8.0
 """ Width / height ratio beyond which the map is drawn with a stretched y axis """
@@ -148,14 +148,8 @@ def plot_scenario(
     out.parent.mkdir(parents=True, exist_ok=True)
     t = np.linspace(0.0, sc.duration, 40 * sc.n_slices + 1)
     states = {name: actor_state(traj, sc.slice_duration, t) for name, traj in sc.actors.items()}
-    xs = np.concatenate([s.x for s in states.values()])
-    ys = np.concatenate([s.y for s in states.values()])
-    span_x = (float(xs.min()) - 10.0, float(xs.max()) + 10.0)
-    span_y = (float(ys.min()) - 6.0, float(ys.max()) + 6.0)
-    ratio = (span_y[1] - span_y[0]) / (span_x[1] - span_x[0])
-    if equal_aspect is None:
-        equal_aspect = ratio * ELONGATED >= 1.0
-    map_height = min(6.0, max(1.0, 9.5 * ratio)) if equal_aspect else 4.8
+    span_x, span_y = _spans(states.values())
+    equal_aspect, map_height = _map_layout(span_x, span_y, equal_aspect)
     fig, (ax, ax_v) = plt.subplots(
         2,
         1,
@@ -169,6 +163,40 @@ def plot_scenario(
         _draw_actor(ax, sc, traj, color, snap_times, above=k % 2 == 0)
         ax.plot(states[name].x, states[name].y, color=color, lw=1.8, label=name)
         ax_v.plot(states[name].t, states[name].signed_speed, color=color, label=name)
+    _frame_map(ax, span_x, span_y, equal_aspect=equal_aspect)
+    outside = {"loc": "upper left", "bbox_to_anchor": (1.005, 1.0)} if map_height < 3 else {}
+    ax.legend(handles=_map_legend(ax), **({"loc": "upper left"} | outside), fontsize=8)
+    ax.set_title(title or f"{sc.id}: paths, bounding-box envelope per slice (shaded), bodies")
+    _draw_speeds_axes(ax_v, sc, snap_times)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _spans(states: Iterable[ActorState]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The map's x and y ranges [m]: every path with a margin of 10 m along and 6 m across."""
+    paths = list(states)
+    xs = np.concatenate([s.x for s in paths])
+    ys = np.concatenate([s.y for s in paths])
+    span_x = (float(xs.min()) - 10.0, float(xs.max()) + 10.0)
+    span_y = (float(ys.min()) - 6.0, float(ys.max()) + 6.0)
+    return span_x, span_y
+
+
+def _map_layout(
+    span_x: tuple[float, float], span_y: tuple[float, float], equal_aspect: bool | None
+) -> tuple[bool, float]:
+    """Whether the map is drawn to scale (None: unless elongated) and its height [in]."""
+    ratio = (span_y[1] - span_y[0]) / (span_x[1] - span_x[0])
+    if equal_aspect is None:
+        equal_aspect = ratio * ELONGATED >= 1.0
+    return equal_aspect, (min(6.0, max(1.0, 9.5 * ratio)) if equal_aspect else 4.8)
+
+
+def _frame_map(
+    ax: Axes, span_x: tuple[float, float], span_y: tuple[float, float], *, equal_aspect: bool
+) -> None:
+    """The map's limits and labels, to scale or with a note that the y axis is stretched."""
     ax.set_xlim(*span_x)
     ax.set_ylim(*span_y)
     if equal_aspect:
@@ -177,13 +205,6 @@ def plot_scenario(
         ax.text(0.99, 0.02, "y axis stretched", transform=ax.transAxes, ha="right", fontsize=8)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    outside = {"loc": "upper left", "bbox_to_anchor": (1.005, 1.0)} if map_height < 3 else {}
-    ax.legend(handles=_map_legend(ax), **({"loc": "upper left"} | outside), fontsize=8)
-    ax.set_title(title or f"{sc.id}: paths, bounding-box envelope per slice (shaded), bodies")
-    _draw_speeds_axes(ax_v, sc, snap_times)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
 
 
 def _draw_actor(
@@ -201,20 +222,12 @@ def _draw_actor(
             Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color=color, alpha=0.12, lw=0)
         )
     snap = actor_state(traj, sc.slice_duration, snap_times)
-    poses: dict[tuple[float, float, float], list[float]] = {}  # one label for a body at rest
-    for when, x, y, h in zip(snap_times, snap.x, snap.y, snap.heading, strict=True):
-        poses.setdefault((round(float(x), 2), round(float(y), 2), round(float(h), 3)), []).append(
-            float(when)
-        )
-    for (x, y, h), times in poses.items():
+    for (x, y, h), times in _poses(snap_times, snap).items():
         corners = body_polygon(traj.params, x, y, h)
         ax.add_patch(Polygon(corners, closed=True, fill=False, edgecolor=color, lw=1.2))
         edge = corners[:, 1].max() if above else corners[:, 1].min()
-        when = (
-            ", ".join(f"{v:g}" for v in times) if len(times) <= 2 else f"{times[0]:g}-{times[-1]:g}"
-        )
         ax.annotate(
-            f"{when} s",
+            f"{_times_label(times)} s",
             (float(corners[:, 0].mean()), float(edge)),
             xytext=(0, 3 if above else -3),
             textcoords="offset points",
@@ -223,6 +236,23 @@ def _draw_actor(
             fontsize=7,
             color=color,
         )
+
+
+def _poses(
+    snap_times: NDArray[np.float64], snap: ActorState
+) -> dict[tuple[float, float, float], list[float]]:
+    """The distinct poses (x, y, heading, rounded) at ``snap_times``, each with its instants."""
+    poses: dict[tuple[float, float, float], list[float]] = {}  # one label for a body at rest
+    for when, x, y, h in zip(snap_times, snap.x, snap.y, snap.heading, strict=True):
+        poses.setdefault((round(float(x), 2), round(float(y), 2), round(float(h), 3)), []).append(
+            float(when)
+        )
+    return poses
+
+
+def _times_label(times: Sequence[float]) -> str:
+    """The instants of one pose: ``1, 2`` for up to two, else the range ``0-4``."""
+    return ", ".join(f"{v:g}" for v in times) if len(times) <= 2 else f"{times[0]:g}-{times[-1]:g}"
 
 
 def _map_legend(ax: Axes) -> list[Any]:
