@@ -130,25 +130,7 @@ def read_env_config(path: Path) -> dict[str, Any]:
     Raises:
         SpecError: Unreadable, too large, not YAML, or not a mapping (the message names the file).
     """
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_CONFIG_FILE_BYTES + 1)
-    except OSError as exc:
-        raise SpecError(f"cannot read it: {exc.strerror or exc}", file=str(path)) from None
-    if len(raw) > MAX_CONFIG_FILE_BYTES:
-        raise SpecError(
-            over_limit("the file", MAX_CONFIG_FILE_BYTES, "MAX_CONFIG_FILE_BYTES", "bytes"),
-            file=str(path),
-        )
-    try:
-        data = yaml.safe_load(raw.decode("utf-8"))
-    except (UnicodeDecodeError, yaml.YAMLError, RecursionError) as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        raise SpecError(
-            f"not YAML or JSON: {type(exc).__name__}",
-            file=str(path),
-            line=None if line is None else line + 1,
-        ) from None
+    data = _parse_yaml(_read_bounded(path), path)
     if not isinstance(data, Mapping) or not all(isinstance(k, str) for k in data):
         raise SpecError(
             "an env config is a mapping of gym.make keywords, e.g. observation: {type: Kinematics}",
@@ -159,6 +141,34 @@ def read_env_config(path: Path) -> dict[str, Any]:
     except (TypeError, ValueError) as exc:
         raise SpecError(f"holds a value that is not plain data ({exc})", file=str(path)) from None
     return dict(data)
+
+
+def _read_bounded(path: Path) -> bytes:
+    """The bytes of ``path``, refused past :data:`MAX_CONFIG_FILE_BYTES` or if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CONFIG_FILE_BYTES + 1)
+    except OSError as exc:
+        raise SpecError(f"cannot read it: {exc.strerror or exc}", file=str(path)) from None
+    if len(raw) > MAX_CONFIG_FILE_BYTES:
+        raise SpecError(
+            over_limit("the file", MAX_CONFIG_FILE_BYTES, "MAX_CONFIG_FILE_BYTES", "bytes"),
+            file=str(path),
+        )
+    return raw
+
+
+def _parse_yaml(raw: bytes, path: Path) -> Any:
+    """The YAML document in ``raw`` (UTF-8), a SpecError with its line if it is not one."""
+    try:
+        return yaml.safe_load(raw.decode("utf-8"))
+    except (UnicodeDecodeError, yaml.YAMLError, RecursionError) as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        raise SpecError(
+            f"not YAML or JSON: {type(exc).__name__}",
+            file=str(path),
+            line=None if line is None else line + 1,
+        ) from None
 
 
 def merge_env_kwargs(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
