@@ -59,30 +59,9 @@ class NurbsCurve:
         weights = np.asarray(self.weights, dtype=np.float64)
         knots = np.asarray(self.knots, dtype=np.float64)
         times = np.asarray(self.times, dtype=np.float64)
-        if self.order < 2:
-            raise ExportError(f"a NURBS curve needs order >= 2, got {self.order}")
-        if points.ndim != 2 or points.shape[0] < self.order:
-            raise ExportError(
-                f"order {self.order} needs at least {self.order} control points of shape (m, d), "
-                f"got {points.shape}"
-            )
-        m = points.shape[0]
-        if weights.shape != (m,) or times.shape != (m,):
-            raise ExportError(f"weights and times need shape ({m},)")
-        if knots.shape != (m + self.order,):
-            raise ExportError(
-                f"{m} control points of order {self.order} need {m + self.order} knots, "
-                f"got {knots.shape[0]}"
-            )
+        _check_shapes(self.order, points, weights, knots, times)
+        _check_values(points, weights, knots, times)
         arrays = (points, weights, knots, times)
-        if not all(np.all(np.isfinite(a)) for a in arrays):
-            raise ExportError("NURBS control points, weights, knots and times must be finite")
-        if np.any(np.diff(knots) < 0):
-            raise ExportError("NURBS knots must be non-decreasing")
-        if np.any(np.diff(times) < 0):
-            raise ExportError("NURBS control point times must be non-decreasing")
-        if np.any(weights <= 0):
-            raise ExportError("NURBS weights must be positive")
         for name, array in zip(
             ("control_points", "weights", "knots", "times"), arrays, strict=True
         ):
@@ -101,6 +80,40 @@ class NurbsCurve:
         return float(self.knots[self.degree]), float(self.knots[m])
 
 
+def _check_shapes(
+    order: int, points: FloatArray, weights: FloatArray, knots: FloatArray, times: FloatArray
+) -> None:
+    """Raise ExportError unless the order and the array shapes make a NURBS curve."""
+    if order < 2:
+        raise ExportError(f"a NURBS curve needs order >= 2, got {order}")
+    if points.ndim != 2 or points.shape[0] < order:
+        raise ExportError(
+            f"order {order} needs at least {order} control points of shape (m, d), "
+            f"got {points.shape}"
+        )
+    m = points.shape[0]
+    if weights.shape != (m,) or times.shape != (m,):
+        raise ExportError(f"weights and times need shape ({m},)")
+    if knots.shape != (m + order,):
+        raise ExportError(
+            f"{m} control points of order {order} need {m + order} knots, got {knots.shape[0]}"
+        )
+
+
+def _check_values(
+    points: FloatArray, weights: FloatArray, knots: FloatArray, times: FloatArray
+) -> None:
+    """Raise ExportError unless all is finite, knots and times non-decreasing, weights positive."""
+    if not all(np.all(np.isfinite(a)) for a in (points, weights, knots, times)):
+        raise ExportError("NURBS control points, weights, knots and times must be finite")
+    if np.any(np.diff(knots) < 0):
+        raise ExportError("NURBS knots must be non-decreasing")
+    if np.any(np.diff(times) < 0):
+        raise ExportError("NURBS control point times must be non-decreasing")
+    if np.any(weights <= 0):
+        raise ExportError("NURBS weights must be positive")
+
+
 def spline_to_nurbs(points: ArrayLike, slice_duration: float) -> NurbsCurve:
     """Return the NURBS that equals the Bezier spline ``points`` exactly (module docstring).
 
@@ -117,6 +130,19 @@ def spline_to_nurbs(points: ArrayLike, slice_duration: float) -> NurbsCurve:
     delta = float(slice_duration)
     if not (math.isfinite(delta) and delta > 0):
         raise ExportError(f"slice_duration must be positive, got {slice_duration!r}")
+    rows, times, knots = _bspline_of(p, delta)
+    control = np.array(rows)
+    return NurbsCurve(
+        order=p.shape[1],
+        control_points=control,
+        weights=np.ones(control.shape[0]),
+        knots=np.array(knots),
+        times=np.array(times),
+    )
+
+
+def _bspline_of(p: FloatArray, delta: float) -> tuple[list[FloatArray], list[float], list[float]]:
+    """The control points, their times and the knots of the clamped B-spline of slices ``p``."""
     n_slices, n = p.shape[0], p.shape[1] - 1
     rows = [p[0, 0]]
     times = [0.0]
@@ -133,14 +159,7 @@ def spline_to_nurbs(points: ArrayLike, slice_duration: float) -> NurbsCurve:
             rows.append(p[i, k])
             times.append((i * n + k) * delta / n)
     knots += [n_slices * delta] * (n + 1)
-    control = np.array(rows)
-    return NurbsCurve(
-        order=n + 1,
-        control_points=control,
-        weights=np.ones(control.shape[0]),
-        knots=np.array(knots),
-        times=np.array(times),
-    )
+    return rows, times, knots
 
 
 def actor_nurbs(traj: ActorTrajectory, slice_duration: float) -> NurbsCurve:
