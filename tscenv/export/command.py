@@ -88,29 +88,41 @@ def run(args: argparse.Namespace, *, out: TextIO | None = None, err: TextIO | No
     refused = _refusal(args)
     if refused is not None:
         return _error(refused, err)
-    written = 0
-    failed = 0
     try:
-        for where, sc in _scenarios(args.files):
-            try:
-                paths = _export(sc, args)
-            except MissingDependencyError as exc:
-                return _error(str(exc), err)
-            except TscenvError as exc:
-                print(f"tscenv export: error: {where}: {sc.id}: {exc}", file=err)
-                failed += 1
-                continue
-            written += 1
-            print(f"{sc.id}: wrote {', '.join(str(p) for p in paths)}", file=out)
-    except TscenvError as exc:
+        written, failed = _export_all(args, out, err)
+    except TscenvError as exc:  # a missing optional package or an unreadable library
         return _error(str(exc), err)
     except OSError as exc:
-        return _error(f"{exc.filename or ''}: {exc.strerror or exc}", err)
+        return _error(_os_message(exc), err)
     print(f"exported {written} scenario(s) to {args.output} as {args.to}", file=out)
     if failed:
         print(f"{failed} scenario(s) could not be exported", file=out)
         return EXIT_ERROR
     return EXIT_OK
+
+
+def _export_all(args: argparse.Namespace, out: TextIO, err: TextIO) -> tuple[int, int]:
+    """Export every scenario of ``args.files``; return how many were written and how many failed.
+
+    A scenario that cannot be exported is reported on ``err`` and skipped.
+
+    Raises:
+        MissingDependencyError: An optional package the format needs is not installed.
+    """
+    written = 0
+    failed = 0
+    for where, sc in _scenarios(args.files):
+        try:
+            paths = _export(sc, args)
+        except MissingDependencyError:
+            raise
+        except TscenvError as exc:
+            print(f"tscenv export: error: {where}: {sc.id}: {exc}", file=err)
+            failed += 1
+            continue
+        written += 1
+        print(f"{sc.id}: wrote {', '.join(str(p) for p in paths)}", file=out)
+    return written, failed
 
 
 def _refusal(args: argparse.Namespace) -> str | None:
@@ -129,6 +141,11 @@ def _error(message: str, err: TextIO) -> int:
     """Print ``tscenv export: error: message``; return the exit status of an error."""
     print(f"tscenv export: error: {message}", file=err)
     return EXIT_ERROR
+
+
+def _os_message(exc: OSError) -> str:
+    """An OSError as ``file: reason`` (the file empty if the error names none)."""
+    return f"{exc.filename or ''}: {exc.strerror or exc}"
 
 
 def _scenarios(files: list[Path]) -> Iterator[tuple[str, ConcreteScenario]]:
