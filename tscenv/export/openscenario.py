@@ -233,61 +233,76 @@ def build_opendrive(road: RoadSpec, name: str) -> Any:
     """
     xodr = require("scenariogeneration.xodr", "export")
     odr = xodr.OpenDrive(name, revMinor=str(ODR_MINOR_VERSION))
-    w = road.lane_width
     if road.kind in ("straight", "parking"):
-        planview = xodr.PlanView(road.x_start, (road.lanes - 1) * w, 0.0)
-        planview.add_geometry(xodr.Line(road.length))
-        center = xodr.Lane()
-        center.add_roadmark(xodr.RoadMark(xodr.RoadMarkType.solid))
-        section = xodr.LaneSection(0, center)
-        for j in range(road.lanes):
-            lane = xodr.Lane(a=w)
-            last = j == road.lanes - 1
-            mark = xodr.RoadMarkType.solid if last else xodr.RoadMarkType.broken
-            lane.add_roadmark(xodr.RoadMark(mark))
-            section.add_right_lane(lane)
-        if road.kind == "parking":
-            section.add_right_lane(xodr.Lane(lane_type=xodr.LaneType.parking, a=road.bay_width))
-        lanes = xodr.Lanes()
-        lanes.add_lanesection(section)
-        main = xodr.Road(1, planview, lanes)
-        if road.kind == "parking":
-            t = -(road.lanes * w + road.bay_width / 2.0)
-            for j in range(road.bays):
-                s = road.bays_start - road.x_start + (j + 0.5) * road.bay_length
-                main.add_object(
-                    xodr.Object(
-                        s,
-                        t,
-                        Type=xodr.ObjectType.parkingSpace,
-                        name=f"bay{j}",
-                        length=road.bay_length,
-                        width=road.bay_width,
-                    )
-                )
-        odr.add_road(main)
+        odr.add_road(_straight_road(xodr, road))
     else:
-        h, arm = road.half_width, road.arm_length
-        junction = xodr.CommonJunctionCreator(JUNCTION_ID, "crossing", startnum=JUNCTION_ID)
-        # (end x, end y, heading into the crossing) of the west, east, south and north arms.
-        ends = [(-h, 0.0, 0.0), (h, 0.0, math.pi), (0.0, -h, math.pi / 2), (0.0, h, -math.pi / 2)]
-        for k, (x, y, heading) in enumerate(ends):
-            arm_road = xodr.create_road(
-                xodr.Line(arm),
-                id=k + 1,
-                left_lanes=road.lanes,
-                right_lanes=road.lanes,
-                lane_width=w,
-            )
-            if k == 0:
-                arm_road.planview.set_start_point(-h - arm, 0.0, 0.0)
-            odr.add_road(arm_road)
-            junction.add_incoming_road_cartesian_geometry(arm_road, x, y, heading, "successor")
-        for a, b in ((1, 2), (3, 4), (1, 3), (1, 4), (2, 3), (2, 4)):
-            junction.add_connection(a, b)
-        odr.add_junction_creator(junction)
+        _add_crossing(xodr, odr, road)
     odr.adjust_roads_and_lanes()
     return odr
+
+
+def _straight_road(xodr: Any, road: RoadSpec) -> Any:
+    """The one road of a ``straight`` or ``parking`` road: its lanes, and a parking lane's bays."""
+    w = road.lane_width
+    planview = xodr.PlanView(road.x_start, (road.lanes - 1) * w, 0.0)
+    planview.add_geometry(xodr.Line(road.length))
+    center = xodr.Lane()
+    center.add_roadmark(xodr.RoadMark(xodr.RoadMarkType.solid))
+    section = xodr.LaneSection(0, center)
+    for j in range(road.lanes):
+        lane = xodr.Lane(a=w)
+        last = j == road.lanes - 1
+        mark = xodr.RoadMarkType.solid if last else xodr.RoadMarkType.broken
+        lane.add_roadmark(xodr.RoadMark(mark))
+        section.add_right_lane(lane)
+    if road.kind == "parking":
+        section.add_right_lane(xodr.Lane(lane_type=xodr.LaneType.parking, a=road.bay_width))
+    lanes = xodr.Lanes()
+    lanes.add_lanesection(section)
+    main = xodr.Road(1, planview, lanes)
+    if road.kind == "parking":
+        _add_bays(xodr, main, road)
+    return main
+
+
+def _add_bays(xodr: Any, main: Any, road: RoadSpec) -> None:
+    """A ``parkingSpace`` object per bay, centred in the parking lane."""
+    t = -(road.lanes * road.lane_width + road.bay_width / 2.0)
+    for j in range(road.bays):
+        s = road.bays_start - road.x_start + (j + 0.5) * road.bay_length
+        main.add_object(
+            xodr.Object(
+                s,
+                t,
+                Type=xodr.ObjectType.parkingSpace,
+                name=f"bay{j}",
+                length=road.bay_length,
+                width=road.bay_width,
+            )
+        )
+
+
+def _add_crossing(xodr: Any, odr: Any, road: RoadSpec) -> None:
+    """Add a crossing's four arm roads to ``odr`` and the junction that joins them."""
+    h, arm = road.half_width, road.arm_length
+    junction = xodr.CommonJunctionCreator(JUNCTION_ID, "crossing", startnum=JUNCTION_ID)
+    # (end x, end y, heading into the crossing) of the west, east, south and north arms.
+    ends = [(-h, 0.0, 0.0), (h, 0.0, math.pi), (0.0, -h, math.pi / 2), (0.0, h, -math.pi / 2)]
+    for k, (x, y, heading) in enumerate(ends):
+        arm_road = xodr.create_road(
+            xodr.Line(arm),
+            id=k + 1,
+            left_lanes=road.lanes,
+            right_lanes=road.lanes,
+            lane_width=road.lane_width,
+        )
+        if k == 0:
+            arm_road.planview.set_start_point(-h - arm, 0.0, 0.0)
+        odr.add_road(arm_road)
+        junction.add_incoming_road_cartesian_geometry(arm_road, x, y, heading, "successor")
+    for a, b in ((1, 2), (3, 4), (1, 3), (1, 4), (2, 3), (2, 4)):
+        junction.add_connection(a, b)
+    odr.add_junction_creator(junction)
 
 
 def _headings(
