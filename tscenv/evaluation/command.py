@@ -115,13 +115,22 @@ def env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         kwargs["traffic"] = args.traffic
     if args.split != "all":
         kwargs["split"] = args.split
+    return kwargs | _library_kwargs(args)
+
+
+def _library_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``library`` file (which must exist) or the ``library_size`` of the env, if given.
+
+    Raises:
+        SpecError: ``--library`` names no file.
+    """
     if args.library is not None:
         if not Path(args.library).is_file():
             raise SpecError(f"no such library file: {args.library}", key="--library")
-        kwargs["library"] = str(args.library)
-    elif args.library_size is not None:
-        kwargs["config"] = {"library_size": args.library_size}
-    return kwargs
+        return {"library": str(args.library)}
+    if args.library_size is not None:
+        return {"config": {"library_size": args.library_size}}
+    return {}
 
 
 def read_env_config(path: Path) -> dict[str, Any]:
@@ -185,15 +194,10 @@ def run(args: argparse.Namespace) -> int:
     from tscenv.evaluation.metrics import summarize
     from tscenv.evaluation.policy import agent_registry
     from tscenv.evaluation.report import write_report
-    from tscenv.replay.env import resolve_spec
 
     agents = agent_registry()
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    kwargs = env_kwargs(args)
-    spec = resolve_spec(kwargs["scenario"])
-    kwargs.update(agents.env_overrides(args.agent, spec))
-    if getattr(args, "env_config", None) is not None:
-        kwargs = merge_env_kwargs(kwargs, read_env_config(args.env_config))
+    kwargs = _run_env_kwargs(args, agents)
     model = agents.is_model(args.agent)
     if model:
         agents.require_rl()
@@ -208,7 +212,6 @@ def run(args: argparse.Namespace) -> int:
     seconds = time.perf_counter() - start
     rows = [r.row() for r in results]
     summary = summarize(rows)
-    steps = sum(r.steps for r in results)
     settings = {
         "env": args.env,
         "agent": str(args.agent),
@@ -221,11 +224,7 @@ def run(args: argparse.Namespace) -> int:
         "backend": backend,
         "workers": args.workers,
     }
-    timing = {
-        "seconds": round(seconds, 3),
-        "env_steps": steps,
-        "steps_per_second": round(steps / seconds, 1) if seconds > 0 else None,
-    }
+    timing = _timing(seconds, sum(r.steps for r in results))
     write_report(Path(args.output), rows, summary, settings, timing)
     print(
         f"{args.agent} on {args.env} ({args.split}, {summary.episodes} episodes, "
@@ -234,6 +233,27 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"wrote {Path(args.output) / 'episodes.csv'}, summary.json, report.md")
     return EXIT_OK
+
+
+def _run_env_kwargs(args: argparse.Namespace, agents: AgentRegistry) -> dict[str, Any]:
+    """The env's ``gym.make`` kwargs: the command line's, the agent's overrides, --env-config."""
+    from tscenv.replay.env import resolve_spec
+
+    kwargs = env_kwargs(args)
+    spec = resolve_spec(kwargs["scenario"])
+    kwargs.update(agents.env_overrides(args.agent, spec))
+    if getattr(args, "env_config", None) is not None:
+        kwargs = merge_env_kwargs(kwargs, read_env_config(args.env_config))
+    return kwargs
+
+
+def _timing(seconds: float, steps: int) -> dict[str, Any]:
+    """A run's wall time [s], its env steps and their rate [1/s] (None for no time at all)."""
+    return {
+        "seconds": round(seconds, 3),
+        "env_steps": steps,
+        "steps_per_second": round(steps / seconds, 1) if seconds > 0 else None,
+    }
 
 
 def _library_size(
