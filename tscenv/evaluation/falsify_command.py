@@ -27,7 +27,7 @@ import tempfile
 import threading
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,6 +36,7 @@ from tscenv.errors import SpecError
 
 if TYPE_CHECKING:
     from tscenv.evaluation.falsify import EpisodeOutcome, FalsifyConfig, FalsifyReport
+    from tscenv.evaluation.policy import AgentRegistry
     from tscenv.spec.scenario import ScenarioSpec
 
 EXIT_OK = 0
@@ -240,7 +241,6 @@ def run(args: argparse.Namespace) -> int:
     a bundled scenario, that it can drive it), the output folder.
     """
     from tscenv.data import bundled_names
-    from tscenv.evaluation.episodes import make_env
     from tscenv.evaluation.falsify import Falsifier, FalsifyConfig
     from tscenv.evaluation.policy import agent_registry
 
@@ -255,16 +255,7 @@ def run(args: argparse.Namespace) -> int:
     if model:
         agents.require_rl()
     if str(args.scenario) in bundled_names():  # a library to try the agent on: before the search
-        probe = make_env(
-            "TSC-v0", {**overrides, "scenario": str(args.scenario), "traffic": args.traffic}
-        )
-        try:
-            if model:  # before anything is unpickled
-                agents.check_model_spaces(agent, probe)
-            else:
-                agents.make_agent(agent, probe, seed=args.seed)
-        finally:
-            probe.close()
+        _probe_agent(args, agents, overrides, model=model)
     config = FalsifyConfig(
         budget=args.budget,
         seed=args.seed,
@@ -304,6 +295,25 @@ def run(args: argparse.Namespace) -> int:
         print("tscenv: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def _probe_agent(
+    args: argparse.Namespace, agents: AgentRegistry, overrides: Mapping[str, Any], *, model: bool
+) -> None:
+    """Try the agent on the bundled scenario's env: a model's spaces, or making a baseline."""
+    from tscenv.evaluation.episodes import make_env
+
+    agent = str(args.agent)
+    probe = make_env(
+        "TSC-v0", {**overrides, "scenario": str(args.scenario), "traffic": args.traffic}
+    )
+    try:
+        if model:  # before anything is unpickled
+            agents.check_model_spaces(agent, probe)
+        else:
+            agents.make_agent(agent, probe, seed=args.seed)
+    finally:
+        probe.close()
 
 
 __all__ = [
