@@ -271,13 +271,24 @@ def run_episodes(
             EvaluationJob(env_id=env_id, env_kwargs=env_kwargs, agent=agent, plans=c)
             for c in chunk(plans, workers * CHUNKS_PER_WORKER)
         ]
-        if backend == "ray":
-            ray_map(run_job, jobs, workers=workers, address=address, done=done)
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for batch in pool.map(run_job, jobs):
-                    done(batch)
+        _run_parallel(jobs, backend, workers, address, done)
     return [results[p.episode] for p in plans]
+
+
+def _run_parallel(
+    jobs: list[EvaluationJob],
+    backend: Backend,
+    workers: int,
+    address: str | None,
+    done: Callable[[list[EpisodeResult]], None],
+) -> None:
+    """Run the jobs on Ray or on a local pool of ``workers`` processes, each batch to ``done``."""
+    if backend == "ray":
+        ray_map(run_job, jobs, workers=workers, address=address, done=done)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        for batch in pool.map(run_job, jobs):
+            done(batch)
 
 
 __all__ = [
