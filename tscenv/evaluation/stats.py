@@ -187,25 +187,31 @@ def _panel_height(f: FeatureStats) -> float:
 def _draw_feature(ax: Any, f: FeatureStats) -> None:
     """One feature's histogram with its labels."""
     what = "slices" if f.per_slice else "scenarios"
-    items = f.items()
     if _categorical(f):
-        if len(items) > MAX_BARS:
-            items = sorted(items, key=lambda kv: -kv[1])[:MAX_BARS]
-            ax.set_title(
-                f"{f.axis_label()}: the {MAX_BARS} most frequent of {len(f.counts)}", fontsize=9
-            )
-        else:
-            ax.set_title(f.axis_label(), fontsize=9)
-        ax.barh(range(len(items)), [v for _, v in items], color="tab:blue")
-        ax.set_yticks(range(len(items)), [k for k, _ in items], fontsize=7)
-        ax.invert_yaxis()
-        ax.set_xlabel(what)
+        _draw_categories(ax, f, what)
         return
+    items = f.items()
     ax.bar(range(len(items)), [v for _, v in items], color="tab:blue")
     ax.set_xticks(range(len(items)), [k for k, _ in items], fontsize=7, rotation=30, ha="right")
     ax.set_title(f.name, fontsize=9)
     ax.set_xlabel(f.axis_label())
     ax.set_ylabel(what)
+
+
+def _draw_categories(ax: Any, f: FeatureStats, what: str) -> None:
+    """A categorical feature as horizontal bars, only the :data:`MAX_BARS` most frequent."""
+    items = f.items()
+    if len(items) > MAX_BARS:
+        items = sorted(items, key=lambda kv: -kv[1])[:MAX_BARS]
+        ax.set_title(
+            f"{f.axis_label()}: the {MAX_BARS} most frequent of {len(f.counts)}", fontsize=9
+        )
+    else:
+        ax.set_title(f.axis_label(), fontsize=9)
+    ax.barh(range(len(items)), [v for _, v in items], color="tab:blue")
+    ax.set_yticks(range(len(items)), [k for k, _ in items], fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel(what)
 
 
 def _slice_labels(sc: ConcreteScenario, name: str, value: list[Any]) -> list[str]:
