@@ -158,6 +158,22 @@ def neighbourhood(
     return dataclasses.replace(spec, constraints=spec.constraints + tuple(extra)), box
 
 
+def _next_explored(
+    explore: Enumerator, explored: Iterator[ConcreteScenario]
+) -> tuple[ConcreteScenario, Phase] | FalsifyStop:
+    """The next explored scenario, or why the explore enumeration has none left.
+
+    Raises:
+        KeyboardInterrupt: z3 swallowed a Ctrl-C.
+    """
+    sc = next(explored, None)
+    if sc is not None:
+        return sc, "explore"
+    if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
+        raise KeyboardInterrupt
+    return "complete" if explore.stats.complete else "timeout"
+
+
 class Falsifier:
     """One falsification run (module doc).
 
@@ -292,22 +308,24 @@ class Falsifier:
     ) -> tuple[ConcreteScenario, Phase] | FalsifyStop:
         """The next scenario to play and how it was chosen, or why there is none left."""
         while True:
-            if self._neighbours is not None:
-                near = next(self._neighbours, None)
-                if near is not None:
-                    return near, "exploit"
-                self._neighbours = None
+            near = self._next_neighbour()
+            if near is not None:
+                return near, "exploit"
             exploit = bool(self._waiting) and self._step % self.config.explore_every != 0
             self._step += 1
             if exploit:
                 self._neighbours = self._search(explore, self._waiting.pop(0))
                 continue
-            sc = next(explored, None)
-            if sc is None:
-                if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
-                    raise KeyboardInterrupt
-                return "complete" if explore.stats.complete else "timeout"
-            return sc, "explore"
+            return _next_explored(explore, explored)
+
+    def _next_neighbour(self) -> ConcreteScenario | None:
+        """The next scenario of the neighbourhood being searched; None once it has run out."""
+        if self._neighbours is None:
+            return None
+        near = next(self._neighbours, None)
+        if near is None:
+            self._neighbours = None
+        return near
 
     def _stop(self, start: float, pending: int = 0) -> FalsifyStop:
         """Why the search must stop now (``interrupted``, ``budget``, ...), or ``""``.
