@@ -241,10 +241,15 @@ def _lane_runs(value: list[Any]) -> str:
     """A lane feature over time as its runs: ``0 > 0/1 > 1 > 0`` (``0/1``: across both)."""
     runs: list[str] = []
     for lanes in value:
-        text = "/".join(str(v) for v in lanes) if isinstance(lanes, list) else str(lanes)
+        text = _lanes_text(lanes)
         if not runs or runs[-1] != text:
             runs.append(text or "none")
     return " > ".join(runs) or "none"
+
+
+def _lanes_text(lanes: Any) -> str:
+    """The lanes of one second: ``0``, or ``0/1`` across both (empty for none)."""
+    return "/".join(str(v) for v in lanes) if isinstance(lanes, list) else str(lanes)
 
 
 def _label(value: Any) -> str:
