@@ -175,3 +175,34 @@ def test_atomic_path_renames_only_a_complete_file(tmp_path: Path) -> None:
         tmp.write_text("<whole/>")
     assert target.read_text() == "<whole/>"
     assert [p.name for p in tmp_path.iterdir()] == ["x.xml"]
+
+
+def _numeric_leaves(value: Any, path: str = "") -> list[str]:
+    """The slash paths of a JSON value's numbers (booleans aside), two items per list at most."""
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in _numeric_leaves(v, f"{path}{k}/")]
+    if isinstance(value, list):
+        return [p for i, v in enumerate(value[:2]) for p in _numeric_leaves(v, f"{path}{i}/")]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return [path.rstrip("/")]
+    return []
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_a_number_of_hundreds_of_digits_anywhere_is_refused_not_a_traceback(
+    tmp_path: Path, sign: int, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`tscenv verify` of a file with a 400-digit integer in any numeric field: exit 1 or 2.
+
+    Such an integer is valid JSON but beyond a float; the road's fields and ``key_margin`` once
+    raised OverflowError while their error message was being written.
+    """
+    from tscenv.cli import main
+
+    base = _set(_scenario(), "key_margin", 0.05)
+    leaves = _numeric_leaves(base)
+    assert "road/lane_width" in leaves and "key_margin" in leaves
+    for leaf in leaves:
+        path = _library(tmp_path, json.dumps(_set(base, leaf, sign * 10**400)))
+        assert main(["verify", str(path)]) in (1, 2), leaf
+        assert "Traceback" not in capsys.readouterr().err

@@ -12,6 +12,7 @@ the paper or of ``tscenv/data/scenarios`` uses; raise one here if a real scenari
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Final
 
@@ -135,6 +136,19 @@ MAX_DURATION: Final = 3_600.0
 """ Longest scenario, N times the slice duration [s] (replay simulates every step of it) """
 
 
+def number_text(value: float) -> str:
+    """``value`` as ``{value:g}`` shows it, or its order of magnitude beyond a float's range.
+
+    A JSON file may hold an integer of hundreds of digits, which ``:g`` cannot format (it
+    converts to a float and overflows).
+    """
+    try:
+        return f"{float(value):g}"
+    except OverflowError:
+        exponent = int((abs(int(value)).bit_length() - 1) * math.log10(2))
+        return f"about {'-' if value < 0 else ''}1e+{exponent}"
+
+
 def over_limit(what: str, limit: float, name: str, unit: str = "") -> str:
     """Return the message for ``what`` beyond ``limit``, the constant ``name`` of this module.
 
@@ -185,5 +199,6 @@ __all__ = [
     "MAX_YAML_VALUES",
     "MIN_ROAD_DIMENSION",
     "SCENARIO_ID",
+    "number_text",
     "over_limit",
 ]

@@ -20,6 +20,7 @@ from tscenv.spec.limits import (
     MAX_MAGNITUDE,
     MAX_ROAD_LENGTH,
     MIN_ROAD_DIMENSION,
+    number_text,
     over_limit,
 )
 
@@ -283,7 +284,7 @@ def _json_field(name: str, value: Any) -> int | float:
         limit = f"MAX_{name.upper()}" if whole else "MAX_MAGNITUDE"
         raise FormatError(
             f"the scenario's road is malformed: {name}: "
-            + over_limit(f"{float(value):g}", most, limit)
+            + over_limit(number_text(value), most, limit)
         )
     return int(value) if whole else float(value)
 
@@ -310,7 +311,7 @@ def _check_dimension(name: str, value: Any) -> None:
         raise SpecError(f"must be a positive number, got {value!r}", key=name)
     if value > MAX_ROAD_LENGTH:
         raise SpecError(
-            over_limit(f"{value:g} m", MAX_ROAD_LENGTH, "MAX_ROAD_LENGTH", "m"), key=name
+            over_limit(f"{number_text(value)} m", MAX_ROAD_LENGTH, "MAX_ROAD_LENGTH", "m"), key=name
         )
     if value < MIN_ROAD_DIMENSION:
         raise SpecError(
@@ -325,4 +326,6 @@ def _check_coordinate(name: str, value: Any) -> None:
     if not (_is_number(value) and math.isfinite(value)):
         raise SpecError(f"must be a finite number, got {value!r}", key=name)
     if abs(value) > MAX_MAGNITUDE:
-        raise SpecError(over_limit(f"|{value:g}| m", MAX_MAGNITUDE, "MAX_MAGNITUDE", "m"), key=name)
+        raise SpecError(
+            over_limit(f"|{number_text(value)}| m", MAX_MAGNITUDE, "MAX_MAGNITUDE", "m"), key=name
+        )

@@ -30,7 +30,7 @@ import numpy as np
 
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.classkey import class_key
-from tscenv.spec.config import EncodingConfig
+from tscenv.spec.config import MAX_KEY_MARGIN, EncodingConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.road import Box
 from tscenv.spec.scenario import ScenarioSpec
@@ -69,8 +69,9 @@ class KeyReport:
 
 def key_margin(sc: ConcreteScenario, spec: ScenarioSpec | None = None) -> float:
     """The key margin mu: the scenario's ``key_margin``, else the spec's, else the default."""
-    recorded = sc.extra.get("key_margin")
-    if isinstance(recorded, (int, float)) and not isinstance(recorded, bool) and recorded > 0:
+    recorded: Any = sc.extra.get("key_margin")
+    number = isinstance(recorded, (int, float)) and not isinstance(recorded, bool)
+    if number and 0 < recorded <= MAX_KEY_MARGIN:  # records.py reports one out of range
         return float(recorded)
     return (spec.encoding if spec is not None else EncodingConfig()).key_margin
 
