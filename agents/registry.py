@@ -151,20 +151,28 @@ def _space(entry: Any) -> tuple[str, tuple[int, ...] | None, int | None]:
     if not isinstance(entry, Mapping):
         return ("?", None, None)
     kind = re.search(r"\.(\w+)'>", str(entry.get(":type:", "")))
-    shape: tuple[int, ...] | None = None
-    raw_shape = entry.get("_shape")
+    shape = _recorded_shape(entry.get("_shape"))
+    count = _recorded_count(entry.get("n"))
+    return (kind.group(1) if kind else "?", shape, count)
+
+
+def _recorded_shape(raw_shape: Any) -> tuple[int, ...] | None:
+    """A space's shape from its ``_shape`` entry (a JSON list or a list), or None."""
     try:
         value = json.loads(raw_shape) if isinstance(raw_shape, str) else raw_shape
-        if isinstance(value, list) and all(isinstance(v, int) for v in value):
-            shape = tuple(value)
     except ValueError:
-        shape = None
-    n = entry.get("n")
+        return None
+    if isinstance(value, list) and all(isinstance(v, int) for v in value):
+        return tuple(value)
+    return None
+
+
+def _recorded_count(n: Any) -> int | None:
+    """A discrete space's size from its ``n`` entry, or None."""
     try:
-        count = int(n) if n is not None else None
+        return int(n) if n is not None else None
     except (TypeError, ValueError):
-        count = None
-    return (kind.group(1) if kind else "?", shape, count)
+        return None
 
 
 def _describe_space(kind: str, shape: tuple[int, ...] | None, n: int | None) -> str:
@@ -189,29 +197,52 @@ def check_model_spaces(model: str | Path, env: Any) -> None:
         ("observation", env.observation_space),
         ("action", env.action_space),
     ):
-        kind, shape, n = _space(data.get(f"{name}_space"))
-        env_n = getattr(space, "n", None)
-        env_kind = type(space).__name__
-        env_shape = tuple(space.shape) if getattr(space, "shape", None) is not None else None
-        if kind == "?":
-            continue
-        same = kind == env_kind and (shape is None or shape == env_shape)
-        if name == "observation" and _flattened(kind, shape, env_kind, env_shape):
-            same = True  # trained behind FlattenObservation: make_agent flattens for it
-        if n is not None and env_n is not None:
-            same = same and int(env_n) == n
-        if not same:
-            theirs = _describe_space(env_kind, env_shape, None if env_n is None else int(env_n))
-            problems.append(
-                f"{name}s: the model takes {_describe_space(kind, shape, n)}, the env gives "
-                f"{theirs}"
-            )
+        problem = _space_mismatch(name, data.get(f"{name}_space"), space)
+        if problem is not None:
+            problems.append(problem)
     if problems:
         raise AgentError(
             f"{model} was trained on another env config ({'; '.join(problems)}): pass the "
             "config it was trained with (--env-config FILE.yaml|json with its observation and "
             f"action keys, or keep its {META_FILE} from agents.train beside it)"
         )
+
+
+def _space_mismatch(name: str, entry: Any, space: Any) -> str | None:
+    """How the model's ``name`` space (its ``data`` entry) differs from the env's, or None."""
+    kind, shape, n = _space(entry)
+    env_n = getattr(space, "n", None)
+    env_kind = type(space).__name__
+    env_shape = _env_shape(space)
+    if kind == "?":
+        return None
+    if _same_count(n, env_n) and _same_kind_and_shape(name, kind, shape, env_kind, env_shape):
+        return None
+    theirs = _describe_space(env_kind, env_shape, None if env_n is None else int(env_n))
+    return f"{name}s: the model takes {_describe_space(kind, shape, n)}, the env gives {theirs}"
+
+
+def _same_count(n: int | None, env_n: Any) -> bool:
+    """Whether a model's and an env's discrete sizes agree, where both spaces have one."""
+    return n is None or env_n is None or int(env_n) == n
+
+
+def _same_kind_and_shape(
+    name: str,
+    kind: str,
+    shape: tuple[int, ...] | None,
+    env_kind: str,
+    env_shape: tuple[int, ...] | None,
+) -> bool:
+    """Whether a model's space has the env's class and shape (if it records one)."""
+    if name == "observation" and _flattened(kind, shape, env_kind, env_shape):
+        return True  # trained behind FlattenObservation: make_agent flattens for it
+    return kind == env_kind and (shape is None or shape == env_shape)
+
+
+def _env_shape(space: Any) -> tuple[int, ...] | None:
+    """The shape of a gymnasium space, or None for a space without one."""
+    return tuple(space.shape) if getattr(space, "shape", None) is not None else None
 
 
 def _flattened(
@@ -230,8 +261,7 @@ def flattens_observation(model: str | Path, env: Any) -> bool:
     """Whether ``model`` was trained on ``env``'s observations flattened (FlattenObservation)."""
     kind, shape, _ = _space(read_model_data(model).get("observation_space"))
     space = env.observation_space
-    env_shape = tuple(space.shape) if getattr(space, "shape", None) is not None else None
-    return _flattened(kind, shape, type(space).__name__, env_shape)
+    return _flattened(kind, shape, type(space).__name__, _env_shape(space))
 
 
 class FlatObservationPolicy:
