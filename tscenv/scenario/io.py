@@ -425,20 +425,8 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
     n_slices = _get(top, "n_slices", "n_slices", "an integer")
     duration = _get(top, "slice_duration", "slice_duration", "a number")
     _check_shape(degree, n_slices, duration)
-    scenes = _get(top, "scene_of_slice", "scene_of_slice", "an array", [])
-    scenes = [_check(name, f"scene_of_slice[{i}]", "a string") for i, name in enumerate(scenes)]
-    if scenes and len(scenes) != n_slices:
-        raise _BadField("scene_of_slice", f"has {len(scenes)} entries, n_slices is {n_slices}")
-    actors = _get(top, "actors", "actors", "an object")
-    if not actors:
-        raise _BadField("actors", "must name at least one actor")
-    scenario_id = _check_name(_get(top, "id", "id", "a string"), "id", scenario_id_problem)
-    abstract = _get(top, "abstract", "abstract", "a string")
-    _check_name(abstract, "abstract", scenario_id_problem)
-    if len(actors) > MAX_ACTORS:
-        raise _BadField("actors", over_limit(f"{len(actors)} actors", MAX_ACTORS, "MAX_ACTORS"))
-    for name in actors:
-        _check_name(name, f"actors.{name}", actor_name_problem)
+    scenes = _parse_scenes(top, n_slices)
+    actors, scenario_id, abstract = _parse_actors_and_names(top)
     road = _get(top, "road", "road", "an object", {})
     if road:
         _check_road(road)
@@ -463,6 +451,30 @@ def _parse_scenario(data: Any) -> ConcreteScenario:
         )
     except FormatError as exc:
         raise _BadField("<top level>", str(exc)) from None
+
+
+def _parse_scenes(top: dict[str, Any], n_slices: int) -> list[str]:
+    """The scene name of each slice (``scene_of_slice``), none or one per slice."""
+    scenes = _get(top, "scene_of_slice", "scene_of_slice", "an array", [])
+    scenes = [_check(name, f"scene_of_slice[{i}]", "a string") for i, name in enumerate(scenes)]
+    if scenes and len(scenes) != n_slices:
+        raise _BadField("scene_of_slice", f"has {len(scenes)} entries, n_slices is {n_slices}")
+    return scenes
+
+
+def _parse_actors_and_names(top: dict[str, Any]) -> tuple[dict[str, Any], str, str]:
+    """The actors (at least one, at most MAX_ACTORS, well named), the id and the abstract."""
+    actors = _get(top, "actors", "actors", "an object")
+    if not actors:
+        raise _BadField("actors", "must name at least one actor")
+    scenario_id = _check_name(_get(top, "id", "id", "a string"), "id", scenario_id_problem)
+    abstract = _get(top, "abstract", "abstract", "a string")
+    _check_name(abstract, "abstract", scenario_id_problem)
+    if len(actors) > MAX_ACTORS:
+        raise _BadField("actors", over_limit(f"{len(actors)} actors", MAX_ACTORS, "MAX_ACTORS"))
+    for name in actors:
+        _check_name(name, f"actors.{name}", actor_name_problem)
+    return actors, scenario_id, abstract
 
 
 def _check_shape(degree: int, n_slices: int, duration: float) -> None:
@@ -505,24 +517,15 @@ def _check_road(road: dict[str, Any]) -> None:
 
 def _parse_actor(value: Any, path: str, degree: int, n_slices: int) -> ActorTrajectory:
     actor = _check(value, path, "an object")
-    try:
-        params = VehicleParams.from_json_dict(_get(actor, "params", f"{path}.params", "an object"))
-    except SpecError as exc:
-        raise _BadField(
-            f"{path}.params" + (f".{exc.key}" if exc.key else ""), exc.message
-        ) from None
+    params = _parse_params(actor, path)
     slices = _get(actor, "slices", f"{path}.slices", "an array")
     if len(slices) != n_slices:
         raise _BadField(f"{path}.slices", f"has {len(slices)} slices, n_slices is {n_slices}")
-    intervals = []
     where = f"{path}.heading_intervals_deg"
-    for k, item in enumerate(_get(actor, "heading_intervals_deg", where, "an array", [])):
-        if len(_check(item, f"{where}[{k}]", "an array")) != 2:
-            raise _BadField(f"{where}[{k}]", "must be [low, high] in degrees")
-        lo, hi = (_check(v, f"{where}[{k}]", "a number") for v in item)
-        if hi < lo:
-            raise _BadField(f"{where}[{k}]", f"has high {hi!r} below low {lo!r}")
-        intervals.append((lo, hi))
+    intervals = [
+        _parse_interval(item, f"{where}[{k}]")
+        for k, item in enumerate(_get(actor, "heading_intervals_deg", where, "an array", []))
+    ]
     return ActorTrajectory(
         params=params,
         slices=tuple(_parse_slice(s, f"{path}.slices[{i}]", degree) for i, s in enumerate(slices)),
@@ -532,25 +535,42 @@ def _parse_actor(value: Any, path: str, degree: int, n_slices: int) -> ActorTraj
     )
 
 
+def _parse_params(actor: dict[str, Any], path: str) -> VehicleParams:
+    """The actor's vehicle parameters; a bad one is reported at its key under ``path``."""
+    try:
+        return VehicleParams.from_json_dict(_get(actor, "params", f"{path}.params", "an object"))
+    except SpecError as exc:
+        raise _BadField(
+            f"{path}.params" + (f".{exc.key}" if exc.key else ""), exc.message
+        ) from None
+
+
+def _parse_interval(value: Any, where: str) -> tuple[float, float]:
+    """A heading interval ``[low, high]`` in degrees, low not above high."""
+    if len(_check(value, where, "an array")) != 2:
+        raise _BadField(where, "must be [low, high] in degrees")
+    lo, hi = (_check(v, where, "a number") for v in value)
+    if hi < lo:
+        raise _BadField(where, f"has high {hi!r} below low {lo!r}")
+    return lo, hi
+
+
+def _parse_point(point: Any, where: str) -> list[float]:
+    """A control point ``[x, y]``."""
+    if len(_check(point, where, "an array")) != 2:
+        raise _BadField(where, f"must be [x, y], got {len(point)} numbers")
+    return [_check(c, where, "a number") for c in point]
+
+
 def _parse_slice(value: Any, path: str, degree: int) -> SliceCurve:
     item = _check(value, path, "an object")
     points = _get(item, "points", f"{path}.points", "an array")
     if len(points) != degree + 1:
         needs = f"has {len(points)} control points, degree {degree} needs {degree + 1}"
         raise _BadField(f"{path}.points", needs)
-    coords = []
-    for k, point in enumerate(points):
-        where = f"{path}.points[{k}]"
-        if len(_check(point, where, "an array")) != 2:
-            raise _BadField(where, f"must be [x, y], got {len(point)} numbers")
-        coords.append([_check(c, where, "a number") for c in point])
+    coords = [_parse_point(point, f"{path}.points[{k}]") for k, point in enumerate(points)]
     where = f"{path}.heading_interval_deg"
-    heading = _get(item, "heading_interval_deg", where, "an array")
-    if len(heading) != 2:
-        raise _BadField(where, "must be [low, high] in degrees")
-    lo, hi = (_check(v, where, "a number") for v in heading)
-    if hi < lo:
-        raise _BadField(where, f"has high {hi!r} below low {lo!r}")
+    lo, hi = _parse_interval(_get(item, "heading_interval_deg", where, "an array"), where)
     return SliceCurve(
         points=np.array(coords, dtype=np.float64),
         reverse=_get(item, "reverse", f"{path}.reverse", "true or false"),
