@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -177,12 +177,26 @@ class ConcreteScenario:
     """ Any further top-level fields, kept on a round trip """
 
     def __post_init__(self) -> None:
+        self._check_shape()
+        self._check_actors()
+        if self.scene_of_slice and len(self.scene_of_slice) != self.n_slices:
+            raise FormatError(
+                f"scene_of_slice has {len(self.scene_of_slice)} entries, expected {self.n_slices}"
+            )
+        object.__setattr__(self, "actors", dict(self.actors))
+        object.__setattr__(self, "scene_of_slice", tuple(self.scene_of_slice))
+
+    def _check_shape(self) -> None:
+        """Check the degree, slice duration and slice count."""
         if self.degree < 2:
             raise FormatError(f"degree must be >= 2, got {self.degree}")
         if not (math.isfinite(self.slice_duration) and self.slice_duration > 0):
             raise FormatError(f"slice_duration must be positive, got {self.slice_duration!r}")
         if self.n_slices < 1:
             raise FormatError(f"n_slices must be >= 1, got {self.n_slices}")
+
+    def _check_actors(self) -> None:
+        """Check that there is an actor and each has the scenario's slice count and degree."""
         if not self.actors:
             raise FormatError("a scenario needs at least one actor")
         for name, actor in self.actors.items():
@@ -194,12 +208,6 @@ class ConcreteScenario:
                 raise FormatError(
                     f"actor {name!r} has degree {actor.degree}, the scenario {self.degree}"
                 )
-        if self.scene_of_slice and len(self.scene_of_slice) != self.n_slices:
-            raise FormatError(
-                f"scene_of_slice has {len(self.scene_of_slice)} entries, expected {self.n_slices}"
-            )
-        object.__setattr__(self, "actors", dict(self.actors))
-        object.__setattr__(self, "scene_of_slice", tuple(self.scene_of_slice))
 
     @property
     def duration(self) -> float:
@@ -299,25 +307,55 @@ def to_json_value(value: Any, path: str) -> Any:
     Raises:
         FormatError: The value (or a part of it, named by its dotted path) is not JSON.
     """
-    if value is None or isinstance(value, (bool, str, int)):
-        return value
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise FormatError(
-                f"field {path!r}: {value!r} cannot be written (floats must be finite)"
-            )
-        return value
-    if isinstance(value, np.ndarray):
-        return to_json_value(value.tolist(), path)
-    if isinstance(value, np.generic):
-        return to_json_value(value.item(), path)
-    if isinstance(value, Mapping):
-        out: dict[str, Any] = {}
-        for key, item in value.items():
-            if not isinstance(key, str):
-                raise FormatError(f"field {path!r}: object keys must be strings, got {key!r}")
-            out[key] = to_json_value(item, f"{path}.{key}")
-        return out
-    if isinstance(value, (list, tuple)):
-        return [to_json_value(item, f"{path}[{i}]") for i, item in enumerate(value)]
+    for kinds, convert in _TO_JSON:
+        if isinstance(value, kinds):
+            return convert(value, path)
     raise FormatError(f"field {path!r}: a {type(value).__name__} cannot be written as JSON")
+
+
+def _json_scalar(value: bool | str | int | None, path: str) -> Any:
+    """A JSON scalar other than a float, as it is."""
+    return value
+
+
+def _json_float(value: float, path: str) -> float:
+    """A float, which JSON can hold only if it is finite."""
+    if not math.isfinite(value):
+        raise FormatError(f"field {path!r}: {value!r} cannot be written (floats must be finite)")
+    return value
+
+
+def _json_from_array(value: NDArray[Any], path: str) -> Any:
+    """A numpy array as nested JSON lists."""
+    return to_json_value(value.tolist(), path)
+
+
+def _json_from_numpy_scalar(value: np.generic, path: str) -> Any:
+    """A numpy scalar as the JSON value of its Python equivalent."""
+    return to_json_value(value.item(), path)
+
+
+def _json_object(value: Mapping[Any, Any], path: str) -> dict[str, Any]:
+    """A mapping with string keys as a JSON object, its values converted."""
+    out: dict[str, Any] = {}
+    for key, item in value.items():
+        if not isinstance(key, str):
+            raise FormatError(f"field {path!r}: object keys must be strings, got {key!r}")
+        out[key] = to_json_value(item, f"{path}.{key}")
+    return out
+
+
+def _json_array(value: list[Any] | tuple[Any, ...], path: str) -> list[Any]:
+    """A list or tuple as a JSON array, its items converted."""
+    return [to_json_value(item, f"{path}[{i}]") for i, item in enumerate(value)]
+
+
+_TO_JSON: tuple[tuple[type | tuple[type, ...], Callable[[Any, str], Any]], ...] = (
+    ((type(None), bool, str, int), _json_scalar),
+    (float, _json_float),  # numpy's float64 too, kept as it is
+    (np.ndarray, _json_from_array),
+    (np.generic, _json_from_numpy_scalar),
+    (Mapping, _json_object),
+    ((list, tuple), _json_array),
+)
+""" What :func:`to_json_value` does with a value of each kind, the first that matches """
