@@ -72,7 +72,7 @@ def train(
     """
     try:
         import stable_baselines3 as sb3
-        from stable_baselines3.common.callbacks import CheckpointCallback
+        from stable_baselines3.common.callbacks import CheckpointCallback  # noqa: F401 (used in _learn)
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.vec_env import DummyVecEnv
     except ImportError:
@@ -95,35 +95,8 @@ def train(
         env_kwargs=kwargs,
         vec_env_cls=DummyVecEnv,
     )
-    tensorboard = importlib.util.find_spec("tensorboard") is not None
-    algo_cls = getattr(sb3, config.algo.upper())
-    model = algo_cls(
-        config.policy,
-        venv,
-        seed=config.seed,
-        device="cpu",
-        verbose=0,
-        policy_kwargs=dict(config.policy_kwargs) or None,
-        tensorboard_log=str(output / "tb") if tensorboard else None,
-        **dict(config.hyperparams),
-    )
-    callbacks: list[Any] = [
-        CheckpointCallback(
-            save_freq=max(config.checkpoint_every // config.n_envs, 1),
-            save_path=str(output / "checkpoints"),
-            name_prefix=config.algo,
-        )
-    ]
-    rich = importlib.util.find_spec("rich") is not None
-    if progress and not rich:
-        callbacks.append(_progress_callback(config.total_timesteps))
-    start = time.perf_counter()
-    model.learn(
-        total_timesteps=config.total_timesteps,
-        callback=callbacks,
-        progress_bar=progress and rich,
-    )
-    seconds = time.perf_counter() - start
+    model = _new_model(sb3, config, venv, output)
+    seconds = _learn(model, config, output, progress)
     model.save(str(output / MODEL_FILE))
     # The observation and action config the model was trained with, as the env resolved them
     # (defaults included), so that an evaluation can make its env with the same spaces.
@@ -152,6 +125,45 @@ def train(
     }
     (output / META_FILE).write_text(json.dumps(meta, indent=2) + "\n")
     return meta
+
+
+def _new_model(sb3: Any, config: TrainConfig, venv: Any, output: Path) -> Any:
+    """The untrained model of ``config``, logging to ``output/tb`` if tensorboard is installed."""
+    tensorboard = importlib.util.find_spec("tensorboard") is not None
+    algo_cls = getattr(sb3, config.algo.upper())
+    return algo_cls(
+        config.policy,
+        venv,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        policy_kwargs=dict(config.policy_kwargs) or None,
+        tensorboard_log=str(output / "tb") if tensorboard else None,
+        **dict(config.hyperparams),
+    )
+
+
+def _learn(model: Any, config: TrainConfig, output: Path, progress: bool) -> float:
+    """Train ``model`` with checkpoints in ``output`` and a progress bar; return the seconds."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    callbacks: list[Any] = [
+        CheckpointCallback(
+            save_freq=max(config.checkpoint_every // config.n_envs, 1),
+            save_path=str(output / "checkpoints"),
+            name_prefix=config.algo,
+        )
+    ]
+    rich = importlib.util.find_spec("rich") is not None
+    if progress and not rich:
+        callbacks.append(_progress_callback(config.total_timesteps))
+    start = time.perf_counter()
+    model.learn(
+        total_timesteps=config.total_timesteps,
+        callback=callbacks,
+        progress_bar=progress and rich,
+    )
+    return time.perf_counter() - start
 
 
 def _jsonable(value: Any) -> Any:
