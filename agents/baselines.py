@@ -110,19 +110,37 @@ class _LaneStrictRoad:
             return None, None
         lane = self.road.network.get_lane(lane_index)
         s = lane.local_coordinates(vehicle.position)[0]
-        front = rear = None
-        s_front = s_rear = 0.0
+        cars = self._cars_in_lane(lane, vehicle)
+        return _nearest_ahead(cars, s), _nearest_behind(cars, s)
+
+    def _cars_in_lane(self, lane: Any, vehicle: Any) -> list[tuple[float, Any]]:
+        """(longitudinal position on ``lane``, vehicle) of every other vehicle centred in it."""
+        cars = []
         for v in self.road.vehicles:
             if v is vehicle:
                 continue
             s_v, lat_v = lane.local_coordinates(v.position)
-            if not lane.on_lane(v.position, s_v, lat_v, margin=0):
-                continue
-            if s <= s_v and (front is None or s_v <= s_front):
-                front, s_front = v, s_v
-            if s_v < s and (rear is None or s_v > s_rear):
-                rear, s_rear = v, s_v
-        return front, rear
+            if lane.on_lane(v.position, s_v, lat_v, margin=0):
+                cars.append((s_v, v))
+        return cars
+
+
+def _nearest_ahead(cars: list[tuple[float, Any]], s: float) -> Any:
+    """The car nearest ahead of position ``s`` or level with it (the last of equals), or None."""
+    front, s_front = None, 0.0
+    for s_v, v in cars:
+        if s <= s_v and (front is None or s_v <= s_front):
+            front, s_front = v, s_v
+    return front
+
+
+def _nearest_behind(cars: list[tuple[float, Any]], s: float) -> Any:
+    """The car nearest behind position ``s`` (the first of equals), or None."""
+    rear, s_rear = None, 0.0
+    for s_v, v in cars:
+        if s_v < s and (rear is None or s_v > s_rear):
+            rear, s_rear = v, s_v
+    return rear
 
 
 class _RearAxleIDM(IDMVehicle):  # type: ignore[misc]
