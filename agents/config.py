@@ -62,12 +62,20 @@ class TrainConfig:
             raise SpecError(
                 f"algo must be one of {', '.join(TRAINABLE)}, got {self.algo!r}", key="algo"
             )
+        self._check_numbers()
+        self._check_mappings()
+
+    def _check_numbers(self) -> None:
+        """Check that the step counts are positive integers and the seed is not negative."""
         for name in ("total_timesteps", "n_envs", "checkpoint_every"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise SpecError(f"must be a positive integer, got {value!r}", key=name)
         if not isinstance(self.seed, int) or self.seed < 0:
             raise SpecError(f"must be a non-negative integer, got {self.seed!r}", key="seed")
+
+    def _check_mappings(self) -> None:
+        """Check that the keyword arguments are mappings and the env's leave the split alone."""
         for name in ("env_kwargs", "hyperparams", "policy_kwargs"):
             if not isinstance(getattr(self, name), Mapping):
                 raise SpecError("must be a mapping", key=name)
@@ -105,6 +113,18 @@ def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
         SpecError: Unreadable file, unknown key or invalid value (the message names the file).
     """
     path = Path(path)
+    data = _read_keys(path)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        return TrainConfig(**data)
+    except SpecError as exc:
+        raise SpecError(exc.message, file=str(path), key=exc.key) from None
+    except TypeError as exc:
+        raise SpecError(str(exc), file=str(path)) from None
+
+
+def _read_keys(path: Path) -> dict[str, Any]:
+    """The keys of the training config YAML at ``path``, all of them known."""
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except (OSError, yaml.YAMLError) as exc:
@@ -116,13 +136,7 @@ def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
         raise SpecError(
             f"unknown keys {', '.join(unknown)} (known: {', '.join(_KEYS)})", file=str(path)
         )
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return TrainConfig(**data)
-    except SpecError as exc:
-        raise SpecError(exc.message, file=str(path), key=exc.key) from None
-    except TypeError as exc:
-        raise SpecError(str(exc), file=str(path)) from None
+    return data
 
 
 __all__ = ["ALGOS", "TRAINABLE", "TrainConfig", "load_train_config"]
