@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 from tscenv.errors import TscenvError
 
 if TYPE_CHECKING:
+    from collections.abc import Iterable
     from pathlib import Path
 
 HELP = "run the benchmarks of the checkout tscenv is installed from (pip install -e .)"
@@ -52,9 +53,20 @@ BENCH_EXTRAS = {"agents": (("stable_baselines3", "rl"), ("torch", "rl"))}
 
 def run(args: argparse.Namespace) -> int:
     """Run ``python -m benchmarks`` in the checkout; return its exit status."""
-    import importlib.util
     import subprocess
 
+    root = _checkout_root()
+    _check_extras(args.only or tuple(BENCH_EXTRAS))
+    code = subprocess.call(_command(args), cwd=root)
+    return 128 - code if code < 0 else code  # killed by signal N: 128 + N, as a shell says
+
+
+def _checkout_root() -> Path:
+    """The checkout tscenv is installed from (:func:`project_root`).
+
+    Raises:
+        TscenvError: tscenv is not imported from a checkout.
+    """
     root = project_root()
     if root is None:
         import tscenv
@@ -64,7 +76,17 @@ def run(args: argparse.Namespace) -> int:
             f"(pip install -e .); the tscenv imported here ({os.path.dirname(tscenv.__file__)}) "
             "is not in one. Nothing from the current folder is run."
         )
-    names = args.only or tuple(BENCH_EXTRAS)
+    return root
+
+
+def _check_extras(names: Iterable[str]) -> None:
+    """Check that the optional packages the benchmarks ``names`` need are installed.
+
+    Raises:
+        TscenvError: Some are missing (the message says which extra installs each).
+    """
+    import importlib.util
+
     missing = sorted(
         {
             f"{module} (pip install 'tscenv[{extra}]')"
@@ -78,9 +100,12 @@ def run(args: argparse.Namespace) -> int:
             f"the benchmarks need {', '.join(missing)}; install it, or leave out the benchmarks "
             "that need it with --only"
         )
+
+
+def _command(args: argparse.Namespace) -> list[str]:
+    """The ``python -m benchmarks`` command line for the arguments of ``tscenv bench``."""
     command = [sys.executable, "-m", "benchmarks"]
     command += ["--quick"] if args.quick else []
     command += ["--only", *args.only] if args.only else []
     command += [] if args.update_readme else ["--no-readme"]
-    code = subprocess.call(command, cwd=root)
-    return 128 - code if code < 0 else code  # killed by signal N: 128 + N, as a shell says
+    return command

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from tscenv.arguments import non_negative_int, positive_float
 from tscenv.cli.common import pick_scenario
 from tscenv.errors import SpecError, TscenvError
+
+if TYPE_CHECKING:
+    from tscenv.scenario.concrete import ConcreteScenario
 
 HELP = "replay a concrete scenario in highway-env (every actor on its plan)"
 
@@ -36,29 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Record the replay; return 0 if the scene tracker says it realised the scenario, else 1."""
-    import importlib.util
-
-    from tscenv.data import bundled_names
-
-    if (
-        str(args.output).lower().endswith(".mp4")
-        and importlib.util.find_spec("imageio_ffmpeg") is None
-    ):
-        raise TscenvError(
-            f"{args.output}: writing .mp4 needs the video extra: pip install 'tscenv[video]' "
-            "(or write a .gif, or a folder of PNG frames)"
-        )
+    _check_video_extra(str(args.output))
     sc = pick_scenario(str(args.scenario), args.index, require_actor="ego")
-    if args.abstract is None and sc.abstract not in bundled_names():
-        raise SpecError(
-            f"scenario {sc.id!r} is of {sc.abstract!r}, which is not a bundled scenario "
-            f"({', '.join(bundled_names())}): pass its abstract scenario with --abstract YAML",
-            key="--abstract",
-        )
-    if args.abstract is not None:
-        from tscenv.replay.env import resolve_spec
-
-        resolve_spec(args.abstract)  # a bad YAML fails here, before the replay
+    _check_abstract(args.abstract, sc)
     from tscenv.replay.render import record_replay
 
     path, info = record_replay(sc, args.output, scenario=args.abstract, fps=args.fps)
@@ -69,3 +53,38 @@ def run(args: argparse.Namespace) -> int:
         f"{', crashed' if info['crashed'] else ''}{', off road' if info['offroad'] else ''})"
     )
     return 0 if info["success"] else 1
+
+
+def _check_video_extra(output: str) -> None:
+    """Check that an ``.mp4`` output can be written.
+
+    Raises:
+        TscenvError: It is an ``.mp4`` and the video extra is not installed.
+    """
+    import importlib.util
+
+    if output.lower().endswith(".mp4") and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise TscenvError(
+            f"{output}: writing .mp4 needs the video extra: pip install 'tscenv[video]' "
+            "(or write a .gif, or a folder of PNG frames)"
+        )
+
+
+def _check_abstract(abstract: str | None, sc: ConcreteScenario) -> None:
+    """Check that the scenes of ``sc`` can be judged: by ``abstract``, else by a bundled one.
+
+    Raises:
+        SpecError: No ``abstract`` and the scenario's is not bundled, or a bad ``abstract``.
+    """
+    from tscenv.data import bundled_names
+
+    if abstract is None and sc.abstract not in bundled_names():
+        raise SpecError(
+            f"scenario {sc.id!r} is of {sc.abstract!r}, which is not a bundled scenario "
+            f"({', '.join(bundled_names())}): pass its abstract scenario with --abstract YAML",
+            key="--abstract",
+        )
+    if abstract is not None:
+        from tscenv.replay.env import resolve_spec
+
+        resolve_spec(abstract)  # a bad YAML fails here, before the replay
