@@ -144,6 +144,14 @@ def _gaps(
     tracks: Mapping[str, Track], quantities: Mapping[str, Linear] | None
 ) -> tuple[tuple[str, int], ...]:
     """The initial gaps in bins: each named gap, then ``B.x - A.x`` of every pair it leaves."""
+    gaps, measured = _named_gaps(tracks, quantities)
+    return tuple(gaps + _pair_gaps(tracks, measured))
+
+
+def _named_gaps(
+    tracks: Mapping[str, Track], quantities: Mapping[str, Linear] | None
+) -> tuple[list[tuple[str, int]], set[frozenset[str]]]:
+    """Each named gap of two actors in ``tracks`` in bins, and the pairs of actors they measure."""
     gaps: list[tuple[str, int]] = []
     measured: set[frozenset[str]] = set()
     for name, expr in (quantities or {}).items():
@@ -155,13 +163,19 @@ def _gaps(
         )
         gaps.append((name, _bin(value, GAP_BIN)))
         measured.add(pair)
+    return gaps, measured
+
+
+def _pair_gaps(tracks: Mapping[str, Track], measured: set[frozenset[str]]) -> list[tuple[str, int]]:
+    """``B.x - A.x`` in bins of every pair of actors (in track order) not ``measured``."""
+    gaps: list[tuple[str, int]] = []
     order = list(tracks)
     for ia, a in enumerate(order):
         for b in order[ia + 1 :]:
             if frozenset((a, b)) not in measured:
                 dx = float(tracks[b].x[0] - tracks[a].x[0])
                 gaps.append((f"{b}.x-{a}.x", _bin(dx, GAP_BIN)))
-    return tuple(gaps)
+    return gaps
 
 
 def scenario_behaviour(

@@ -220,12 +220,7 @@ def iter_numbered(
             try:
                 data = _loads(raw.decode("utf-8"))
             except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError included
-                if isinstance(exc, json.JSONDecodeError):
-                    reason = f"{exc.msg} (column {exc.colno})"
-                elif isinstance(exc, UnicodeDecodeError):
-                    reason = f"not UTF-8 text: byte {raw[exc.start]:#04x} at column {exc.start + 1}"
-                else:
-                    reason = str(exc)
+                reason = _unreadable_line_reason(exc, raw)
                 if raw.endswith(b"\n"):
                     raise FormatError(
                         _where(source, number, None, f"invalid JSON: {reason}")
@@ -252,6 +247,15 @@ def iter_numbered(
                     data, source=source, line=number, require_actor=require_actor
                 ),
             )
+
+
+def _unreadable_line_reason(exc: ValueError, raw: bytes) -> str:
+    """Why the library line ``raw`` is not JSON text, from the error decoding it."""
+    if isinstance(exc, json.JSONDecodeError):
+        return f"{exc.msg} (column {exc.colno})"
+    if isinstance(exc, UnicodeDecodeError):
+        return f"not UTF-8 text: byte {raw[exc.start]:#04x} at column {exc.start + 1}"
+    return str(exc)
 
 
 def iter_scenarios(
