@@ -55,6 +55,16 @@ class FastKinematicObservation(KinematicObservation):  # type: ignore[misc]
             return np.zeros((self.vehicles_count, len(self.features)))
         if any(f not in _GETTERS for f in self.features):
             return super().observe()  # type: ignore[no-any-return]
+        obs = np.array(self._rows(), dtype=np.float64)
+        if self.normalize:
+            self._normalize(obs)
+        obs = self._padded(obs)
+        if self.order == "shuffled":
+            self.env.np_random.shuffle(obs[1:])
+        return obs.astype(np.float32)  # the dtype of ``space()``, without making a Box per step
+
+    def _rows(self) -> list[list[float]]:
+        """The observer's row, then one per observed vehicle close to it, not yet normalised."""
         observer = self.observer_vehicle
         close = self.env.road.close_objects_to(
             observer,
@@ -65,25 +75,29 @@ class FastKinematicObservation(KinematicObservation):  # type: ignore[misc]
             vehicles_only=not self.include_obstacles,
         )
         rows = [[_GETTERS[f](observer, True) for f in self.features]]
-        if close:
-            origin = None if self.absolute else rows[0]
-            for v in close[-self.vehicles_count + 1 :]:
-                row = [_GETTERS[f](v, self.observe_intentions) for f in self.features]
-                if origin is not None:
-                    row = [
-                        value - origin[k] if f in _RELATIVE else value
-                        for k, (f, value) in enumerate(zip(self.features, row, strict=True))
-                    ]
-                rows.append(row)
-        obs = np.array(rows, dtype=np.float64)
-        if self.normalize:
-            self._normalize(obs)
-        if obs.shape[0] < self.vehicles_count:
-            pad = np.zeros((self.vehicles_count - obs.shape[0], len(self.features)))
-            obs = np.concatenate([obs, pad])
-        if self.order == "shuffled":
-            self.env.np_random.shuffle(obs[1:])
-        return obs.astype(np.float32)  # the dtype of ``space()``, without making a Box per step
+        if not close:
+            return rows
+        origin = None if self.absolute else rows[0]
+        for v in close[-self.vehicles_count + 1 :]:
+            rows.append(self._row(v, origin))
+        return rows
+
+    def _row(self, v: Any, origin: list[float] | None) -> list[float]:
+        """The features of vehicle ``v``, relative to the observer's row ``origin`` if given."""
+        row = [_GETTERS[f](v, self.observe_intentions) for f in self.features]
+        if origin is None:
+            return row
+        return [
+            value - origin[k] if f in _RELATIVE else value
+            for k, (f, value) in enumerate(zip(self.features, row, strict=True))
+        ]
+
+    def _padded(self, obs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``obs`` with zero rows appended up to ``vehicles_count`` rows."""
+        if obs.shape[0] >= self.vehicles_count:
+            return obs
+        pad = np.zeros((self.vehicles_count - obs.shape[0], len(self.features)))
+        return np.concatenate([obs, pad])
 
     def _normalize(self, obs: NDArray[np.float64]) -> None:
         """Map each ranged feature from its range to [-1, 1] (and clip) in place."""
