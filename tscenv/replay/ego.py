@@ -33,41 +33,56 @@ SUBSTEPS = 4
 def _advance(vehicle: Any, body: RearAxleBody, reverse: bool, dt: float) -> int:
     """Integrate ``body`` over dt under the vehicle's current action; return breaches (0/1)."""
     p = body.params
-    action = vehicle.action
-    if vehicle.crashed:
-        steering, accel = 0.0, -math.copysign(-p.a_min, body.speed) if body.speed else 0.0
-    else:
-        steering = -float(action["steering"])
-        accel = float(action["acceleration"])
+    steering, accel = _command(vehicle, body)
     steering = p.clip_steering(steering)
     v_low = -p.v_max_reverse if reverse else 0.0
     breach = 0
     h = dt / SUBSTEPS
     for _ in range(SUBSTEPS):
-        v = body.speed
-        slowing = v * accel < 0.0
-        a = min(abs(accel), -p.a_min if slowing else p.a_max)
-        a = math.copysign(a, accel)
-        if slowing and abs(a) * h >= abs(v):
-            a = -v / h  # stop exactly at zero within this sub-step
-        elif v + a * h > p.v_max:
-            a = (p.v_max - v) / h
-        elif v + a * h < v_low:
-            a = (v_low - v) / h
-        body.advance(steering, a, h)
+        body.advance(steering, _limited_acceleration(p, body.speed, accel, v_low, h), h)
         if abs(body.speed) < 1e-9:
             body.speed = 0.0
     lateral = body.speed**2 * abs(math.tan(steering)) / p.wheelbase
     if lateral > p.a_lat_max * (1.0 + 1e-9):
         breach = 1
+    _take_impact(vehicle, body)
+    body.sync(vehicle)
+    vehicle.on_state_update()
+    return breach
+
+
+def _command(vehicle: Any, body: RearAxleBody) -> tuple[float, float]:
+    """The steering (scenario frame) and acceleration asked of ``body``: braking once crashed."""
+    if vehicle.crashed:
+        p = body.params
+        return 0.0, -math.copysign(-p.a_min, body.speed) if body.speed else 0.0
+    action = vehicle.action
+    return -float(action["steering"]), float(action["acceleration"])
+
+
+def _limited_acceleration(
+    p: VehicleParams, v: float, accel: float, v_low: float, h: float
+) -> float:
+    """``accel`` within the limits, stopping at zero and keeping speed in [v_low, v_max] over h."""
+    slowing = v * accel < 0.0
+    a = min(abs(accel), -p.a_min if slowing else p.a_max)
+    a = math.copysign(a, accel)
+    if slowing and abs(a) * h >= abs(v):
+        return -v / h  # stop exactly at zero within this sub-step
+    if v + a * h > p.v_max:
+        return (p.v_max - v) / h
+    if v + a * h < v_low:
+        return (v_low - v) / h
+    return a
+
+
+def _take_impact(vehicle: Any, body: RearAxleBody) -> None:
+    """Move ``body`` by a collision's impact, if any, marking the vehicle crashed; clear it."""
     if vehicle.impact is not None and np.any(vehicle.impact):
         body.x += float(vehicle.impact[0])
         body.y -= float(vehicle.impact[1])
         vehicle.crashed = True
     vehicle.impact = None
-    body.sync(vehicle)
-    vehicle.on_state_update()
-    return breach
 
 
 def _take_body(
