@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from highway_env.road.road import Road
 from highway_env.vehicle.kinematics import Vehicle
+from numpy.typing import NDArray
 
 from tscenv.replay.vehicle import TrackingGains, TrajectoryVehicle
 from tscenv.scenario.concrete import ActorTrajectory
@@ -172,32 +173,8 @@ class ReactiveVehicle(TrajectoryVehicle):
             return None  # reversing: as planned
         here = self._s[k]
         front = here + p.wheelbase + p.front_overhang  # where the actor's body ends (straight)
-        ahead = np.flatnonzero((self._s >= front) & (self._s <= here + LOOKAHEAD))
         ego = self.ego.body  # the rear-axle state every tscenv vehicle keeps
-        half = p.width / 2.0 + CORRIDOR_MARGIN
-        px, py = ref.x[ahead], ref.y[ahead]
-        # Past the plan's end the path goes on straight along its last heading: a car slowed
-        # behind its plan must still see an ego that stands beyond where its plan ends.
-        end_s, end_c, end_sin = self._s[-1], math.cos(ref.heading[-1]), math.sin(ref.heading[-1])
-        best: float | None = None
-        for cx, cy in ego.corners():
-            s: float | None = None
-            if len(ahead):
-                d = np.hypot(px - cx, py - cy)
-                j = int(np.argmin(d))
-                if d[j] <= half and 0 < j < len(ahead) - 1:
-                    s = float(self._s[ahead[j]])
-            dx, dy = cx - ref.x[-1], cy - ref.y[-1]
-            lon, lat = dx * end_c + dy * end_sin, -dx * end_sin + dy * end_c
-            if (
-                s is None
-                and lon > 0
-                and abs(lat) <= half
-                and front < end_s + lon <= here + LOOKAHEAD
-            ):
-                s = float(end_s + lon)
-            if s is not None:
-                best = s if best is None else min(best, s)
+        best = self._nearest_on_path(ego.corners(), here, front)
         if best is None:
             return None
         gap = best - front
@@ -206,6 +183,50 @@ class ReactiveVehicle(TrajectoryVehicle):
             math.cos(ego.heading) * tangent[0] + math.sin(ego.heading) * tangent[1]
         )
         return gap, v_lead
+
+    def _nearest_on_path(
+        self, corners: NDArray[np.float64], here: float, front: float
+    ) -> float | None:
+        """Path position [m] of the nearest ego body corner in the corridor ahead, or None."""
+        ahead = np.flatnonzero((self._s >= front) & (self._s <= here + LOOKAHEAD))
+        half = self.traj.params.width / 2.0 + CORRIDOR_MARGIN
+        best: float | None = None
+        for cx, cy in corners:
+            s = self._on_planned_path(cx, cy, ahead, half)
+            if s is None:
+                s = self._past_plan_end(cx, cy, half, front, here)
+            if s is not None:
+                best = s if best is None else min(best, s)
+        return best
+
+    def _on_planned_path(
+        self, cx: float, cy: float, ahead: NDArray[np.intp], half: float
+    ) -> float | None:
+        """Path position [m] of point (cx, cy) within ``half`` of the samples ``ahead``, or None."""
+        if not len(ahead):
+            return None
+        ref = self._ref
+        d = np.hypot(ref.x[ahead] - cx, ref.y[ahead] - cy)
+        j = int(np.argmin(d))
+        if d[j] <= half and 0 < j < len(ahead) - 1:
+            return float(self._s[ahead[j]])
+        return None
+
+    def _past_plan_end(
+        self, cx: float, cy: float, half: float, front: float, here: float
+    ) -> float | None:
+        """Path position [m] of point (cx, cy) on the path's straight run past its end, or None.
+
+        Past the plan's end the path goes on straight along its last heading: a car slowed
+        behind its plan must still see an ego that stands beyond where its plan ends.
+        """
+        ref = self._ref
+        end_s, end_c, end_sin = self._s[-1], math.cos(ref.heading[-1]), math.sin(ref.heading[-1])
+        dx, dy = cx - ref.x[-1], cy - ref.y[-1]
+        lon, lat = dx * end_c + dy * end_sin, -dx * end_sin + dy * end_c
+        if lon > 0 and abs(lat) <= half and front < end_s + lon <= here + LOOKAHEAD:
+            return float(end_s + lon)
+        return None
 
 
 __all__ = ["CORRIDOR_MARGIN", "LOOKAHEAD", "IDMParams", "ReactiveVehicle"]
