@@ -29,6 +29,51 @@ from typing import Any
 LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER = 0, 1, 2, 3, 4
 
 
+_Other = tuple[int, float, float, float]
+""" Another vehicle as the ego sees it: (lane, distance ahead [m], speed [m/s], length [m]) """
+
+
+def _others_by_lane(ego: Any, road: Any, lanes: list[Any]) -> list[_Other]:
+    """Every other vehicle on the road with its nearest lane, relative to the ego."""
+    ego_s = ego.lane.local_coordinates(ego.position)[0]
+    others = []
+    for other in road.vehicles:
+        if other is ego:
+            continue
+        s = ego.lane.local_coordinates(other.position)[0]
+        index = min(
+            range(len(lanes)), key=lambda k: abs(lanes[k].local_coordinates(other.position)[1])
+        )
+        others.append((index, float(s - ego_s), float(other.speed), float(other.LENGTH)))
+    return others
+
+
+@dataclass(frozen=True, slots=True)
+class _Traffic:
+    """The other vehicles around the ego, and the ego's half length [m]."""
+
+    others: list[_Other]
+    half: float
+
+    def ahead(self, k: int) -> tuple[float, float]:
+        """Free distance to the nearest car ahead in lane k, and its speed."""
+        ahead = [
+            (ds - self.half - length / 2.0, speed)
+            for i, ds, speed, length in self.others
+            if i == k and ds > 0
+        ]
+        return min(ahead, default=(math.inf, math.inf))
+
+    def behind(self, k: int) -> tuple[float, float]:
+        """Free distance to the nearest car behind in lane k, and its speed."""
+        behind = [
+            (-ds - self.half - length / 2.0, speed)
+            for i, ds, speed, length in self.others
+            if i == k and ds <= 0
+        ]
+        return min(behind, default=(math.inf, 0.0))
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class OvertakerParams:
     """The overtaker's thresholds (module doc)."""
@@ -77,57 +122,45 @@ class OvertakerAgent:
         road = env.road
         lanes = [road.network.get_lane(i) for i in road.network.all_side_lanes(ego.lane_index)]
         right = len(lanes) - 1  # highway-env numbers lanes from the left
-        lane = ego.lane_index[2]
-        ego_s = ego.lane.local_coordinates(ego.position)[0]
+        traffic = _Traffic(others=_others_by_lane(ego, road, lanes), half=float(ego.LENGTH) / 2.0)
         v = max(float(ego.speed), 0.1)
+        if ego.lane_index[2] == right:
+            return self._in_right_lane(ego, traffic, right, v)
+        return self._in_left_lane(traffic, right, v)
+
+    def _in_right_lane(self, ego: Any, traffic: _Traffic, right: int, v: float) -> int:
+        """Follow the car ahead, or pull out to pass it when the left lane is free (module doc)."""
+        front, v_front = traffic.ahead(right)
+        if front == math.inf:
+            return FASTER  # nobody ahead: lead
+        slower = v_front < ego.target_speeds[-1] - 0.5
+        if slower and self._may_pull_out(traffic, right - 1, v):
+            return LANE_LEFT
+        return self._follow(ego, front, v_front, v)
+
+    def _follow(self, ego: Any, front: float, v_front: float, v: float) -> int:
+        """Keep the headway behind the car ahead, ``front`` metres away (module doc)."""
         p = self.params
-        others = []
-        for other in road.vehicles:
-            if other is ego:
-                continue
-            s = ego.lane.local_coordinates(other.position)[0]
-            index = min(
-                range(len(lanes)), key=lambda k: abs(lanes[k].local_coordinates(other.position)[1])
-            )
-            others.append((index, float(s - ego_s), float(other.speed), float(other.LENGTH)))
-        half = float(ego.LENGTH) / 2.0
+        if front < p.headway * v:
+            return SLOWER if self._may_slow(ego) else IDLE
+        if front > 2.0 * p.headway * v and v < v_front + 2.0:
+            return FASTER
+        return IDLE
 
-        def gap_ahead(k: int) -> tuple[float, float]:
-            """Free distance to the nearest car ahead in lane k, and its speed."""
-            ahead = [
-                (ds - half - length / 2.0, speed)
-                for i, ds, speed, length in others
-                if i == k and ds > 0
-            ]
-            return min(ahead, default=(math.inf, math.inf))
+    def _may_pull_out(self, traffic: _Traffic, left: int, v: float) -> bool:
+        """Whether lane ``left`` exists and is free ahead of and behind the ego (module doc)."""
+        if left < 0:
+            return False
+        p = self.params
+        free_ahead, _ = traffic.ahead(left)
+        free_behind, v_behind = traffic.behind(left)
+        return free_ahead > p.safe_front * v and free_behind > p.safe_rear * max(v_behind, v)
 
-        def gap_behind(k: int) -> tuple[float, float]:
-            behind = [
-                (-ds - half - length / 2.0, speed)
-                for i, ds, speed, length in others
-                if i == k and ds <= 0
-            ]
-            return min(behind, default=(math.inf, 0.0))
-
-        if lane == right:
-            front, v_front = gap_ahead(right)
-            if front == math.inf:
-                return FASTER  # nobody ahead: lead
-            slower = v_front < ego.target_speeds[-1] - 0.5
-            left = right - 1
-            if slower and left >= 0:
-                free_ahead, _ = gap_ahead(left)
-                free_behind, v_behind = gap_behind(left)
-                if free_ahead > p.safe_front * v and free_behind > p.safe_rear * max(v_behind, v):
-                    return LANE_LEFT
-            if front < p.headway * v:
-                return SLOWER if self._may_slow(ego) else IDLE
-            if front > 2.0 * p.headway * v and v < v_front + 2.0:
-                return FASTER
-            return IDLE
-        # In the left lane: pass, then keep right once clear of the overtaken car.
-        behind_right, _ = gap_behind(right)
-        ahead_right, _ = gap_ahead(right)
+    def _in_left_lane(self, traffic: _Traffic, right: int, v: float) -> int:
+        """Pass, then keep right once clear of the overtaken car (module doc)."""
+        p = self.params
+        behind_right, _ = traffic.behind(right)
+        ahead_right, _ = traffic.ahead(right)
         clear = behind_right > max(p.cut_in_gap * v, p.cut_in_min)
         if clear and ahead_right > p.headway * v:
             return LANE_RIGHT
