@@ -204,33 +204,13 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         library = config["library"]
         scenarios: Library
         if isinstance(library, (list, tuple)):
-            scenarios = Library.of(library)
-            for sc in scenarios:
-                ego = sc.actors.get("ego")
-                if ego is None or ego.static:
-                    raise SpecError(
-                        f"scenario {sc.id!r} has no moving actor named 'ego' (its actors: "
-                        f"{', '.join(sc.actors)}): the agent drives the ego",
-                        key="library",
-                    )
+            scenarios = _given_library(library)
         elif library is not None:
             scenarios = Library.of(read_library(library, require_actor="ego"))
         else:
-            name = str(config["scenario"])
-            if name not in bundled_names():
-                raise SpecError(
-                    f"scenario {config['scenario']!r} is not bundled: pass library=PATH "
-                    f"(e.g. from `tscenv sample`)",
-                    key="library",
-                )
-            size = config["library_size"]
-            scenarios = self.default_library(
-                name, None if size is None else int(size), int(config["library_seed"])
-            )
+            scenarios = self._bundled_library(config)
         split = config["split"]
         if split is not None:
-            if split not in ("train", "test"):
-                raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
             scenarios = _split(scenarios, split, config["scenario"])
         if not scenarios:
             raise SpecError(
@@ -240,6 +220,20 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
                 key="library",
             )
         return scenarios
+
+    def _bundled_library(self, config: dict[str, Any]) -> Library:
+        """The default library of the bundled scenario that ``config`` names."""
+        name = str(config["scenario"])
+        if name not in bundled_names():
+            raise SpecError(
+                f"scenario {config['scenario']!r} is not bundled: pass library=PATH "
+                f"(e.g. from `tscenv sample`)",
+                key="library",
+            )
+        size = config["library_size"]
+        return self.default_library(
+            name, None if size is None else int(size), int(config["library_seed"])
+        )
 
     def default_library(self, name: str, size: int | None, seed: int) -> Library:
         """Return the default library of bundled scenario ``name`` (``tscenv.envs`` has them).
@@ -557,12 +551,35 @@ def _judged(spec: ScenarioSpec, traffic: str) -> ScenarioSpec:
     return spec if kept == spec.always else dataclasses.replace(spec, always=kept)
 
 
+def _given_library(library: list[ConcreteScenario] | tuple[ConcreteScenario, ...]) -> Library:
+    """The library of the given scenarios, each of which must have a moving ego.
+
+    Raises:
+        SpecError: A scenario has no moving actor named ``ego``.
+    """
+    scenarios = Library.of(library)
+    for sc in scenarios:
+        ego = sc.actors.get("ego")
+        if ego is None or ego.static:
+            raise SpecError(
+                f"scenario {sc.id!r} has no moving actor named 'ego' (its actors: "
+                f"{', '.join(sc.actors)}): the agent drives the ego",
+                key="library",
+            )
+    return scenarios
+
+
 def _split(scenarios: Library, split: str, scenario: Any) -> Library:
     """The scenarios of ``split`` (``tscenv.scenario.behaviour.split_library``).
 
     From the library's recorded behaviour digests if it has them (the shipped libraries do),
     else from its trajectories.
+
+    Raises:
+        SpecError: ``split`` is neither ``train`` nor ``test``.
     """
+    if split not in ("train", "test"):
+        raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
     digests = scenarios.behaviour_digests
     if digests is None:
         digests = tuple(behaviour_digests(scenarios, resolve_spec(scenario).quantities))
