@@ -49,13 +49,7 @@ def cube_split(features: Sequence[Feature], count: int) -> list[tuple[int, int]]
         SpecError: ``count`` is below 1, the class key has no binned feature, or its bins cannot
             make ``count`` cubes.
     """
-    if count < 1:
-        raise SpecError(f"--cubes {count}: give at least 1 cube")
-    if count > MAX_CUBES:
-        raise SpecError(
-            f"--cubes {count}: at most {MAX_CUBES} (MAX_CUBES: each cube keeps a solver in "
-            "memory while the run lasts)"
-        )
+    _check_count(count)
     sizes = sorted(
         ((labels(f), i) for i, f in enumerate(features) if labels(f)), key=lambda s: (-s[0], s[1])
     )
@@ -64,6 +58,32 @@ def cube_split(features: Sequence[Feature], count: int) -> list[tuple[int, int]]
             "cubes split the class key's binned features, and it has none; add one to the "
             "scenario's coverage: (or --feature), e.g. 'other.v@0 in 0:40:2'"
         )
+    split = _factored(sizes, count)
+    if split is not None:
+        return split
+    most = sizes[0][0] * sizes[1][0] if len(sizes) > 1 else sizes[0][0]
+    raise SpecError(
+        f"--cubes {count}: the class key's binned features make at most {most} cubes, and only "
+        "counts that factor over their bins; give fewer cubes or finer bins"
+    )
+
+
+def _check_count(count: int) -> None:
+    """Raise a SpecError unless ``count`` is between 1 and :data:`MAX_CUBES`."""
+    if count < 1:
+        raise SpecError(f"--cubes {count}: give at least 1 cube")
+    if count > MAX_CUBES:
+        raise SpecError(
+            f"--cubes {count}: at most {MAX_CUBES} (MAX_CUBES: each cube keeps a solver in "
+            "memory while the run lasts)"
+        )
+
+
+def _factored(sizes: Sequence[tuple[int, int]], count: int) -> list[tuple[int, int]] | None:
+    """``count`` as the radix of the largest feature, or as a product over the two largest.
+
+    ``sizes`` are (bins, feature index) pairs, largest first; None if no such split exists.
+    """
     (l1, f1), *rest = sizes
     if count <= l1:
         return [(f1, count)]
@@ -72,11 +92,7 @@ def cube_split(features: Sequence[Feature], count: int) -> list[tuple[int, int]]
         for r1 in range(l1, 0, -1):
             if count % r1 == 0 and count // r1 <= l2:
                 return [(f1, r1), (f2, count // r1)]
-    most = l1 * rest[0][0] if rest else l1
-    raise SpecError(
-        f"--cubes {count}: the class key's binned features make at most {most} cubes, and only "
-        "counts that factor over their bins; give fewer cubes or finer bins"
-    )
+    return None
 
 
 def cube_constraint(

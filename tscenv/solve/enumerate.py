@@ -271,55 +271,43 @@ class Enumerator:
         """
         start = time.perf_counter()
         enc, proj, solver = self._open()
-        pool = process_pool(verify_workers)
-        pending: deque[tuple[ConcreteScenario, Future[bool] | None]] = deque()
-        depth = 2 * verify_workers if pool is not None else 1
-        exhausted = False
+        pipeline = _Verification(self.spec, self.samples, verify_workers)
         finished = False
         try:
             while self.stats.found < n:
-                # Keep the verifiers busy: look for the next models while the oldest is checked.
-                while (
-                    not exhausted and self.stats.found + len(pending) < n and len(pending) < depth
-                ):
-                    sc = self._next(enc, proj, solver, start)
-                    if sc is None:
-                        exhausted = True
-                        break
-                    job = pool.submit(_accept, self.spec, sc, self.samples) if pool else None
-                    pending.append((sc, job))
-                    head = pending[0][1]
-                    if head is None or head.done():
-                        break
-                if not pending:
+                pipeline.fill(lambda: self._next(enc, proj, solver, start), n - self.stats.found)
+                taken = pipeline.take()
+                if taken is None:
                     break
-                sc, job = pending.popleft()
-                ok = job.result() if job is not None else _accept(self.spec, sc, self.samples)
+                sc, ok = taken
                 if not ok:
                     self.stats.rejected += 1
                     if on_check:
                         on_check(self.stats)
                     continue
-                index = first_index + self.stats.found
-                self.stats.found += 1
-                self.stats.seconds = time.perf_counter() - start
-                self.stats.times.append(self.stats.seconds)
-                if on_check:
-                    on_check(self.stats)
-                yield dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
+                yield self._emitted(sc, first_index, start, on_check)
             if self.stats.found >= n and not self.stats.stopped_by:
                 self.stats.stopped_by = "count"
             finished = True
         finally:
-            for _, job in pending:
-                if job is not None:
-                    job.cancel()
-            if pool is not None:
-                # A normal end waits for the workers: a pool left running at interpreter exit
-                # may have its wake-up pipe closed under it ("Exception ignored ... Bad file
-                # descriptor"). An interrupt or an error does not wait.
-                pool.shutdown(wait=finished, cancel_futures=True)
+            pipeline.close(finished)
         self.stats.seconds = time.perf_counter() - start
+
+    def _emitted(
+        self,
+        sc: ConcreteScenario,
+        first_index: int,
+        start: float,
+        on_check: Callable[[EnumerationStats], None] | None,
+    ) -> ConcreteScenario:
+        """Count an accepted scenario as found and give it its index and id."""
+        index = first_index + self.stats.found
+        self.stats.found += 1
+        self.stats.seconds = time.perf_counter() - start
+        self.stats.times.append(self.stats.seconds)
+        if on_check:
+            on_check(self.stats)
+        return dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
 
     def near(
         self, record: Mapping[str, Any], width: int = 1, hold: Collection[str] = ()
@@ -405,32 +393,52 @@ class Enumerator:
             if self._ended:
                 self._ended = False  # a later call checks again (as it always did)
                 return None
-            if self._has_model:
-                answer, steered = z3.sat, None
-            else:
-                answer, steered = self._steered_check(proj, solver)
-            self._has_model = False
+            answer, steered = self._answer(proj, solver)
             self.stats.seconds = time.perf_counter() - start
-            if answer == z3.unsat:
-                self.stats.complete = True
-                self.stats.stopped_by = "complete"
-                self._ended = True
-                continue
-            if answer == z3.unknown:
-                # z3 also answers unknown to a Ctrl-C it swallowed (``give_up_reason``).
-                reason = give_up_reason(solver, self._check_seconds, self.config)
-                if is_interrupt(reason):
-                    self.stats.stopped_by = "interrupted"
+            if answer != z3.sat:
+                if not self._search_ended(solver, answer):
                     return None
-                self.stats.stopped_by = "timeout"
-                self._ended = True
                 continue
             sc = self._model_scenario(enc, proj, solver, steered=steered)
-            if steering.new_behaviour_left and not steering.last_was_new:
-                self._held.append(sc)
-                self.stats.held += 1
-                continue
-            return sc
+            if not self._held_back(sc):
+                return sc
+
+    def _answer(
+        self, proj: FeatureEncoding, solver: z3.Solver
+    ) -> tuple[z3.CheckSatResult, Group | None]:
+        """The answer for the next model: the last check's SAT if nothing was added since."""
+        if self._has_model:
+            self._has_model = False
+            return z3.sat, None
+        return self._steered_check(proj, solver)
+
+    def _held_back(self, sc: ConcreteScenario) -> bool:
+        """Hold ``sc`` back if its behaviour repeats one found while new ones may be left."""
+        steering = self._steering
+        assert steering is not None
+        if steering.new_behaviour_left and not steering.last_was_new:
+            self._held.append(sc)
+            self.stats.held += 1
+            return True
+        return False
+
+    def _search_ended(self, solver: z3.Solver, answer: z3.CheckSatResult) -> bool:
+        """Record why the search ended (UNSAT: complete; unknown: a timeout or an interrupt).
+
+        Returns False on an interrupt: nothing more comes out, the held models neither. z3 also
+        answers unknown to a Ctrl-C it swallowed (``give_up_reason``).
+        """
+        if answer == z3.unsat:
+            self.stats.complete = True
+            self.stats.stopped_by = "complete"
+        else:
+            reason = give_up_reason(solver, self._check_seconds, self.config)
+            if is_interrupt(reason):
+                self.stats.stopped_by = "interrupted"
+                return False
+            self.stats.stopped_by = "timeout"
+        self._ended = True
+        return True
 
     def _model_scenario(
         self,
@@ -465,36 +473,68 @@ class Enumerator:
         """
         steering = self._steering
         assert steering is not None
+        decided = self._novel_in_a_group(solver, steering)
+        if decided is not None:
+            return decided
+        answer = self._novel_behaviour(solver, steering)
+        if answer is not None:
+            return answer, None
+        answer = self._check(solver, budget=CHECK_BUDGET)
+        if answer != z3.unknown or not self._over_budget:
+            return answer, None
+        answer = self._small_move(solver, steering)
+        if answer is not None:
+            return answer, None
+        return self._check(solver), None
+
+    def _novel_in_a_group(
+        self, solver: z3.Solver, steering: Steering
+    ) -> tuple[z3.CheckSatResult, Group | None] | None:
+        """Ask the live groups in turn for novelty; None when the fallbacks are to go on.
+
+        A group whose check is UNSAT is proved spent (no remaining class is new in it, and in
+        the behaviour while that is asked for; clauses only accumulate, so it stays proved)
+        and the next group is asked; a check past its budget ends the round.
+        """
         for group in steering.next_groups():
             answer = self._check(solver, *steering.assumptions(group), budget=CHECK_BUDGET)
             if answer == z3.sat:
                 return answer, group
             if answer == z3.unsat:
-                # Proved: no remaining class is new in this group (and in the behaviour, while
-                # that is asked for; clauses only accumulate, so it stays proved).
                 group.alive = False
                 continue
             if not self._over_budget:
                 return answer, None  # the timeout, or an interrupt
-            break
+            return None
+        return None
+
+    def _novel_behaviour(self, solver: z3.Solver, steering: Steering) -> z3.CheckSatResult | None:
+        """Ask for a new behaviour alone; None when the fallbacks are to go on."""
         behaviour = steering.behaviour
-        if behaviour is not None and behaviour.alive:
-            answer = self._check(solver, behaviour.literal, budget=CHECK_BUDGET)
-            if answer == z3.sat or (answer == z3.unknown and not self._over_budget):
-                return answer, None
-            if answer == z3.unsat:
-                behaviour.alive = False  # proved: every remaining class moves as one found
-        answer = self._check(solver, budget=CHECK_BUDGET)
-        if answer != z3.unknown or not self._over_budget:
-            return answer, None
-        if self._last is not None:
-            for group in steering.groups:
-                literal, clauses = steering.keep_all_but(self._last, group)
-                solver.add(*clauses)
-                answer = self._check(solver, literal, budget=CHECK_BUDGET)
-                if answer == z3.sat or (answer == z3.unknown and not self._over_budget):
-                    return answer, None
-        return self._check(solver), None
+        if behaviour is None or not behaviour.alive:
+            return None
+        answer = self._check(solver, behaviour.literal, budget=CHECK_BUDGET)
+        if self._decisive(answer):
+            return answer
+        if answer == z3.unsat:
+            behaviour.alive = False  # proved: every remaining class moves as one found
+        return None
+
+    def _small_move(self, solver: z3.Solver, steering: Steering) -> z3.CheckSatResult | None:
+        """Ask for a class that keeps every group but one as the last model had it, in turn."""
+        if self._last is None:
+            return None
+        for group in steering.groups:
+            literal, clauses = steering.keep_all_but(self._last, group)
+            solver.add(*clauses)
+            answer = self._check(solver, literal, budget=CHECK_BUDGET)
+            if self._decisive(answer):
+                return answer
+        return None
+
+    def _decisive(self, answer: z3.CheckSatResult) -> bool:
+        """A model, or an unknown answer that did not come from the work budget (timeout)."""
+        return answer == z3.sat or (answer == z3.unknown and not self._over_budget)
 
     def _check(
         self, solver: z3.Solver, *assumptions: z3.BoolRef, budget: int = 0
@@ -559,6 +599,59 @@ class Parallel:
     backend: Backend = "process"
     address: str | None = None
     """ Ray's cluster address (``auto``, ``ray://host:port``); None: a local instance """
+
+
+class _Verification:
+    """The verifier and the scene monitor on the models of a run, in model order.
+
+    With workers, the next models are looked for while the oldest is checked in another process
+    (up to two models a worker in flight); without, each model is checked in turn, here.
+    """
+
+    def __init__(self, spec: ScenarioSpec, samples: int, workers: int) -> None:
+        self.spec = spec
+        self.samples = samples
+        self.pool = process_pool(workers)
+        self.depth = 2 * workers if self.pool is not None else 1
+        self.pending: deque[tuple[ConcreteScenario, Future[bool] | None]] = deque()
+        self.exhausted = False
+        """ The model source has run out (``next_model`` gave None) """
+
+    def fill(self, next_model: Callable[[], ConcreteScenario | None], room: int) -> None:
+        """Take models from ``next_model`` while fewer than ``room`` and the depth are in flight.
+
+        Stops early once the oldest model's check is done (or runs here): its result is due.
+        """
+        while not self.exhausted and len(self.pending) < min(room, self.depth):
+            sc = next_model()
+            if sc is None:
+                self.exhausted = True
+                return
+            job = self.pool.submit(_accept, self.spec, sc, self.samples) if self.pool else None
+            self.pending.append((sc, job))
+            head = self.pending[0][1]
+            if head is None or head.done():
+                return
+
+    def take(self) -> tuple[ConcreteScenario, bool] | None:
+        """The oldest model in flight and whether it passed both checks (None: none left)."""
+        if not self.pending:
+            return None
+        sc, job = self.pending.popleft()
+        ok = job.result() if job is not None else _accept(self.spec, sc, self.samples)
+        return sc, ok
+
+    def close(self, finished: bool) -> None:
+        """Cancel the checks in flight and end the pool (waiting for it after a normal end).
+
+        A pool left running at interpreter exit may have its wake-up pipe closed under it
+        ("Exception ignored ... Bad file descriptor"); an interrupt or an error does not wait.
+        """
+        for _, job in self.pending:
+            if job is not None:
+                job.cancel()
+        if self.pool is not None:
+            self.pool.shutdown(wait=finished, cancel_futures=True)
 
 
 def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
@@ -633,34 +726,9 @@ def _sample_locked(
     mode = "a" if resume else "w"
     path.parent.mkdir(parents=True, exist_ok=True)
     first_index = 1 + max((sc.index for sc in existing), default=-1)
-    stats = EnumerationStats()
-    if parallel is None:
-        enumerator = Enumerator(
-            spec, features=features, config=config, slices=slices, recenter=recenter
-        )
-        enumerator.block(sc.features for sc in existing)
-        stats = enumerator.stats
-        models = enumerator.run(wanted, first_index=first_index, on_check=tick)
-    else:
-        from tscenv.solve.workers import run_cubes
-
-        stats.resumed = len(existing)
-        models = run_cubes(
-            spec,
-            wanted,
-            cubes=parallel.cubes,
-            workers=parallel.workers,
-            backend=parallel.backend,
-            address=parallel.address,
-            features=features,
-            config=config,
-            slices=slices,
-            recenter=recenter,
-            blocked=[sc.features for sc in existing],
-            first_index=first_index,
-            stats=stats,
-            on_found=tick,
-        )
+    models, stats = _models(
+        spec, wanted, existing, first_index, tick, features, config, slices, recenter, parallel
+    )
     try:
         with open(path, mode, encoding="utf-8") as fh:
             for sc in models:
@@ -672,6 +740,47 @@ def _sample_locked(
         if bar is not None:
             bar.close()
     return stats
+
+
+def _models(
+    spec: ScenarioSpec,
+    wanted: int,
+    existing: list[ConcreteScenario],
+    first_index: int,
+    tick: Callable[[EnumerationStats], None],
+    features: tuple[Feature, ...] | None,
+    config: SolverConfig | None,
+    slices: int | None,
+    recenter: bool,
+    parallel: Parallel | None,
+) -> tuple[Iterator[ConcreteScenario], EnumerationStats]:
+    """The scenarios a run adds to a library (the ``existing`` ones blocked), and its stats."""
+    if parallel is None:
+        enumerator = Enumerator(
+            spec, features=features, config=config, slices=slices, recenter=recenter
+        )
+        enumerator.block(sc.features for sc in existing)
+        return enumerator.run(wanted, first_index=first_index, on_check=tick), enumerator.stats
+    from tscenv.solve.workers import run_cubes
+
+    stats = EnumerationStats(resumed=len(existing))
+    models = run_cubes(
+        spec,
+        wanted,
+        cubes=parallel.cubes,
+        workers=parallel.workers,
+        backend=parallel.backend,
+        address=parallel.address,
+        features=features,
+        config=config,
+        slices=slices,
+        recenter=recenter,
+        blocked=[sc.features for sc in existing],
+        first_index=first_index,
+        stats=stats,
+        on_found=tick,
+    )
+    return models, stats
 
 
 def _resumed(spec: ScenarioSpec, path: Path) -> list[ConcreteScenario]:

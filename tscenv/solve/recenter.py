@@ -61,16 +61,26 @@ def _reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons | Non
     if z3.is_implies(e):
         return _implication_reasons(e, positive, model)
     if z3.is_app_of(e, z3.Z3_OP_ITE) and e.sort() == z3.BoolSort(e.ctx):
-        c = e.arg(0)
-        branch = e.arg(1) if _true(model, c) else e.arg(2)
-        return [(c, _true(model, c)), (branch, positive)]
+        return _ite_reasons(e, positive, model)
     if z3.is_eq(e) and e.arg(0).sort() == z3.BoolSort(e.ctx):
-        a, b = e.arg(0), e.arg(1)
-        va = _true(model, a)
-        return [(a, va), (b, va if positive else not va)]
+        return _iff_reasons(e, positive, model)
     if any(z3.is_app_of(e, op) for op in (z3.Z3_OP_PB_EQ, z3.Z3_OP_PB_LE, z3.Z3_OP_PB_GE)):
         return []
     return None
+
+
+def _ite_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
+    """A Boolean if-then-else: its condition's value and the branch it selects."""
+    c = e.arg(0)
+    branch = e.arg(1) if _true(model, c) else e.arg(2)
+    return [(c, _true(model, c)), (branch, positive)]
+
+
+def _iff_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
+    """An equivalence a == b: a's value, and b's equal (true) or opposite (false) to it."""
+    a, b = e.arg(0), e.arg(1)
+    va = _true(model, a)
+    return [(a, va), (b, va if positive else not va)]
 
 
 def _junction_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
@@ -158,47 +168,76 @@ def recenter(
             objectives alone often leave a model on its bin's edge (a gap of exactly 15 in the
             bin [15, 30)), since they rarely weigh that one direction.
     """
-    ctx = model.ctx
     cell = convex_cell(assertions, model)
     fixed = [b if _true(model, b) else z3.Not(b) for b in booleans]
     xs = _variables(cell)
     if not xs:
         return None
-    rng = random.Random(seed)
     closed = [closure(a) for a in cell]
     points = [[_value(model, x) for x in xs]]
-    objectives: list[z3.ArithRef] = []
-    for d in directions:
-        objectives += [d, -d]
-    for _ in range(vertices):
-        objectives.append(z3.Sum([rng.choice((-1, 1)) * rng.randint(1, 9) * x for x in xs]))
-    for objective in objectives:
-        opt = z3.Optimize(ctx=ctx)
-        opt.set("timeout", timeout_ms)
-        opt.add(*closed, *fixed)
-        handle = opt.maximize(objective)
-        if opt.check() != z3.sat:
-            continue
-        # A whole optimum comes back as an integer numeral (of sort Int), a negative one as
-        # the term -(c): simplified, either is a value; an epsilon or oo term is not.
-        upper = z3.simplify(opt.upper(handle))
-        if not (z3.is_rational_value(upper) or z3.is_int_value(upper)):
-            continue  # unbounded or strict optimum (epsilon): not a vertex we can use
-        m = opt.model()
-        points.append([_value(m, x) for x in xs])
+    for objective in _objectives(xs, directions, vertices, seed):
+        vertex = _vertex([*closed, *fixed], objective, xs, timeout_ms)
+        if vertex is not None:
+            points.append(vertex)
     if len(points) == 1:
         return None
+    return _at_centre([*assertions, *fixed], xs, points, timeout_ms)
+
+
+def _at_centre(
+    constraints: Sequence[z3.BoolRef],
+    xs: Sequence[z3.ArithRef],
+    points: Sequence[Sequence[Fraction]],
+    timeout_ms: int,
+) -> z3.ModelRef | None:
+    """A model of ``constraints`` with ``xs`` at the average of ``points``, or None."""
+    ctx = xs[0].ctx
     k = len(points)
     centre = [sum((p[i] for p in points), Fraction(0)) / k for i in range(len(xs))]
     solver = z3.Solver(ctx=ctx)
     solver.set("timeout", timeout_ms)
-    solver.add(*assertions, *fixed)
+    solver.add(*constraints)
     solver.add(
         *[x == z3.Q(c.numerator, c.denominator, ctx) for x, c in zip(xs, centre, strict=True)]
     )
     if solver.check() != z3.sat:
         return None
     return solver.model()
+
+
+def _objectives(
+    xs: Sequence[z3.ArithRef], directions: Sequence[z3.ArithRef], vertices: int, seed: int
+) -> list[z3.ArithRef]:
+    """Each direction maximised and minimised, then ``vertices`` random integer objectives."""
+    rng = random.Random(seed)
+    objectives: list[z3.ArithRef] = []
+    for d in directions:
+        objectives += [d, -d]
+    for _ in range(vertices):
+        objectives.append(z3.Sum([rng.choice((-1, 1)) * rng.randint(1, 9) * x for x in xs]))
+    return objectives
+
+
+def _vertex(
+    constraints: Sequence[z3.BoolRef],
+    objective: z3.ArithRef,
+    xs: Sequence[z3.ArithRef],
+    timeout_ms: int,
+) -> list[Fraction] | None:
+    """The values of ``xs`` at a vertex that maximises ``objective``, or None if none is usable."""
+    opt = z3.Optimize(ctx=objective.ctx)
+    opt.set("timeout", timeout_ms)
+    opt.add(*constraints)
+    handle = opt.maximize(objective)
+    if opt.check() != z3.sat:
+        return None
+    # A whole optimum comes back as an integer numeral (of sort Int), a negative one as
+    # the term -(c): simplified, either is a value; an epsilon or oo term is not.
+    upper = z3.simplify(opt.upper(handle))
+    if not (z3.is_rational_value(upper) or z3.is_int_value(upper)):
+        return None  # unbounded or strict optimum (epsilon): not a vertex we can use
+    m = opt.model()
+    return [_value(m, x) for x in xs]
 
 
 def _value(model: z3.ModelRef, x: z3.ArithRef) -> Fraction:

@@ -184,24 +184,8 @@ def _turn_speed_hint(spec: ScenarioSpec, core: Sequence[str]) -> str:
     That is: the core holds an actor's dynamics and no speed bound of that actor in the core
     lies above every floor of its curved intervals.
     """
-    parts = []
-    for name in core:
-        if not name.startswith("dynamics:"):
-            continue
-        actor = name.split(":", 1)[1]
-        try:
-            curved = [iv for iv in spec.actor(actor).intervals if iv.hi > iv.lo]
-        except KeyError:
-            continue
-        floors = [turn_speed_floor(spec, actor, iv.lo, iv.hi) for iv in curved]
-        caps = _speed_caps(core, actor)
-        if not floors or (caps and min(caps) >= max(floors)):
-            continue  # the core's speed bounds all leave room above every floor
-        listed = ", ".join(
-            f"{floor:.3g} m/s in [{math.degrees(iv.lo):g}, {math.degrees(iv.hi):g}] deg"
-            for floor, iv in zip(floors, curved, strict=True)
-        )
-        parts.append(f"{actor}: {listed}")
+    actors = [name.split(":", 1)[1] for name in core if name.startswith("dynamics:")]
+    parts = [part for actor in actors if (part := _floors_in_conflict(spec, core, actor))]
     if not parts:
         return ""
     return (
@@ -210,6 +194,23 @@ def _turn_speed_hint(spec: ScenarioSpec, core: Sequence[str]) -> str:
         + "; ".join(parts)
         + "; a lower degree, longer slices or narrower intervals lower it"
     )
+
+
+def _floors_in_conflict(spec: ScenarioSpec, core: Sequence[str], actor: str) -> str:
+    """``actor``'s curved-slice speed floors, listed, if no speed bound of the core clears them."""
+    try:
+        curved = [iv for iv in spec.actor(actor).intervals if iv.hi > iv.lo]
+    except KeyError:
+        return ""
+    floors = [turn_speed_floor(spec, actor, iv.lo, iv.hi) for iv in curved]
+    caps = _speed_caps(core, actor)
+    if not floors or (caps and min(caps) >= max(floors)):
+        return ""  # the core's speed bounds all leave room above every floor
+    listed = ", ".join(
+        f"{floor:.3g} m/s in [{math.degrees(iv.lo):g}, {math.degrees(iv.hi):g}] deg"
+        for floor, iv in zip(floors, curved, strict=True)
+    )
+    return f"{actor}: {listed}"
 
 
 def concrete_from_model(

@@ -181,13 +181,7 @@ def check(
         solver.set("rlimit", budget)
     before = rlimit_count(solver)
     start = time.perf_counter()
-    if encoding.bystanders:
-        answer = placed_first(solver, encoding)
-    else:
-        solver.add(*encoding.assertions())
-        if refine is not None:
-            solver.push()  # incremental from the first check on: the refining check reuses it
-        answer = solver.check()
+    answer = _first_answer(solver, encoding, incremental=refine is not None)
     seconds = time.perf_counter() - start
     if ran_out(solver, answer, before, budget):
         raise OverBudget(
@@ -198,16 +192,7 @@ def check(
     if budget:
         solver.set("rlimit", 0)  # the refining check runs without one
     if answer == z3.sat:
-        model = solver.model()
-        if refine is None:
-            return CheckResult(model=model, seconds=seconds)
-        solver.add(*refine())
-        refined = solver.check() == z3.sat
-        return CheckResult(
-            model=solver.model() if refined else model,
-            seconds=time.perf_counter() - start,
-            refined=refined,
-        )
+        return _model_result(solver, refine, seconds, start)
     if answer == z3.unknown:
         reason = give_up_reason(solver, seconds, config)
         raise SolverTimeout(
@@ -216,15 +201,51 @@ def check(
             n_slices=encoding.n_slices,
             reason=reason,
         )
+    raise _infeasible(encoding, config, core)
+
+
+def _first_answer(solver: z3.Solver, encoding: Encoding, *, incremental: bool) -> z3.CheckSatResult:
+    """The first check of :func:`check`: bystanders placed last, or everything at once."""
+    if encoding.bystanders:
+        return placed_first(solver, encoding)
+    solver.add(*encoding.assertions())
+    if incremental:
+        solver.push()  # incremental from the first check on: the refining check reuses it
+    return solver.check()
+
+
+def _model_result(
+    solver: z3.Solver,
+    refine: Callable[[], Sequence[z3.BoolRef]] | None,
+    seconds: float,
+    start: float,
+) -> CheckResult:
+    """The SAT answer's model, refined by a second check with ``refine()`` where it can be."""
+    model = solver.model()
+    if refine is None:
+        return CheckResult(model=model, seconds=seconds)
+    solver.add(*refine())
+    refined = solver.check() == z3.sat
+    return CheckResult(
+        model=solver.model() if refined else model,
+        seconds=time.perf_counter() - start,
+        refined=refined,
+    )
+
+
+def _infeasible(
+    encoding: Encoding, config: SolverConfig, core: bool
+) -> SolverTimeout | UnsatisfiableError:
+    """The error of an UNSAT answer, naming a minimised core (a timeout if that was interrupted)."""
     found = unsat_core(encoding, config) if core else Core(())
     if found.interrupted:
-        raise SolverTimeout(
+        return SolverTimeout(
             f"no concrete scenario exists with {encoding.n_slices} slices (proved); the core "
             "minimisation was interrupted",
             n_slices=encoding.n_slices,
             reason=found.reason,
         )
-    raise UnsatisfiableError(
+    return UnsatisfiableError(
         f"no concrete scenario exists with {encoding.n_slices} slices; conflicting: "
         f"{found.describe()}",
         core=found.names,

@@ -72,6 +72,14 @@ class Group:
     """ False once the solver proved that no remaining class has a new value """
 
 
+def _group(proj: FeatureEncoding, name: str, kinds: Sequence[str]) -> Group | None:
+    """The group of the projection's features of ``kinds``, or None if it has none."""
+    features = tuple(i for i, ef in enumerate(proj.features) if ef.feature.kind in kinds)
+    if not features:
+        return None
+    return Group(name, features, z3.Bool(f"novel.{name}", proj.ctx))
+
+
 class Steering:
     """The novelty groups of one enumeration and whose turn it is (module doc).
 
@@ -81,18 +89,14 @@ class Steering:
 
     def __init__(self, proj: FeatureEncoding) -> None:
         self.proj = proj
-        ctx = proj.ctx
         kinds = [ef.feature.kind for ef in proj.features]
-        self.groups: list[Group] = []
-        for name, members in GROUP_KINDS.items():
-            features = tuple(i for i, k in enumerate(kinds) if k in members)
-            if features:
-                self.groups.append(Group(name, features, z3.Bool(f"novel.{name}", ctx)))
-        moving = tuple(i for i, k in enumerate(kinds) if k in BEHAVIOUR_KINDS)
+        self.groups: list[Group] = [
+            g for name, members in GROUP_KINDS.items() if (g := _group(proj, name, members))
+        ]
         self.behaviour: Group | None = None
         """ Novelty in the behaviour, asked for with every group's (None: the key is one) """
-        if moving and len(moving) < len(kinds):
-            self.behaviour = Group("behaviour", moving, z3.Bool("novel.behaviour", ctx))
+        if sum(k in BEHAVIOUR_KINDS for k in kinds) < len(kinds):
+            self.behaviour = _group(proj, "behaviour", BEHAVIOUR_KINDS)
         self.turn = 0
         self._seen: set[bytes] = set()
         """ The behaviours of the models found so far: digests of their behaviour features' true

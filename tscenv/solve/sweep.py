@@ -30,6 +30,7 @@ from tscenv.encoding.expr import const
 from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SpecError
 from tscenv.parallel import ray_map
+from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import atomic_path, atomic_write, dumps_scenario
 from tscenv.solve.scenario import LABELLED_BUDGET, concrete_from_model, slice_range
 from tscenv.solve.solver import give_up_reason, make_solver, ran_out, rlimit_count, unsat_core
@@ -233,8 +234,6 @@ def decide_cell(
     witness). Only an UNSAT cell pays for a fresh solver that minimises its core; a
     minimisation that times out leaves the core empty with ``reason`` saying so.
     """
-    from tscenv.verify import accepts
-
     bounds = tuple(axis.bins()[k] for axis, k in zip(axes, index, strict=True))
     start = time.perf_counter()
     candidates = slice_range(spec)
@@ -243,11 +242,7 @@ def decide_cell(
         solver.push()
         try:
             solver.add(*_cell_constraints(enc, axes, bounds))
-            checked = time.perf_counter()
-            answer, over_budget = _labelled_check(solver, labels)
-            if answer != z3.sat and (over_budget or answer == z3.unsat):
-                checked = time.perf_counter()
-                answer = solver.check(z3.Not(labels))  # decides: excludes no trajectory
+            answer, over_budget, checked = _cell_answer(solver, labels)
             if answer == z3.unknown:
                 return CellResult(
                     index,
@@ -265,15 +260,56 @@ def decide_cell(
             sc = concrete_from_model(enc, model, seed=config.seed, index=0)
         finally:
             solver.pop()
-        if not accepts(spec, sc):
-            # Never claim a cell on an unverified witness (a soundness bug if it happens).
-            return CellResult(
-                index, bounds, "UNKNOWN", time.perf_counter() - start, n, reason="unverified"
-            )
+        return _witnessed(spec, sc, index, bounds, n, start)
+    return _proved_empty(spec, axes, index, bounds, candidates[-1], config, start)
+
+
+def _cell_answer(solver: z3.Solver, labels: z3.BoolRef) -> tuple[z3.CheckSatResult, bool, float]:
+    """The cell's answer: with the labels on, then deciding without them if that was no model.
+
+    Returns the answer, whether the labelled check ran past its budget, and when the deciding
+    check started.
+    """
+    checked = time.perf_counter()
+    answer, over_budget = _labelled_check(solver, labels)
+    if answer != z3.sat and (over_budget or answer == z3.unsat):
+        checked = time.perf_counter()
+        answer = solver.check(z3.Not(labels))  # decides: excludes no trajectory
+    return answer, over_budget, checked
+
+
+def _witnessed(
+    spec: ScenarioSpec,
+    sc: ConcreteScenario,
+    index: tuple[int, ...],
+    bounds: tuple[tuple[float, float], ...],
+    n: int,
+    start: float,
+) -> CellResult:
+    """A SAT cell with its witness, or UNKNOWN if the verifier or the monitor rejects it."""
+    from tscenv.verify import accepts
+
+    if not accepts(spec, sc):
+        # Never claim a cell on an unverified witness (a soundness bug if it happens).
         return CellResult(
-            index, bounds, "SAT", time.perf_counter() - start, n, witness=dumps_scenario(sc)
+            index, bounds, "UNKNOWN", time.perf_counter() - start, n, reason="unverified"
         )
-    enc = ScenarioEncoding(spec, candidates[-1], canonical=False)
+    return CellResult(
+        index, bounds, "SAT", time.perf_counter() - start, n, witness=dumps_scenario(sc)
+    )
+
+
+def _proved_empty(
+    spec: ScenarioSpec,
+    axes: Sequence[Axis],
+    index: tuple[int, ...],
+    bounds: tuple[tuple[float, float], ...],
+    n: int,
+    config: SolverConfig,
+    start: float,
+) -> CellResult:
+    """An UNSAT cell, its core minimised on a fresh encoding at ``n`` slices."""
+    enc = ScenarioEncoding(spec, n, canonical=False)
     enc.add("cell", _cell_constraints(enc, axes, bounds))
     core = unsat_core(enc, config)
     return CellResult(
@@ -281,7 +317,7 @@ def decide_cell(
         bounds,
         "UNSAT",
         time.perf_counter() - start,
-        candidates[-1],
+        n,
         core=core.names,
         reason="" if core.names else f"core {core.describe()}",
     )
@@ -346,9 +382,7 @@ def run_sweep(
     axes = tuple(axes)
     cells = list(itertools.product(*(range(len(a.bins())) for a in axes)))
     chunks = [tuple(cells[k : k + CELLS_PER_CHUNK]) for k in range(0, len(cells), CELLS_PER_CHUNK)]
-    # A journal's cell counts only where it is this grid's cell (its bounds too).
-    kept = {i: r for i, r in (decided or {}).items() if r.bounds == _grid_bounds(axes, i)}
-    results = {i: kept[i] for c in chunks if all(i in kept for i in c) for i in c}
+    results = _journalled(axes, chunks, decided or {})
     jobs: list[Chunk] = [(spec, axes, c, config) for c in chunks if c[0] not in results]
 
     def done(batch: list[CellResult]) -> None:
@@ -357,8 +391,31 @@ def run_sweep(
             if on_cell:
                 on_cell(r)
 
+    _run_chunks(jobs, done, backend=backend, workers=workers, address=address)
+    return [results[index] for index in cells]
+
+
+def _journalled(
+    axes: Sequence[Axis],
+    chunks: Sequence[tuple[tuple[int, ...], ...]],
+    decided: Mapping[tuple[int, ...], CellResult],
+) -> dict[tuple[int, ...], CellResult]:
+    """The journal's results of the chunks it decided whole (and of this grid's cells alone)."""
+    kept = {i: r for i, r in decided.items() if r.bounds == _grid_bounds(axes, i)}
+    return {i: kept[i] for c in chunks if all(i in kept for i in c) for i in c}
+
+
+def _run_chunks(
+    jobs: Sequence[Chunk],
+    done: Callable[[list[CellResult]], None],
+    *,
+    backend: Literal["process", "ray"],
+    workers: int,
+    address: str | None,
+) -> None:
+    """Decide the chunks on Ray, in this process or on a process pool; ``done`` takes each."""
     if backend == "ray":
-        ray_map(_decide, jobs, workers=workers, address=address, done=done)
+        ray_map(_decide, list(jobs), workers=workers, address=address, done=done)
     elif workers <= 1:
         for job in jobs:
             done(_decide(job))
@@ -366,7 +423,6 @@ def run_sweep(
         with ProcessPoolExecutor(max_workers=workers) as pool:
             for batch in pool.map(_decide, jobs, chunksize=1):
                 done(batch)
-    return [results[index] for index in cells]
 
 
 def write_sweep(

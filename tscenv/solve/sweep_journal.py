@@ -15,10 +15,13 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 from tscenv.errors import FormatError
 from tscenv.spec.limits import MAX_SCENARIO_BYTES, over_limit
+
+if TYPE_CHECKING:
+    from tscenv.solve.sweep import CellResult
 
 JOURNAL = "cells.journal.jsonl"
 """ File name of the journal in the sweep's output folder """
@@ -54,8 +57,6 @@ class SweepJournal:
     """
 
     def __init__(self, out: Path, header: Mapping[str, Any], *, resume: bool) -> None:
-        from tscenv.solve.sweep import CellResult
-
         out.mkdir(parents=True, exist_ok=True)
         self.path = out / JOURNAL
         self.decided: dict[tuple[int, ...], CellResult] = {}
@@ -81,20 +82,32 @@ class SweepJournal:
             self.path.unlink(missing_ok=True)
 
 
-def _read(path: Path, header: Mapping[str, Any]) -> dict[tuple[int, ...], Any]:
+def _read(path: Path, header: Mapping[str, Any]) -> dict[tuple[int, ...], CellResult]:
     """The cells of the journal at ``path`` (module doc for what is checked)."""
-    from tscenv.scenario.io import loads_scenario
-    from tscenv.solve.sweep import CellResult
-    from tscenv.verify import verify_scenario
-
     size = path.stat().st_size
     if size > MAX_SCENARIO_BYTES * 64:
         raise FormatError(
             f"{path}: " + over_limit("a journal", MAX_SCENARIO_BYTES * 64, "64 MAX_SCENARIO_BYTES")
         )
     lines = path.read_text(encoding="utf-8", errors="replace").split("\n")
+    _check_header(path, lines[0], header)
+    out: dict[tuple[int, ...], CellResult] = {}
+    body = lines[1:]
+    for k, line in enumerate(body, start=2):
+        if not line.strip():
+            continue
+        result = _cell_result(path, k, line, last=k >= len(body))
+        if result is None:
+            continue  # the last line, cut off by a kill: decided again
+        _check_witness(path, k, result)
+        out[result.index] = result
+    return out
+
+
+def _check_header(path: Path, line: str, header: Mapping[str, Any]) -> None:
+    """Raise a FormatError unless the journal's first line is this sweep's ``header``."""
     try:
-        first = json.loads(lines[0])
+        first = json.loads(line)
     except (ValueError, RecursionError):
         first = None
     if first != dict(header):
@@ -102,30 +115,37 @@ def _read(path: Path, header: Mapping[str, Any]) -> dict[tuple[int, ...], Any]:
             f"{path}: this journal belongs to another sweep (another scenario file, grid, seed "
             "or timeout); delete it, or sweep into another folder"
         )
-    out: dict[tuple[int, ...], CellResult] = {}
-    body = lines[1:]
-    for k, line in enumerate(body, start=2):
-        if not line.strip():
-            continue
-        try:
-            result = CellResult.from_json(json.loads(line))
-        except (ValueError, KeyError, TypeError, RecursionError) as exc:
-            if k >= len(body):  # the last line, cut off by a kill: decided again
-                continue
-            message = f"{path}:{k}: not a cell result ({exc}); delete the journal"
-            raise FormatError(message) from None
-        if result.witness is not None:
-            try:
-                ok = verify_scenario(loads_scenario(result.witness)).ok
-            except (FormatError, ValueError) as exc:
-                raise FormatError(f"{path}:{k}: bad witness ({exc}); delete the journal") from None
-            if not ok:
-                raise FormatError(
-                    f"{path}:{k}: the witness of cell {list(result.index)} fails the verifier; "
-                    "delete the journal"
-                )
-        out[result.index] = result
-    return out
+
+
+def _cell_result(path: Path, k: int, line: str, *, last: bool) -> CellResult | None:
+    """The cell result on line ``k``; None for a cut-off ``last`` line (raises for another)."""
+    from tscenv.solve.sweep import CellResult
+
+    try:
+        return CellResult.from_json(json.loads(line))
+    except (ValueError, KeyError, TypeError, RecursionError) as exc:
+        if last:
+            return None
+        message = f"{path}:{k}: not a cell result ({exc}); delete the journal"
+        raise FormatError(message) from None
+
+
+def _check_witness(path: Path, k: int, result: CellResult) -> None:
+    """Raise a FormatError if the witness of the result on line ``k`` fails the verifier."""
+    from tscenv.scenario.io import loads_scenario
+    from tscenv.verify import verify_scenario
+
+    if result.witness is None:
+        return
+    try:
+        ok = verify_scenario(loads_scenario(result.witness)).ok
+    except (FormatError, ValueError) as exc:
+        raise FormatError(f"{path}:{k}: bad witness ({exc}); delete the journal") from None
+    if not ok:
+        raise FormatError(
+            f"{path}:{k}: the witness of cell {list(result.index)} fails the verifier; "
+            "delete the journal"
+        )
 
 
 __all__ = ["FORMAT", "JOURNAL", "SweepJournal", "journal_header"]
