@@ -121,20 +121,7 @@ class SceneEncoder:
         actor = self.actors[term_actor]
         n = self.degree
         if isinstance(actor, StaticActor):
-            outer, inner = self._static_boxes[term_actor]
-            x, y = Fraction(actor.x), Fraction(actor.y)
-            table: dict[str, tuple[Fraction, Fraction]] = {
-                "x": (x, x),
-                "y": (y, y),
-                "rear": (x + outer[0], x + inner[0]),
-                "front": (x + inner[1], x + outer[1]),
-                "right": (y + outer[2], y + inner[2]),
-                "left": (y + inner[3], y + outer[3]),
-                "v": (Fraction(0), Fraction(0)),
-                FIXED_SPEED: (Fraction(0), Fraction(0)),
-            }
-            lo, hi = table[attribute]
-            return [lo] * (n + 1), [hi] * (n + 1)
+            return self._static_bounds(actor, attribute)
         sv = actor.slices[i]
         if attribute in ("v", FIXED_SPEED):
             matrix = elevation_matrix(n - 1, 1)
@@ -155,6 +142,24 @@ class SceneEncoder:
         }[attribute]
         return [p + lo_off for p in base], [p + hi_off for p in base]
 
+    def _static_bounds(self, actor: StaticActor, attribute: str) -> tuple[list[Expr], list[Expr]]:
+        """Return the constant (lower, upper) control points of a parked actor's attribute."""
+        n = self.degree
+        outer, inner = self._static_boxes[actor.name]
+        x, y = Fraction(actor.x), Fraction(actor.y)
+        table: dict[str, tuple[Fraction, Fraction]] = {
+            "x": (x, x),
+            "y": (y, y),
+            "rear": (x + outer[0], x + inner[0]),
+            "front": (x + inner[1], x + outer[1]),
+            "right": (y + outer[2], y + inner[2]),
+            "left": (y + inner[3], y + outer[3]),
+            "v": (Fraction(0), Fraction(0)),
+            FIXED_SPEED: (Fraction(0), Fraction(0)),
+        }
+        lo, hi = table[attribute]
+        return [lo] * (n + 1), [hi] * (n + 1)
+
     # -- linear relations ----------------------------------------------------------------
 
     def row_exprs(
@@ -165,6 +170,13 @@ class SceneEncoder:
         One row per control point of the combined curve; a Fraction where every term is a
         constant. Coefficients and the constant are taken exactly (floats at their binary value).
         """
+        table = self._control_point_terms(terms, i)
+        return [self._row_expr(row, constant) for row in table]
+
+    def _control_point_terms(
+        self, terms: Sequence[tuple[Coefficient, str, str]], i: int
+    ) -> list[list[tuple[Fraction, Expr]]]:
+        """Per control point, each nonzero term with the bound its coefficient's sign selects."""
         table: list[list[tuple[Fraction, Expr]]] = [[] for _ in range(self.degree + 1)]
         for coefficient, actor, attribute in terms:
             c = Fraction(coefficient)
@@ -174,14 +186,15 @@ class SceneEncoder:
             chosen = lower if c > 0 else upper
             for k in range(self.degree + 1):
                 table[k].append((c, chosen[k]))
-        out: list[Expr] = []
-        for row in table:
-            symbolic = [(c, e) for c, e in row if not isinstance(e, Fraction)]
-            offset = Fraction(constant) + sum(
-                (c * e for c, e in row if isinstance(e, Fraction)), Fraction(0)
-            )
-            out.append(linear(symbolic, self.ctx, offset=offset) if symbolic else offset)
-        return out
+        return table
+
+    def _row_expr(self, row: Sequence[tuple[Fraction, Expr]], constant: Coefficient) -> Expr:
+        """One control point's row ``sum(c * bound) + constant``, a Fraction if all are constant."""
+        symbolic = [(c, e) for c, e in row if not isinstance(e, Fraction)]
+        offset = Fraction(constant) + sum(
+            (c * e for c, e in row if isinstance(e, Fraction)), Fraction(0)
+        )
+        return linear(symbolic, self.ctx, offset=offset) if symbolic else offset
 
     def nonnegative(
         self, terms: Sequence[tuple[Coefficient, str, str]], constant: Coefficient, i: int
@@ -205,44 +218,71 @@ class SceneEncoder:
         """
         v = FIXED_SPEED if fixed else "v"
         if isinstance(atom, Linear):
-            sign = 1 if atom.op == ">=" else -1
-            terms = [
-                (sign * t.coefficient, t.actor, v if t.attribute == "v" else t.attribute)
-                for t in atom.terms
-            ]
-            return rows(self.row_exprs(terms, sign * atom.constant, i))
+            return self._linear_cond(atom, i, v)
         if isinstance(atom, InRegion):
             return self.in_box_cond(atom.actor, self.regions[atom.region], i)
         if isinstance(atom, AheadOf):
-            a, b, g = atom.a, atom.b, -atom.gap
-            if atom.axis == "x":
-                return self._ge(i, g, (1, a, "rear"), (-1, b, "front"))
-            if atom.axis == "-x":
-                return self._ge(i, g, (1, b, "rear"), (-1, a, "front"))
-            if atom.axis == "y":
-                return self._ge(i, g, (1, a, "right"), (-1, b, "left"))
-            return self._ge(i, g, (1, b, "right"), (-1, a, "left"))
+            return self._ahead_cond(atom, i)
         if isinstance(atom, (TimeGap, Headway)):
-            a, b, t = atom.a, atom.b, atom.seconds
-            behind = self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"))
-            closing = [(-t, a, v)] + ([(t, b, v)] if isinstance(atom, TimeGap) else [])
-            return AllOf((behind, self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"), *closing)))
+            return self._gap_cond(atom, i, v)
         if isinstance(atom, Speed):
-            return AllOf(
-                (
-                    self._ge(i, -atom.lo, (1, atom.actor, v)),
-                    self._ge(i, atom.hi, (-1, atom.actor, v)),
-                )
+            return self._speed_cond(atom, i, v)
+        return self._state_cond(atom, i)
+
+    def _linear_cond(self, atom: Linear, i: int, v: str) -> Cond:
+        """A linear atom ``sum(c * actor.attribute) + c0 >= 0`` (or ``<= 0``) on slice ``i``."""
+        sign = 1 if atom.op == ">=" else -1
+        terms = [
+            (sign * t.coefficient, t.actor, v if t.attribute == "v" else t.attribute)
+            for t in atom.terms
+        ]
+        return rows(self.row_exprs(terms, sign * atom.constant, i))
+
+    def _ahead_cond(self, atom: AheadOf, i: int) -> Cond:
+        """``a`` is at least ``gap`` ahead of ``b`` along the atom's axis on slice ``i``."""
+        a, b, g = atom.a, atom.b, -atom.gap
+        if atom.axis == "x":
+            return self._ge(i, g, (1, a, "rear"), (-1, b, "front"))
+        if atom.axis == "-x":
+            return self._ge(i, g, (1, b, "rear"), (-1, a, "front"))
+        if atom.axis == "y":
+            return self._ge(i, g, (1, a, "right"), (-1, b, "left"))
+        return self._ge(i, g, (1, b, "right"), (-1, a, "left"))
+
+    def _gap_cond(self, atom: TimeGap | Headway, i: int, v: str) -> Cond:
+        """``a`` is behind ``b`` and closes the gap in no less than ``seconds`` on slice ``i``.
+
+        A time gap counts both speeds, a headway only the follower's.
+        """
+        a, b, t = atom.a, atom.b, atom.seconds
+        behind = self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"))
+        closing = [(-t, a, v)] + ([(t, b, v)] if isinstance(atom, TimeGap) else [])
+        return AllOf((behind, self._ge(i, 0.0, (1, b, "rear"), (-1, a, "front"), *closing)))
+
+    def _speed_cond(self, atom: Speed, i: int, v: str) -> Cond:
+        """The actor's speed lies in [lo, hi] on slice ``i``."""
+        return AllOf(
+            (
+                self._ge(i, -atom.lo, (1, atom.actor, v)),
+                self._ge(i, atom.hi, (-1, atom.actor, v)),
             )
+        )
+
+    def _state_cond(self, atom: Stopped | Reversing | NoOverlap, i: int) -> Cond:
+        """An atom on whether actors stand, reverse or touch on slice ``i``."""
         if isinstance(atom, Stopped):
             return self.stopped_cond(atom.actor, i)
         if isinstance(atom, Reversing):
-            actor = self.actors[atom.actor]
-            if isinstance(actor, StaticActor):
-                return rows([Fraction(-1)])
-            return AllOf((Lit(actor.slices[i].reverse), self.moving_cond(atom.actor, i)))
+            return self._reversing_cond(atom.actor, i)
         assert isinstance(atom, NoOverlap)
         return self.no_overlap_cond(atom.a, atom.b, i)
+
+    def _reversing_cond(self, name: str, i: int) -> Cond:
+        """The actor's reverse flag is set and it moves on slice ``i`` (never for a parked one)."""
+        actor = self.actors[name]
+        if isinstance(actor, StaticActor):
+            return rows([Fraction(-1)])
+        return AllOf((Lit(actor.slices[i].reverse), self.moving_cond(name, i)))
 
     def cond(self, formula: Formula, i: int, *, fixed: bool = False) -> Cond:
         """Return ``formula`` on slice ``i`` as a condition (``fixed``: see :meth:`atom_cond`)."""
@@ -302,14 +342,19 @@ class SceneEncoder:
         then names only the sides that can.
         """
         hull = None if isinstance(self.actors[name], StaticActor) else self.hull
+        implied = hull_implies(box, hull)
         parts: list[Cond] = []
-        for attr, bound, sign, implied in (
-            ("rear", box.xlo, 1, hull is not None and box.xlo <= hull.xlo),
-            ("front", box.xhi, -1, hull is not None and box.xhi >= hull.xhi),
-            ("right", box.ylo, 1, hull is not None and box.ylo <= hull.ylo),
-            ("left", box.yhi, -1, hull is not None and box.yhi >= hull.yhi),
+        for (attr, bound, sign), skip in zip(
+            (
+                ("rear", box.xlo, 1),
+                ("front", box.xhi, -1),
+                ("right", box.ylo, 1),
+                ("left", box.yhi, -1),
+            ),
+            implied,
+            strict=True,
         ):
-            if abs(bound) != float("inf") and not implied:
+            if abs(bound) != float("inf") and not skip:
                 parts.append(self._ge(i, -sign * bound, (sign, name, attr)))
         return AllOf(tuple(parts))
 
@@ -344,3 +389,15 @@ class SceneEncoder:
     def no_overlap(self, a: str, b: str, i: int) -> z3.BoolRef:
         """The bounding boxes of ``a`` and ``b`` are separated along x or y on all of slice i."""
         return self.no_overlap_cond(a, b, i).holds(self.ctx)
+
+
+def hull_implies(box: Box, hull: Box | None) -> tuple[bool, bool, bool, bool]:
+    """Which sides of ``box`` (xlo, xhi, ylo, yhi) the hull already keeps every body within."""
+    if hull is None:
+        return (False, False, False, False)
+    return (
+        box.xlo <= hull.xlo,
+        box.xhi >= hull.xhi,
+        box.ylo <= hull.ylo,
+        box.yhi >= hull.yhi,
+    )
