@@ -29,6 +29,10 @@ TOUCH_TOLERANCE = 1e-12
 """ Intervals whose gap is at most this share a heading [rad] (float noise of their bounds) """
 
 
+Box4 = tuple[z3.ArithRef, z3.ArithRef, z3.ArithRef, z3.ArithRef]
+""" Four box bounds (xmin, xmax, ymin, ymax) """
+
+
 @dataclass(frozen=True, slots=True)
 class SliceVars:
     """The z3 terms of one actor on one slice; names read ``ego.s3.p1.x``."""
@@ -53,9 +57,9 @@ class SliceVars:
     """ Bernstein coefficients (degree n - 2) of a lower bound on d(speed)/dt [m/s^2] """
     a_hi: tuple[z3.ArithRef, ...]
     """ Bernstein coefficients (degree n - 2) of an upper bound on d(speed)/dt [m/s^2] """
-    box: tuple[z3.ArithRef, z3.ArithRef, z3.ArithRef, z3.ArithRef]
+    box: Box4
     """ Outer bounding box (xmin, xmax, ymin, ymax) of the body, relative to p(t) [m] """
-    inner: tuple[z3.ArithRef, z3.ArithRef, z3.ArithRef, z3.ArithRef]
+    inner: Box4
     """ Inner bounds: upper bound of xmin, lower bound of xmax, upper of ymin, lower of ymax [m] """
 
 
@@ -107,6 +111,19 @@ class ActorEncoding:
         return z3.Real(f"{self.name}.{label}", self.ctx)
 
     def _make_vars(self) -> tuple[SliceVars, ...]:
+        """Make every slice's variables: all control points first, then each slice's others."""
+        points, end = self._make_points()
+        slices = []
+        for i in range(self.n_slices):
+            # Phi_cont's first part, p_n = p'_0, by sharing the variable.
+            last = points[i + 1][0] if i + 1 < self.n_slices else end
+            slices.append(self._make_slice(i, [*points[i], last]))
+        return tuple(slices)
+
+    def _make_points(
+        self,
+    ) -> tuple[list[list[tuple[z3.ArithRef, z3.ArithRef]]], tuple[z3.ArithRef, z3.ArithRef]]:
+        """Make p_0 .. p_(n-1) of every slice, then the end point p_n of the last slice."""
         n = self.degree
         points = [
             [(self._real(f"s{i}.p{k}.x"), self._real(f"s{i}.p{k}.y")) for k in range(n)]
@@ -116,40 +133,57 @@ class ActorEncoding:
             self._real(f"s{self.n_slices - 1}.p{n}.x"),
             self._real(f"s{self.n_slices - 1}.p{n}.y"),
         )
-        slices = []
-        for i in range(self.n_slices):
-            # Phi_cont's first part, p_n = p'_0, by sharing the variable.
-            last = points[i + 1][0] if i + 1 < self.n_slices else end
-            pts = [*points[i], last]
-            slices.append(
-                SliceVars(
-                    x=tuple(p[0] for p in pts),
-                    y=tuple(p[1] for p in pts),
-                    heading=tuple(
-                        z3.Bool(f"{self.name}.s{i}.h{j}", self.ctx)
-                        for j in range(len(self.constants))
-                    ),
-                    reverse=z3.Bool(f"{self.name}.s{i}.rev", self.ctx),
-                    v_lo=tuple(self._real(f"s{i}.vl{k}") for k in range(n)),
-                    v_hi=tuple(self._real(f"s{i}.vu{k}") for k in range(n)),
-                    v_cap=tuple(self._real(f"s{i}.vc{k}") for k in range(n)),
-                    a_lo=tuple(self._real(f"s{i}.al{k}") for k in range(n - 1)),
-                    a_hi=tuple(self._real(f"s{i}.au{k}") for k in range(n - 1)),
-                    box=(
-                        self._real(f"s{i}.bb.xmin"),
-                        self._real(f"s{i}.bb.xmax"),
-                        self._real(f"s{i}.bb.ymin"),
-                        self._real(f"s{i}.bb.ymax"),
-                    ),
-                    inner=(
-                        self._real(f"s{i}.bb.xmin_hi"),
-                        self._real(f"s{i}.bb.xmax_lo"),
-                        self._real(f"s{i}.bb.ymin_hi"),
-                        self._real(f"s{i}.bb.ymax_lo"),
-                    ),
-                )
-            )
-        return tuple(slices)
+        return points, end
+
+    def _make_slice(self, i: int, pts: list[tuple[z3.ArithRef, z3.ArithRef]]) -> SliceVars:
+        """Make slice ``i``'s labels, speed and acceleration bounds and box around ``pts``."""
+        heading = tuple(
+            z3.Bool(f"{self.name}.s{i}.h{j}", self.ctx) for j in range(len(self.constants))
+        )
+        reverse = z3.Bool(f"{self.name}.s{i}.rev", self.ctx)
+        v_lo, v_hi, v_cap, a_lo, a_hi = self._make_bounds(i)
+        box, inner = self._make_box(i)
+        return SliceVars(
+            x=tuple(p[0] for p in pts),
+            y=tuple(p[1] for p in pts),
+            heading=heading,
+            reverse=reverse,
+            v_lo=v_lo,
+            v_hi=v_hi,
+            v_cap=v_cap,
+            a_lo=a_lo,
+            a_hi=a_hi,
+            box=box,
+            inner=inner,
+        )
+
+    def _make_bounds(self, i: int) -> tuple[tuple[z3.ArithRef, ...], ...]:
+        """Make slice ``i``'s Bernstein coefficients of Phi_v (v_lo, v_hi, v_cap), Phi_acc."""
+        n = self.degree
+        return (
+            tuple(self._real(f"s{i}.vl{k}") for k in range(n)),
+            tuple(self._real(f"s{i}.vu{k}") for k in range(n)),
+            tuple(self._real(f"s{i}.vc{k}") for k in range(n)),
+            tuple(self._real(f"s{i}.al{k}") for k in range(n - 1)),
+            tuple(self._real(f"s{i}.au{k}") for k in range(n - 1)),
+        )
+
+    def _make_box(self, i: int) -> tuple[Box4, Box4]:
+        """Make slice ``i``'s outer and inner bounding-box variables of Phi_BB."""
+        return (
+            (
+                self._real(f"s{i}.bb.xmin"),
+                self._real(f"s{i}.bb.xmax"),
+                self._real(f"s{i}.bb.ymin"),
+                self._real(f"s{i}.bb.ymax"),
+            ),
+            (
+                self._real(f"s{i}.bb.xmin_hi"),
+                self._real(f"s{i}.bb.xmax_lo"),
+                self._real(f"s{i}.bb.ymin_hi"),
+                self._real(f"s{i}.bb.ymax_lo"),
+            ),
+        )
 
     def constraints(self) -> list[z3.BoolRef]:
         """Return Phi of Construction 2 for every slice, and Phi_cont between slices."""
@@ -246,31 +280,65 @@ class ActorEncoding:
         v_limit = const(self.params.v_max if sign > 0 else self.params.v_max_reverse, ctx)
         inv_d = const(1 / delta, ctx)
         inv_d2 = const(1 / delta**2, ctx)
-        out: list[z3.BoolRef] = []
         if c.straight:
-            for k, e in enumerate(fwd):
-                out += [e >= 0, _eq(dy[k], 0)]
-                out += [_eq(sv.v_lo[k], inv_d * e), _eq(sv.v_hi[k], inv_d * e)]
-                out += [_eq(sv.v_cap[k], inv_d * e)]
-            for k, e in enumerate(ddx):
-                acc = inv_d2 * (e if sign > 0 else -e)
-                out += [_eq(sv.a_lo[k], acc), _eq(sv.a_hi[k], acc)]
+            out = self._straight_directed(sv, fwd, dy, ddx, sign, inv_d, inv_d2)
         else:
-            tan_eta, tan_half = const(c.tan_eta, ctx), const(c.tan_half_eta, ctx)
-            floor = Fraction(c.min_dx)
-            if self.rate_max is not None:
-                floor = max(floor, Fraction(self.turn_speed_min) * delta)
-            for k, e in enumerate(fwd):
-                out += [e >= const(floor, ctx), dy[k] <= tan_eta * e, -dy[k] <= tan_eta * e]
-                out += [_eq(sv.v_lo[k], inv_d * e)]
-                out += [sv.v_hi[k] >= inv_d * (e + tan_half * dy[k])]
-                out += [sv.v_hi[k] >= inv_d * (e - tan_half * dy[k])]
-                out += [_eq(sv.v_cap[k], const(c.sec_eta / delta, ctx) * e)]
-            factor = const(c.acc_factor / delta**2, ctx)
-            for k, e in enumerate(ddy):
-                out += [sv.a_lo[k] <= -factor * e, sv.a_lo[k] <= factor * e]
-                out += [sv.a_hi[k] >= factor * e, sv.a_hi[k] >= -factor * e]
-        out += [v <= v_limit for v in sv.v_hi]
+            out = self._curved_directed(sv, c, fwd, dy, ddy, inv_d)
+        return out + self._directed_limits(sv, v_limit)
+
+    def _straight_directed(
+        self,
+        sv: SliceVars,
+        fwd: Sequence[z3.ArithRef],
+        dy: Sequence[z3.ArithRef],
+        ddx: Sequence[z3.ArithRef],
+        sign: int,
+        inv_d: z3.ArithRef,
+        inv_d2: z3.ArithRef,
+    ) -> list[z3.BoolRef]:
+        """Phi_H, Phi_valid, Phi_v, Phi_acc on a straight interval: exact speed and acceleration."""
+        out: list[z3.BoolRef] = []
+        for k, e in enumerate(fwd):
+            out += [e >= 0, _eq(dy[k], 0)]
+            out += [_eq(sv.v_lo[k], inv_d * e), _eq(sv.v_hi[k], inv_d * e)]
+            out += [_eq(sv.v_cap[k], inv_d * e)]
+        for k, e in enumerate(ddx):
+            acc = inv_d2 * (e if sign > 0 else -e)
+            out += [_eq(sv.a_lo[k], acc), _eq(sv.a_hi[k], acc)]
+        return out
+
+    def _curved_directed(
+        self,
+        sv: SliceVars,
+        c: IntervalConstants,
+        fwd: Sequence[z3.ArithRef],
+        dy: Sequence[z3.ArithRef],
+        ddy: Sequence[z3.ArithRef],
+        inv_d: z3.ArithRef,
+    ) -> list[z3.BoolRef]:
+        """Phi_H, Phi_valid, Phi_v, Phi_acc on a curved interval: the cone and its bounds."""
+        ctx, delta = self.ctx, self.delta
+        tan_eta, tan_half = const(c.tan_eta, ctx), const(c.tan_half_eta, ctx)
+        floor = Fraction(c.min_dx)
+        if self.rate_max is not None:
+            floor = max(floor, Fraction(self.turn_speed_min) * delta)
+        out: list[z3.BoolRef] = []
+        for k, e in enumerate(fwd):
+            out += [e >= const(floor, ctx), dy[k] <= tan_eta * e, -dy[k] <= tan_eta * e]
+            out += [_eq(sv.v_lo[k], inv_d * e)]
+            out += [sv.v_hi[k] >= inv_d * (e + tan_half * dy[k])]
+            out += [sv.v_hi[k] >= inv_d * (e - tan_half * dy[k])]
+            out += [_eq(sv.v_cap[k], const(c.sec_eta / delta, ctx) * e)]
+        factor = const(c.acc_factor / delta**2, ctx)
+        for k, e in enumerate(ddy):
+            out += [sv.a_lo[k] <= -factor * e, sv.a_lo[k] <= factor * e]
+            out += [sv.a_hi[k] >= factor * e, sv.a_hi[k] >= -factor * e]
+        return out
+
+    def _directed_limits(self, sv: SliceVars, v_limit: z3.ArithRef) -> list[z3.BoolRef]:
+        """The limits of Phi_v and Phi_acc: v_hi <= v_limit, a_min <= a_lo, a_hi <= a_max."""
+        ctx = self.ctx
+        out = [v <= v_limit for v in sv.v_hi]
         out += [a >= const(self.params.a_min, ctx) for a in sv.a_lo]
         out += [a <= const(self.params.a_max, ctx) for a in sv.a_hi]
         return out
@@ -295,29 +363,43 @@ class ActorEncoding:
         out: list[z3.BoolRef] = []
         for sv in self.slices:
             for pos, j in enumerate(order):
-                cj = self.constants[j]
                 for k in order[:pos]:
-                    ck = self.constants[k]
-                    if not _overlap(ck, cj):
-                        continue
-                    if ck.straight and cj.straight:
-                        if (ck.cos, ck.sin) == (cj.cos, cj.sin):
-                            out.append(z3.Not(sv.heading[j]))
-                        continue  # different rotations meet only where the actor stands
-                    for sign in (1, -1) if self.may_reverse else (1,):
-                        guard = sv.reverse if sign < 0 else z3.Not(sv.reverse)
-                        outside = self._outside(sv, ck, sign, margin)
-                        out.append(z3.Implies(z3.And(sv.heading[j], guard), outside))
+                    out += self._after_label(sv, j, k, margin)
             if self.may_reverse:
-                mu = const(margin, self.ctx)
-                moved = [
-                    d >= mu
-                    for x, y in zip(sv.x[1:], sv.y[1:], strict=True)
-                    for e in (x - sv.x[0], y - sv.y[0])
-                    for d in (e, -e)
-                ]
-                out.append(z3.Implies(sv.reverse, z3.Or(moved)))
+                out.append(self._reverse_moves(sv, margin))
         return out
+
+    def _after_label(self, sv: SliceVars, j: int, k: int, margin: Fraction) -> list[z3.BoolRef]:
+        """Label ``j`` needs the slice ``margin`` outside the earlier interval ``k`` it overlaps."""
+        cj, ck = self.constants[j], self.constants[k]
+        if not _overlap(ck, cj):
+            return []
+        if ck.straight and cj.straight:
+            # Different rotations meet only where the actor stands; one rotation: the first.
+            return [z3.Not(sv.heading[j])] if (ck.cos, ck.sin) == (cj.cos, cj.sin) else []
+        return self._outside_per_direction(sv, j, ck, margin)
+
+    def _outside_per_direction(
+        self, sv: SliceVars, j: int, ck: IntervalConstants, margin: Fraction
+    ) -> list[z3.BoolRef]:
+        """Per direction: label ``j`` in it puts a derivative point ``margin`` outside ``ck``."""
+        out: list[z3.BoolRef] = []
+        for sign in (1, -1) if self.may_reverse else (1,):
+            guard = sv.reverse if sign < 0 else z3.Not(sv.reverse)
+            outside = self._outside(sv, ck, sign, margin)
+            out.append(z3.Implies(z3.And(sv.heading[j], guard), outside))
+        return out
+
+    def _reverse_moves(self, sv: SliceVars, margin: Fraction) -> z3.BoolRef:
+        """A reverse flag needs some control point ``margin`` away from the first one."""
+        mu = const(margin, self.ctx)
+        moved = [
+            d >= mu
+            for x, y in zip(sv.x[1:], sv.y[1:], strict=True)
+            for e in (x - sv.x[0], y - sv.y[0])
+            for d in (e, -e)
+        ]
+        return z3.Implies(sv.reverse, z3.Or(moved))
 
     def _outside(
         self, sv: SliceVars, c: IntervalConstants, sign: int, margin: Fraction
