@@ -279,35 +279,51 @@ class ScenarioEncoding(Encoding):
 
     def _sequence(self) -> None:
         """Parts (a), (b), (c) of section 3, exactly one scene per slice, and s_j^i -> phi_j^i."""
-        s, n_scenes = self.active, len(self.spec.scenes)
-        seq: list[z3.BoolRef] = []
-        for i in range(self.n_slices - 1):
-            seq.append(z3.Implies(s[i + 1][0], s[i][0]))
-            for j in range(1, n_scenes):
-                seq.append(z3.Implies(s[i + 1][j], z3.Or(s[i][j], s[i][j - 1])))
-        seq += [s[0][0]] + [z3.Not(s[0][j]) for j in range(1, n_scenes)]
-        seq.append(s[-1][-1])
-        seq += [z3.PbEq([(b, 1) for b in row], 1) for row in s]
-        # Implied: scene j needs the j scenes before it and the ones after it one slice each.
-        # Stated outright, they spare the solver from learning them (no model is excluded).
-        last = self.n_slices - 1
-        seq += [
-            z3.Not(s[i][j])
-            for i in range(self.n_slices)
-            for j in range(n_scenes)
-            if j > i or (n_scenes - 1 - j) > last - i
-        ]
-        self.add("scene order", seq)
+        self.add("scene order", self._scene_order())
         for j, scene in enumerate(self.spec.scenes):
             items = scene.formula.items if isinstance(scene.formula, All) else (scene.formula,)
             for item in items:
                 self.add(
                     self._unique(f"scene {scene.name}: {formula_label(item)}"),
                     [
-                        z3.Implies(s[i][j], self.scenes.formula(item, i))
+                        z3.Implies(self.active[i][j], self.scenes.formula(item, i))
                         for i in range(self.n_slices)
                     ],
                 )
+
+    def _scene_order(self) -> list[z3.BoolRef]:
+        """Parts (a), (b), (c) of section 3, exactly one scene per slice, and the implied order."""
+        s, n_scenes = self.active, len(self.spec.scenes)
+        seq = self._scene_successions()
+        seq += [s[0][0]] + [z3.Not(s[0][j]) for j in range(1, n_scenes)]
+        seq.append(s[-1][-1])
+        seq += [z3.PbEq([(b, 1) for b in row], 1) for row in s]
+        return seq + self._unreachable_scenes()
+
+    def _unreachable_scenes(self) -> list[z3.BoolRef]:
+        """Scene j is off on slices too early for the j scenes before it or too late for the rest.
+
+        Implied: scene j needs the j scenes before it and the ones after it one slice each.
+        Stated outright, they spare the solver from learning them (no model is excluded).
+        """
+        s, n_scenes = self.active, len(self.spec.scenes)
+        last = self.n_slices - 1
+        return [
+            z3.Not(s[i][j])
+            for i in range(self.n_slices)
+            for j in range(n_scenes)
+            if j > i or (n_scenes - 1 - j) > last - i
+        ]
+
+    def _scene_successions(self) -> list[z3.BoolRef]:
+        """Part (a): a scene is active only if it or its predecessor was on the previous slice."""
+        s, n_scenes = self.active, len(self.spec.scenes)
+        seq: list[z3.BoolRef] = []
+        for i in range(self.n_slices - 1):
+            seq.append(z3.Implies(s[i + 1][0], s[i][0]))
+            for j in range(1, n_scenes):
+                seq.append(z3.Implies(s[i + 1][j], z3.Or(s[i][j], s[i][j - 1])))
+        return seq
 
     def _canonical_split(self) -> None:
         """Each slice in the earliest scene the run allows: one split per trajectory.
@@ -320,6 +336,13 @@ class ScenarioEncoding(Encoding):
         meets the strong negations only at the split's advances. The scenes hold where they
         are active with the speed bounds fixed by the control points.
         """
+        out, none = self._no_split_flags()
+        out += self._advances_need_no_split(none)
+        out += self._split_scenes_hold()
+        self.add("scene split", out)
+
+    def _no_split_flags(self) -> tuple[list[z3.BoolRef], dict[tuple[int, int], z3.BoolRef]]:
+        """Define ``none.S.sI`` from the last slice back: S violated, or no split from I + 1."""
         n, scenes, ctx = self.n_slices, self.spec.scenes, self.ctx
         last = len(scenes) - 1
         true = z3.BoolVal(True, ctx)
@@ -343,16 +366,26 @@ class ScenarioEncoding(Encoding):
                     continue
                 rest = z3.And(no_split(i + 1, j), no_split(i + 1, j + 1))
                 out.append(z3.Implies(b, z3.Or(violated, rest)))
+        return out, none
+
+    def _advances_need_no_split(self, none: dict[tuple[int, int], z3.BoolRef]) -> list[z3.BoolRef]:
+        """Where the run advances from scene S at slice I, no split of slices I.. starts in S."""
         s = self.active
-        for i in range(1, n):
-            for j in range(1, last + 1):
+        out: list[z3.BoolRef] = []
+        for i in range(1, self.n_slices):
+            for j in range(1, len(self.spec.scenes)):
                 if (i, j - 1) in none:
                     out.append(z3.Implies(z3.And(s[i - 1][j - 1], s[i][j]), none[(i, j - 1)]))
-        for i in range(n):
-            for j, scene in enumerate(scenes):
-                holds = self.scenes.cond(scene.formula, i, fixed=True).holds(ctx)
-                out.append(z3.Implies(s[i][j], holds))
-        self.add("scene split", out)
+        return out
+
+    def _split_scenes_hold(self) -> list[z3.BoolRef]:
+        """Every active scene holds with the speed bounds fixed by the control points."""
+        out: list[z3.BoolRef] = []
+        for i in range(self.n_slices):
+            for j, scene in enumerate(self.spec.scenes):
+                holds = self.scenes.cond(scene.formula, i, fixed=True).holds(self.ctx)
+                out.append(z3.Implies(self.active[i][j], holds))
+        return out
 
     def scene_of_slice(self, model: z3.ModelRef) -> list[str]:
         """Return the active scene's name on every slice of ``model``."""
