@@ -21,9 +21,18 @@ import z3
 from tscenv.encoding.cond import Rows, rows
 from tscenv.encoding.expr import const
 from tscenv.encoding.scenario import ScenarioEncoding
+from tscenv.encoding.scenes import hull_implies
 from tscenv.errors import FormatError
 from tscenv.spec.classkey import class_key, number
-from tscenv.spec.coverage import BinsFeature, Feature, LaneFeature, LanesFeature
+from tscenv.spec.coverage import (
+    BinsFeature,
+    Feature,
+    HeadingsFeature,
+    LaneFeature,
+    LanesFeature,
+    ReverseFeature,
+    ScenesFeature,
+)
 from tscenv.spec.scene import Linear, Term
 
 
@@ -62,17 +71,7 @@ class FeatureEncoding:
             lit for ef in self.features for p in ef.positions for lit in p.literals
         )
         """ Every literal, feature by feature and position by position: the order of a truth """
-        starts: list[tuple[int, ...]] = []
-        start = 0
-        for ef in self.features:
-            starts.append(
-                tuple(
-                    start + sum(len(p.literals) for p in ef.positions[:i])
-                    for i in range(len(ef.positions))
-                )
-            )
-            start += sum(len(p.literals) for p in ef.positions)
-        self._starts = tuple(starts)
+        self._starts = _position_starts(self.features)
         """ Per feature and position, the index in ``literals`` of its first literal """
         self._negations: list[z3.BoolRef | None] = [None] * len(self.literals)
         """ ``Not(literal)``, made once, when a blocking clause first needs it """
@@ -80,35 +79,54 @@ class FeatureEncoding:
     # -- construction -------------------------------------------------------------------
 
     def _encode(self, f: Feature) -> EncodedFeature:
-        enc = self.enc
-        n = enc.n_slices
+        """Encode one feature as its positions, by kind."""
         if f.kind == "scenes":
-            names = tuple(s.name for s in enc.spec.scenes)
-            return EncodedFeature(f, tuple(Position(names, tuple(enc.active[i])) for i in range(n)))
-        if f.kind in ("headings", "reverse"):
-            actor = enc.actors[f.actor]
-            if f.kind == "headings":
-                labels = tuple(str(j) for j in range(len(actor.constants)))
-                return EncodedFeature(
-                    f, tuple(Position(labels, tuple(sv.heading)) for sv in actor.slices)
-                )
-            return EncodedFeature(
-                f,
-                tuple(
-                    Position(("F", "R"), (z3.Not(sv.reverse), sv.reverse)) for sv in actor.slices
-                ),
-            )
+            return self._scenes(f)
+        if f.kind == "headings":
+            return self._headings(f)
+        if f.kind == "reverse":
+            return self._reverse(f)
         if f.kind == "lane":
-            x = self.enc.point_value(_single(f.actor, "x", f.time))
-            y = self.enc.point_value(_single(f.actor, "y", f.time))
-            return EncodedFeature(f, (self._lane_at(f, x, y, f.text),))
+            return self._lane(f)
         if f.kind == "lanes":
-            points = self._boundary_points(f.actor)
-            return EncodedFeature(
-                f,
-                tuple(self._lane_at(f, x, y, f"{f.text}@{k}") for k, (x, y) in enumerate(points)),
-            )
+            return self._lanes(f)
         return self._bins(f)
+
+    def _scenes(self, f: ScenesFeature) -> EncodedFeature:
+        """Per slice, the scene Booleans of the encoding."""
+        enc = self.enc
+        names = tuple(s.name for s in enc.spec.scenes)
+        return EncodedFeature(
+            f, tuple(Position(names, tuple(enc.active[i])) for i in range(enc.n_slices))
+        )
+
+    def _headings(self, f: HeadingsFeature) -> EncodedFeature:
+        """Per slice, the actor's heading-interval Booleans."""
+        actor = self.enc.actors[f.actor]
+        labels = tuple(str(j) for j in range(len(actor.constants)))
+        return EncodedFeature(f, tuple(Position(labels, tuple(sv.heading)) for sv in actor.slices))
+
+    def _reverse(self, f: ReverseFeature) -> EncodedFeature:
+        """Per slice, the actor's direction: forwards (not reverse) or reverse."""
+        actor = self.enc.actors[f.actor]
+        return EncodedFeature(
+            f,
+            tuple(Position(("F", "R"), (z3.Not(sv.reverse), sv.reverse)) for sv in actor.slices),
+        )
+
+    def _lane(self, f: LaneFeature) -> EncodedFeature:
+        """The lane regions that hold the actor's reference point at one instant."""
+        x = self.enc.point_value(_single(f.actor, "x", f.time))
+        y = self.enc.point_value(_single(f.actor, "y", f.time))
+        return EncodedFeature(f, (self._lane_at(f, x, y, f.text),))
+
+    def _lanes(self, f: LanesFeature) -> EncodedFeature:
+        """The lane regions that hold the actor's reference point at every slice boundary."""
+        points = self._boundary_points(f.actor)
+        return EncodedFeature(
+            f,
+            tuple(self._lane_at(f, x, y, f"{f.text}@{k}") for k, (x, y) in enumerate(points)),
+        )
 
     def _boundary_points(self, name: str) -> list[tuple[z3.ArithRef, z3.ArithRef]]:
         """The reference point of ``name`` at every slice boundary, t = 0 to the end."""
@@ -136,13 +154,14 @@ class FeatureEncoding:
         for region in names:
             box = regions[region]
             sides = [
-                (x - const(box.xlo, self.ctx), hull is not None and box.xlo <= hull.xlo),
-                (const(box.xhi, self.ctx) - x, hull is not None and box.xhi >= hull.xhi),
-                (y - const(box.ylo, self.ctx), hull is not None and box.ylo <= hull.ylo),
-                (const(box.yhi, self.ctx) - y, hull is not None and box.yhi >= hull.yhi),
+                x - const(box.xlo, self.ctx),
+                const(box.xhi, self.ctx) - x,
+                y - const(box.ylo, self.ctx),
+                const(box.yhi, self.ctx) - y,
             ]
             # Sides that the road's hull implies (the actor stays on the road) cannot fail.
-            kept = rows([e for e, implied in sides if not implied])
+            implied = hull_implies(box, hull)
+            kept = rows([e for e, skip in zip(sides, implied, strict=True) if not skip])
             literals.append(self._truth(f"feature.{name}.{region}", kept))
         outside = self._fresh(f"feature.{name}.none", z3.Not(z3.Or(literals)))
         return Position((*names, "none"), (*literals, outside))
@@ -330,17 +349,7 @@ class FeatureEncoding:
         value = record[f.text]
         try:
             if f.kind in ("scenes", "headings", "reverse", "lanes"):
-                if not isinstance(value, list) or len(value) != len(ef.positions):
-                    raise FormatError(
-                        f"feature {f.text!r} of a library scenario has {_count(value)} values, "
-                        f"this run has {len(ef.positions)}; resume with the same N"
-                    )
-                if f.kind == "lanes":
-                    return [
-                        {p.labels.index(v) for v in vs}
-                        for p, vs in zip(ef.positions, value, strict=True)
-                    ]
-                return [{p.labels.index(str(v))} for p, v in zip(ef.positions, value, strict=True)]
+                return _per_slice_true(ef, value)
             if f.kind == "lane":
                 (p,) = ef.positions
                 return [{p.labels.index(v) for v in value}]
@@ -389,6 +398,40 @@ def _or(args: Sequence[z3.BoolRef], ctx: z3.Context) -> z3.BoolRef:
         return z3.BoolVal(False, ctx)
     array = (z3.Ast * len(args))(*[a.as_ast() for a in args])
     return z3.BoolRef(z3.Z3_mk_or(ctx.ref(), len(args), array), ctx)
+
+
+def _position_starts(features: Sequence[EncodedFeature]) -> tuple[tuple[int, ...], ...]:
+    """Per feature and position, the index of its first literal in the list of all literals."""
+    starts: list[tuple[int, ...]] = []
+    start = 0
+    for ef in features:
+        starts.append(
+            tuple(
+                start + sum(len(p.literals) for p in ef.positions[:i])
+                for i in range(len(ef.positions))
+            )
+        )
+        start += sum(len(p.literals) for p in ef.positions)
+    return tuple(starts)
+
+
+def _per_slice_true(ef: EncodedFeature, value: object) -> list[set[int]]:
+    """The true literals a record's list of labels, one per position, makes (lanes: several).
+
+    Raises:
+        FormatError: The record has another number of positions (another N).
+        ValueError: A label this run does not know.
+        TypeError: A value of the wrong type.
+    """
+    f = ef.feature
+    if not isinstance(value, list) or len(value) != len(ef.positions):
+        raise FormatError(
+            f"feature {f.text!r} of a library scenario has {_count(value)} values, "
+            f"this run has {len(ef.positions)}; resume with the same N"
+        )
+    if f.kind == "lanes":
+        return [{p.labels.index(v) for v in vs} for p, vs in zip(ef.positions, value, strict=True)]
+    return [{p.labels.index(str(v))} for p, v in zip(ef.positions, value, strict=True)]
 
 
 def _count(value: object) -> int:
