@@ -432,18 +432,23 @@ class ActorEncoding:
         if self.may_reverse:
             stopped = z3.And(end_dx == 0, end_dy == 0)
             out.append(z3.Implies(z3.Not(stopped), a.reverse == b.reverse))
-        # No turning on the spot. A curved interval's cone keeps the velocity away from zero
-        # (X' >= min_dx > 0), so only two straight intervals can meet at a standstill, and two of
-        # different rotations meet at no other boundary: moving, the velocity would lie on two
-        # rays at once. Their pair is therefore forbidden outright, which says the same as
-        # "stopped -> same heading" without deciding whether the actor stops (a disequality).
-        out += [
+        return out + self._no_turn_on_the_spot(a, b)
+
+    def _no_turn_on_the_spot(self, a: SliceVars, b: SliceVars) -> list[z3.BoolRef]:
+        """Phi_cont's "stopped -> same heading": no straight intervals of two rotations meet.
+
+        A curved interval's cone keeps the velocity away from zero (X' >= min_dx > 0), so only
+        two straight intervals can meet at a standstill, and two of different rotations meet at
+        no other boundary: moving, the velocity would lie on two rays at once. Their pair is
+        therefore forbidden outright, which says the same as "stopped -> same heading" without
+        deciding whether the actor stops (a disequality).
+        """
+        return [
             z3.Not(z3.And(a.heading[j], b.heading[k]))
             for j, cj in enumerate(self.constants)
             for k, ck in enumerate(self.constants)
             if cj.straight and ck.straight and (cj.cos, cj.sin) != (ck.cos, ck.sin)
         ]
-        return out
 
 
 def _overlap(a: IntervalConstants, b: IntervalConstants) -> bool:

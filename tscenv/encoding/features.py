@@ -341,12 +341,7 @@ class FeatureEncoding:
         """Per position of feature ``i``, the indices of the literals a record makes true."""
         ef = self.features[i]
         f = ef.feature
-        if f.text not in record:
-            raise FormatError(
-                f"the library's scenarios have no feature {f.text!r}: they were made with "
-                "other coverage features; resume with the same features"
-            )
-        value = record[f.text]
+        value = _recorded_value(f, record)
         try:
             if f.kind in ("scenes", "headings", "reverse", "lanes"):
                 return _per_slice_true(ef, value)
@@ -413,6 +408,20 @@ def _position_starts(features: Sequence[EncodedFeature]) -> tuple[tuple[int, ...
         )
         start += sum(len(p.literals) for p in ef.positions)
     return tuple(starts)
+
+
+def _recorded_value(f: Feature, record: Mapping[str, Any]) -> Any:
+    """The value a record holds for feature ``f``.
+
+    Raises:
+        FormatError: The record does not hold ``f`` (other coverage features made it).
+    """
+    if f.text not in record:
+        raise FormatError(
+            f"the library's scenarios have no feature {f.text!r}: they were made with "
+            "other coverage features; resume with the same features"
+        )
+    return record[f.text]
 
 
 def _per_slice_true(ef: EncodedFeature, value: object) -> list[set[int]]:
