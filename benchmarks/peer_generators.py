@@ -22,7 +22,7 @@ from tscenv.replay.road import build_road
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Speed
 from tscenv.spec.vehicle import VehicleParams
-from tscenv.verify.semantics import SampledActor
+from tscenv.verify.states import SampledActor
 
 DT = 0.1
 """ Sample and integration step of the peers, and highway-env's simulation step [s] """

@@ -24,14 +24,8 @@ from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 from tscenv.verify.monitor import sample_slice
-from tscenv.verify.semantics import (
-    SampledActor,
-    attribute,
-    evaluate_formula,
-    formula_text,
-    road_margin,
-    separation,
-)
+from tscenv.verify.semantics import evaluate_formula, formula_text
+from tscenv.verify.states import SampledActor, attribute, road_margin, separation
 
 
 @dataclass(frozen=True, slots=True)

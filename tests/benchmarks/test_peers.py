@@ -40,7 +40,7 @@ from tscenv.solve.sweep import parse_axis
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.verify.semantics import SampledActor
+from tscenv.verify.states import SampledActor
 
 
 @pytest.fixture(scope="module")

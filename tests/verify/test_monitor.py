@@ -20,15 +20,8 @@ from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Any, parse_atom
 from tscenv.spec.vehicle import VehicleParams
 from tscenv.verify.monitor import monitor_scenario, sample_scenario, sample_slice
-from tscenv.verify.semantics import (
-    EDGE_POINTS,
-    SampledActor,
-    SceneTracker,
-    attribute,
-    box_depth,
-    evaluate_formula,
-    road_margin,
-)
+from tscenv.verify.semantics import SceneTracker, evaluate_formula
+from tscenv.verify.states import EDGE_POINTS, SampledActor, attribute, box_depth, road_margin
 
 PARAMS = VehicleParams()
 L, F, G, W = PARAMS.wheelbase, PARAMS.front_overhang, PARAMS.rear_overhang, PARAMS.width

@@ -30,7 +30,8 @@ from tscenv.scenario.state import actor_state
 from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import actors_of, atoms_of
-from tscenv.verify.semantics import SampledActor, SceneTracker, road_margin, separation
+from tscenv.verify.semantics import SceneTracker
+from tscenv.verify.states import SampledActor, road_margin, separation
 
 LIBRARY_KEYS = ("scenario", "library", "library_size", "library_seed", "split")
 """ The configuration keys that select the scenarios (a change reloads them at the next reset) """

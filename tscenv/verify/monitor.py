@@ -32,16 +32,8 @@ from tscenv.spec.scenario import ScenarioSpec, SceneSpec
 from tscenv.spec.scene import Formula, Linear
 from tscenv.spec.vehicle import VehicleParams
 from tscenv.verify.sampling import wrap_angle
-from tscenv.verify.semantics import (
-    DEFAULT_TOL,
-    BoolArray,
-    FloatArray,
-    SampledActor,
-    attribute,
-    evaluate_units,
-    road_margin,
-    separation,
-)
+from tscenv.verify.semantics import DEFAULT_TOL, BoolArray, evaluate_units
+from tscenv.verify.states import FloatArray, SampledActor, attribute, road_margin, separation
 
 FailureKind = Literal["scene", "always", "constraint", "road", "collision", "order"]
 
