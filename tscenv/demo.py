@@ -22,7 +22,7 @@ from tscenv.evaluation.sweep_plot import plot_sweep
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library, write_scenario
-from tscenv.solve.enumerate import sample_library
+from tscenv.solve.library import sample_library
 from tscenv.solve.scenario import solve_scenario
 from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
 from tscenv.spec.config import SolverConfig

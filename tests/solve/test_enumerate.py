@@ -16,7 +16,8 @@ from tscenv.cli import main
 from tscenv.data import bundled_scenario
 from tscenv.scenario.io import iter_library, read_library
 from tscenv.solve import solver as solver_module
-from tscenv.solve.enumerate import Enumerator, sample_library
+from tscenv.solve.enumerate import Enumerator
+from tscenv.solve.library import sample_library
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario, parse_scenario
 from tscenv.verify import verify_scenario

@@ -11,6 +11,7 @@ import pytest
 from tscenv.cli import main
 from tscenv.scenario.io import read_library
 from tscenv.solve import enumerate as enumerate_module
+from tscenv.solve import library as library_module
 from tscenv.verify import accept as accept_module
 from tscenv.verify import verify_scenario
 
@@ -52,14 +53,14 @@ def small(tmp_path: Path) -> Path:
 def _counting_stats(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
     """Record the stats of every enumeration ``sample_library`` runs."""
     seen: list[Any] = []
-    real = enumerate_module.sample_library
+    real = library_module.sample_library
 
     def spy(*args: Any, **kwargs: Any) -> Any:
         stats = real(*args, **kwargs)
         seen.append(stats)
         return stats
 
-    monkeypatch.setattr(enumerate_module, "sample_library", spy)
+    monkeypatch.setattr(library_module, "sample_library", spy)
     return seen
 
 

@@ -10,7 +10,8 @@ from tscenv.data import bundled_scenario
 from tscenv.errors import SpecError, UnsatisfiableError
 from tscenv.scenario.io import dumps_scenario, read_library
 from tscenv.solve.cube import cube_split, labels
-from tscenv.solve.enumerate import EnumerationStats, Enumerator, Parallel, sample_library
+from tscenv.solve.enumerate import EnumerationStats, Enumerator
+from tscenv.solve.library import Parallel, sample_library
 from tscenv.solve.workers import run_cubes
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import parse_feature

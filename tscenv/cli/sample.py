@@ -100,7 +100,7 @@ def parallel_of(args: argparse.Namespace) -> Any:
     from tscenv.errors import SpecError
     from tscenv.parallel import ray_available
     from tscenv.solve.cube import DEFAULT_CUBES
-    from tscenv.solve.enumerate import Parallel
+    from tscenv.solve.library import Parallel
 
     if args.workers is None and args.cubes is None:
         if args.backend != "process" or args.address:
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from tscenv.data import load_named_scenario
-    from tscenv.solve.enumerate import sample_library
+    from tscenv.solve.library import sample_library
     from tscenv.spec.config import SolverConfig
 
     spec, slices = with_slices(load_named_scenario(args.scenario), args.slices)

@@ -9,6 +9,7 @@ deterministic: the same spec, seed and features give the same sequence of scenar
 
 Every scenario is checked by the independent verifier and the scene monitor before it is
 emitted; one that fails (which would be a soundness bug) is blocked and counted, never emitted.
+Writing the scenarios into a library file (``tscenv sample``) is ``tscenv.solve.library``'s.
 """
 
 from __future__ import annotations
@@ -19,18 +20,16 @@ from collections import deque
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import z3
 
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.errors import FormatError, SolverTimeout, UnsatisfiableError, is_interrupt
-from tscenv.parallel import Backend, process_pool
+from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
+from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.scenario.io import atomic_write_bytes
-from tscenv.solve.cube import DEFAULT_CUBES, Cube, cube_constraint, cube_split
+from tscenv.solve.cube import Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
 from tscenv.solve.solver import (
@@ -588,19 +587,6 @@ class Enumerator:
         return moved
 
 
-@dataclass(frozen=True, slots=True)
-class Parallel:
-    """How a parallel enumeration runs (``tscenv.solve.workers``)."""
-
-    cubes: int = DEFAULT_CUBES
-    """ Cubes of the class space: the library depends on this number """
-    workers: int = 1
-    """ Processes that share the cubes out (1: all in this process) """
-    backend: Backend = "process"
-    address: str | None = None
-    """ Ray's cluster address (``auto``, ``ray://host:port``); None: a local instance """
-
-
 class _Verification:
     """The verifier and the scene monitor on the models of a run, in model order.
 
@@ -657,190 +643,3 @@ class _Verification:
 def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:
     """The verifier and the scene monitor both pass ``sc`` (runs in a worker process)."""
     return accepts(spec, sc, samples_per_slice=samples)
-
-
-def sample_library(
-    spec: ScenarioSpec,
-    path: Path,
-    n: int,
-    *,
-    features: tuple[Feature, ...] | None = None,
-    config: SolverConfig | None = None,
-    slices: int | None = None,
-    resume: bool = False,
-    progress: bool = False,
-    recenter: bool = False,
-    parallel: Parallel | None = None,
-) -> EnumerationStats:
-    """Enumerate up to ``n`` scenarios of ``spec`` into the JSON Lines library ``path``.
-
-    Each scenario is written as one line and flushed as soon as it is found, so an interrupted
-    run leaves a valid library (at worst with a cut-off last line, which ``resume`` drops).
-
-    Args:
-        spec: The abstract scenario.
-        path: The library; overwritten unless ``resume``.
-        n: How many scenarios the library should hold in the end.
-        features: Class-key features (``spec.features()`` if None).
-        config: Seed and per-check timeout.
-        slices: A fixed N.
-        resume: Keep the scenarios already in ``path`` (dropping a cut-off last line), block
-            their classes and add scenarios until the library holds ``n``.
-        progress: Show a progress bar on stderr.
-        recenter: Move each model into the interior of its class (see :class:`Enumerator`).
-        parallel: Enumerate the class space's cubes on workers (``tscenv.solve.workers``: the
-            library depends on the cube count, not on the workers); None: one solver.
-
-    Raises:
-        FormatError: ``resume`` and the existing library is not valid or was made with other
-            features or another N.
-        BusyError: Another process is writing ``path`` (:func:`tscenv.scenario.io.library_lock`).
-    """
-    from tscenv.scenario.io import library_lock
-
-    with library_lock(path):
-        return _sample_locked(
-            spec, path, n, features, config, slices, resume, progress, recenter, parallel
-        )
-
-
-def _sample_locked(
-    spec: ScenarioSpec,
-    path: Path,
-    n: int,
-    features: tuple[Feature, ...] | None,
-    config: SolverConfig | None,
-    slices: int | None,
-    resume: bool,
-    progress: bool,
-    recenter: bool,
-    parallel: Parallel | None,
-) -> EnumerationStats:
-    """:func:`sample_library` while holding the library's lock."""
-    from tscenv.scenario.io import append_to_library
-
-    existing = _resumed(spec, path) if resume and path.exists() else []
-    wanted = max(0, n - len(existing))
-    bar = _Progress(spec.name, n, len(existing)) if progress else None
-    tick = bar.tick if bar is not None else _no_tick
-    mode = "a" if resume else "w"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    first_index = 1 + max((sc.index for sc in existing), default=-1)
-    models, stats = _models(
-        spec, wanted, existing, first_index, tick, features, config, slices, recenter, parallel
-    )
-    try:
-        with open(path, mode, encoding="utf-8") as fh:
-            for sc in models:
-                append_to_library(fh, sc)
-    except KeyboardInterrupt:
-        stats.stopped_by = "interrupted"
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    return stats
-
-
-def _models(
-    spec: ScenarioSpec,
-    wanted: int,
-    existing: list[ConcreteScenario],
-    first_index: int,
-    tick: Callable[[EnumerationStats], None],
-    features: tuple[Feature, ...] | None,
-    config: SolverConfig | None,
-    slices: int | None,
-    recenter: bool,
-    parallel: Parallel | None,
-) -> tuple[Iterator[ConcreteScenario], EnumerationStats]:
-    """The scenarios a run adds to a library (the ``existing`` ones blocked), and its stats."""
-    if parallel is None:
-        enumerator = Enumerator(
-            spec, features=features, config=config, slices=slices, recenter=recenter
-        )
-        enumerator.block(sc.features for sc in existing)
-        return enumerator.run(wanted, first_index=first_index, on_check=tick), enumerator.stats
-    from tscenv.solve.workers import run_cubes
-
-    stats = EnumerationStats(resumed=len(existing))
-    models = run_cubes(
-        spec,
-        wanted,
-        cubes=parallel.cubes,
-        workers=parallel.workers,
-        backend=parallel.backend,
-        address=parallel.address,
-        features=features,
-        config=config,
-        slices=slices,
-        recenter=recenter,
-        blocked=[sc.features for sc in existing],
-        first_index=first_index,
-        stats=stats,
-        on_found=tick,
-    )
-    return models, stats
-
-
-def _resumed(spec: ScenarioSpec, path: Path) -> list[ConcreteScenario]:
-    """The scenarios of the library ``path`` that a resumed run keeps (a cut-off tail dropped).
-
-    Raises:
-        FormatError: The library holds scenarios of another abstract scenario.
-    """
-    import warnings
-
-    from tscenv.scenario.io import TruncatedLibraryWarning, iter_library
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", TruncatedLibraryWarning)
-        existing = list(iter_library(path, allow_truncated_tail=True))
-    _rewrite_prefix(path, len(existing))
-    for sc in existing:
-        if sc.abstract != spec.name:
-            raise FormatError(
-                f"{path}: holds scenarios of {sc.abstract!r}, not {spec.name!r}; "
-                "resume with the scenario it was made from"
-            )
-    return existing
-
-
-class _Progress:
-    """A progress bar on stderr over the library's scenarios, the resumed ones included."""
-
-    def __init__(self, name: str, n: int, resumed: int) -> None:
-        from tqdm import tqdm
-
-        self.resumed = resumed
-        self.bar = tqdm(total=n, initial=resumed, unit="scenario", desc=name)
-
-    def tick(self, stats: EnumerationStats) -> None:
-        """Show the run's progress so far."""
-        self.bar.n = self.resumed + stats.found
-        self.bar.set_postfix(rejected=stats.rejected, refresh=False)
-        self.bar.refresh()
-
-    def close(self) -> None:
-        """End the bar."""
-        self.bar.close()
-
-
-def _no_tick(stats: EnumerationStats) -> None:
-    """No progress to show."""
-
-
-def _rewrite_prefix(path: Path, keep: int) -> None:
-    """Cut ``path`` after its first ``keep`` non-blank lines (drops a cut-off tail)."""
-    data = path.read_bytes()
-    lines = data.splitlines(keepends=True)
-    out, count = [], 0
-    for line in lines:
-        if count == keep:
-            break
-        out.append(line)
-        if line.strip():
-            count += 1
-    text = b"".join(out)
-    if text != data:
-        atomic_write_bytes(path, text)
