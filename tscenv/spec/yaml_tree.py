@@ -58,7 +58,7 @@ class _DepthLoader(yaml.SafeLoader):
 
     depth = 0
 
-    def compose_node(self, parent: yaml.Node | None, index: AnyValue) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None, index: yaml.Node | int | None) -> yaml.Node:
         self.depth += 1
         try:
             if self.depth > MAX_DEPTH + 1:
