@@ -4,42 +4,39 @@ Only plain YAML is accepted (mappings, sequences, strings, numbers, booleans; an
 ``<<`` merge keys): no tags, so a spec cannot construct Python objects, and nothing in it names
 other files to read. Every error is a :class:`~tscenv.errors.SpecError` naming file, line and key.
 The YAML is composed into a tree of line-keeping nodes by :mod:`tscenv.spec.yaml_tree`; this
-module reads the scenario's sections from those nodes.
+module reads the scenario's sections from those nodes, on the typed reads of
+:mod:`tscenv.spec.node_reader` and the formula readers of :mod:`tscenv.spec.formula_reader`.
 """
 
 from __future__ import annotations
 
-import difflib
 import functools
 import math
 import os
 import re
-from collections.abc import Callable, Collection, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any as AnyValue
 from typing import TypeVar, get_args
 
 from tscenv.errors import SpecError
-from tscenv.spec.config import AccBound, Continuity, EncodingConfig, choice_problem
-from tscenv.spec.coverage import Feature, parse_feature
+from tscenv.spec.config import AccBound, Continuity, EncodingConfig
+from tscenv.spec.coverage import Feature
+from tscenv.spec.formula_reader import _check_atom_count, _FormulaReader, _scenes
 from tscenv.spec.limits import (
     MAX_ACTORS,
     MAX_BAYS,
     MAX_DEGREE,
     MAX_FEATURES,
-    MAX_FORMULA_ATOMS,
     MAX_HEADING_INTERVALS,
     MAX_LANES,
-    MAX_MAGNITUDE,
     MAX_NAME_LENGTH,
-    MAX_QUANTITIES,
-    MAX_REGIONS,
     MAX_SCENARIO_FILE_BYTES,
-    MAX_SCENES,
     MAX_SLICES,
     SCENARIO_ID,
     over_limit,
 )
+from tscenv.spec.node_reader import _NodeReader, _suggest
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.scenario import (
     ActorSpec,
@@ -49,25 +46,12 @@ from tscenv.spec.scenario import (
     StaticPose,
     TimeSpec,
 )
-from tscenv.spec.scene import (
-    All,
-    Any,
-    Formula,
-    InRegion,
-    Linear,
-    actors_of,
-    atoms_of,
-    parse_atom,
-    parse_quantity,
-    slice_boundary,
-)
 from tscenv.spec.vehicle import HeadingInterval, VehicleParams
-from tscenv.spec.yaml_tree import Node, _child, _compose, _joined_key, _kind, _plain
+from tscenv.spec.yaml_tree import Node, _compose, _kind, _plain
 
 T = TypeVar("T")
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-_EXPONENT = re.compile(r"[-+]?\d+(\.\d*)?[eE][-+]?\d+\Z")
 
 _ROAD_KEYS = {
     "straight": {"type", "lanes", "lane_width", "length", "x_start"},
@@ -80,129 +64,8 @@ _ROAD_KEYS = {
 """ The keys each road type takes """
 
 
-class _Reader:
+class _Reader(_FormulaReader):
     """Turns YAML nodes into spec objects, raising SpecError with file, line and key."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-        self.actor_names: tuple[str, ...] = ()
-        self.regions: dict[str, Box] = {}
-        self.road_kind = ""
-        self.quantities: dict[str, Linear] = {}
-
-    def error(self, node: Node, message: str) -> SpecError:
-        return SpecError(message, file=self.source, line=node.line, key=node.key or None)
-
-    # -- generic -------------------------------------------------------------------------
-
-    def mapping(
-        self, node: Node, allowed: Collection[str], required: Collection[str] = ()
-    ) -> dict[str, Node]:
-        if not isinstance(node.value, dict):
-            raise self.error(
-                node,
-                f"must be a mapping with keys {', '.join(sorted(allowed))}, "
-                f"got {_kind(node.value)}",
-            )
-        for name, value in node.value.items():
-            if name not in allowed:
-                raise self.error(
-                    value,
-                    f"unknown key {name!r}{_suggest(name, allowed)}; "
-                    f"allowed: {', '.join(sorted(allowed))}",
-                )
-        for name in sorted(required):
-            if name not in node.value:
-                raise self.error(
-                    node, f"missing key {name!r} (required here: {', '.join(sorted(required))})"
-                )
-        return dict(node.value)
-
-    def named(self, node: Node, what: str) -> dict[str, Node]:
-        """A mapping from user-chosen names to ``what``."""
-        if not isinstance(node.value, dict):
-            raise self.error(
-                node, f"must be a mapping from a name to {what}, got {_kind(node.value)}"
-            )
-        return dict(node.value)
-
-    def sequence(self, node: Node) -> list[Node]:
-        if not isinstance(node.value, list):
-            raise self.error(
-                node, f"must be a list (one '- item' per line), got {_kind(node.value)}"
-            )
-        return list(node.value)
-
-    def number(
-        self,
-        node: Node,
-        *,
-        positive: bool = False,
-        minimum: float | None = None,
-        maximum: float = MAX_MAGNITUDE,
-    ) -> float:
-        v = node.value
-        problem = _numeric_text_problem(v)
-        if problem:
-            raise self.error(node, problem)
-        value = self._finite(node)
-        if abs(value) > maximum:
-            name = "MAX_MAGNITUDE" if maximum == MAX_MAGNITUDE else "its range"
-            raise self.error(node, over_limit(f"{value:g}", maximum, name))
-        problem = _bound_problem(v, value, positive=positive, minimum=minimum)
-        if problem:
-            raise self.error(node, problem)
-        return value
-
-    def _finite(self, node: Node) -> float:
-        """The node's value as a finite float; it must be a YAML number (not a boolean)."""
-        v = node.value
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(node, f"must be a number, got {_kind(v)}")
-        try:
-            value = float(v)
-        except OverflowError:
-            raise self.error(node, f"is too large for a number: {str(v)[:20]}...") from None
-        if not math.isfinite(value):
-            raise self.error(node, f"must be a finite number, got {v!r}")
-        return value
-
-    def integer(self, node: Node, *, minimum: int, maximum: tuple[int, str] | None = None) -> int:
-        """A whole number >= minimum and, with ``maximum`` (limit, its name), <= the limit."""
-        v = node.value
-        if _is_whole_float(v):
-            self._check_most(node, v, f"{v:g}", maximum)
-            raise self.error(node, f"must be a whole number, got {v!r}; write {int(v)}")
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise self.error(node, f"must be a whole number >= {minimum}, got {_kind(v)}")
-        if v < minimum:
-            raise self.error(node, f"must be a whole number >= {minimum}, got {_short(v)}")
-        self._check_most(node, v, _short(v), maximum)
-        return int(v)
-
-    def _check_most(
-        self, node: Node, value: float, shown: str, maximum: tuple[int, str] | None
-    ) -> None:
-        """With ``maximum`` (limit, its name), ``value`` (written ``shown``) is <= the limit."""
-        if maximum is not None and value > maximum[0]:
-            raise self.error(node, over_limit(shown, *maximum))
-
-    def string(self, node: Node) -> str:
-        if not isinstance(node.value, str) or not node.value.strip():
-            raise self.error(node, f"must be a non-empty string, got {_kind(node.value)}")
-        return node.value.strip()
-
-    def name(self, node: Node, what: str) -> str:
-        """A user-chosen name (a scene's): a non-empty string of at most MAX_NAME_LENGTH."""
-        text = self.string(node)
-        if len(text) > MAX_NAME_LENGTH:
-            raise self.error(
-                node,
-                over_limit(
-                    f"a {what} of {len(text)} characters", MAX_NAME_LENGTH, "MAX_NAME_LENGTH"
-                ),
-            )
-        return text
 
     def scenario_name(self, node: Node) -> str:
         """The ``name:`` of a scenario: it starts every scenario id, so it must be a safe id."""
@@ -214,43 +77,6 @@ class _Reader:
                 "first): it starts every scenario id, which becomes a file name on export",
             )
         return text
-
-    def count(
-        self, node: Node, items: Collection[AnyValue], most: int, what: str, name: str
-    ) -> None:
-        """At most ``most`` items (the limit ``name`` of ``tscenv.spec.limits``)."""
-        if len(items) > most:
-            raise self.error(node, over_limit(f"{len(items)} {what}", most, name))
-
-    def choice(self, node: Node, choices: Collection[str]) -> str:
-        """One of the strings ``choices``."""
-        text = self.string(node)
-        problem = choice_problem(text, choices)
-        if problem:
-            raise self.error(node, problem)
-        return text
-
-    def boolean(self, node: Node) -> bool:
-        if not isinstance(node.value, bool):
-            raise self.error(node, f"must be true or false, got {_kind(node.value)}")
-        return node.value
-
-    def wrap(self, node: Node, build: Callable[[], T]) -> T:
-        """Call ``build()``; a SpecError without a location gets this node's (or its key's)."""
-        try:
-            return build()
-        except SpecError as exc:
-            if exc.file is not None:
-                raise
-            raise self.located(node, exc) from None
-
-    def located(self, node: Node, exc: SpecError) -> SpecError:
-        """``exc`` placed at the child its key names, or else at ``node`` with the keys joined."""
-        child = _child(node, exc.key)
-        if child is not None:
-            return self.error(child, exc.message)
-        key = _joined_key(node.key, exc.key)
-        return SpecError(exc.message, file=self.source, line=node.line, key=key or None)
 
     # -- sections ------------------------------------------------------------------------
 
@@ -443,151 +269,6 @@ class _Reader:
             )
         return speed
 
-    def region_name(self, node: Node, what: str) -> str:
-        name = node.value if isinstance(node.value, str) else str(_plain(node))
-        if name not in self.regions:
-            raise self.error(
-                node,
-                f"{what}: unknown lane or region {name!r}{_suggest(name, self.regions)}; "
-                f"this {self.road_kind} road has: {', '.join(sorted(self.regions))} "
-                "(define more under 'regions:' as [xlo, xhi, ylo, yhi])",
-            )
-        return name
-
-    def check_atoms(self, node: Node, formula: Formula) -> None:
-        """Every actor and region an atom names exists."""
-        for atom in atoms_of(formula):
-            for actor in actors_of(atom):
-                if actor not in self.actor_names:
-                    raise self.error(
-                        node,
-                        f"atom {atom.text!r} names unknown actor {actor!r}"
-                        f"{_suggest(actor, self.actor_names)}; "
-                        f"actors: {', '.join(self.actor_names)}",
-                    )
-            if isinstance(atom, InRegion):
-                self.region_name(Node(atom.region, node.line, node.key), f"atom {atom.text!r}")
-
-    def formula(self, node: Node) -> Formula:
-        if isinstance(node.value, str):
-            atom = self.wrap(node, lambda: parse_atom(node.value, quantities=self.quantities))
-            self.check_atoms(node, atom)
-            return atom
-        if isinstance(node.value, dict):
-            for key, value in node.value.items():
-                if key not in ("all", "any"):
-                    raise self.error(
-                        value,
-                        f"unknown key {key!r}: an item is an atom string like "
-                        "'in_lane(ego, right)' or a combination {all: [...]} or {any: [...]}",
-                    )
-            m = dict(node.value)
-            if len(m) != 1:
-                raise self.error(node, "a combination has exactly one key, 'all' or 'any'")
-            ((kind, items),) = m.items()
-            return self.junction(kind, items, f"'{kind}' needs at least one item")
-        raise self.error(
-            node, f"an atom is a string like 'in_lane(ego, right)', got {_kind(node.value)}"
-        )
-
-    def scene(self, node: Node) -> SceneSpec:
-        m = self.mapping(node, {"name", "all", "any", "description"}, {"name"})
-        name = self.name(m["name"], "scene name")
-        if "description" in m:
-            self.string(m["description"])
-        kinds = [k for k in ("all", "any") if k in m]
-        if len(kinds) != 1:
-            raise self.error(node, f"scene {name!r} needs exactly one of 'all' or 'any'")
-        empty = f"scene {name!r} has no atoms; list at least one"
-        formula = self.junction(kinds[0], m[kinds[0]], empty)
-        return SceneSpec(name=name, formula=formula, line=node.line)
-
-    def junction(self, kind: str, node: Node, empty: str) -> Formula:
-        """``All`` or ``Any`` (``kind``) of the formulas listed in ``node`` (at least one)."""
-        parts = tuple(self.formula(i) for i in self.sequence(node))
-        if not parts:
-            raise self.error(node, empty)
-        return All(parts) if kind == "all" else Any(parts)
-
-    def feature(self, node: Node, time: TimeSpec) -> Feature:
-        text = self.string(node)
-        return self.wrap(
-            node,
-            lambda: parse_feature(
-                text,
-                self.actor_names,
-                end_time=time.max_slices * time.slice_duration,
-                slice_duration=time.slice_duration,
-                quantities=self.quantities,
-            ),
-        )
-
-    def quantity_defs(self, node: Node) -> dict[str, Linear]:
-        """The ``quantities:`` section: name -> linear expression over the actors' attributes."""
-        out: dict[str, Linear] = {}
-        items = self.named(node, "a linear expression, e.g. gap: other.rear - ego.front")
-        self.count(node, items, MAX_QUANTITIES, "quantities", "MAX_QUANTITIES")
-        for name, value in items.items():
-            if name in self.actor_names:
-                raise self.error(value, f"quantity name {name!r} is an actor's; choose another")
-            text = self.string(value)
-            q = self.wrap(value, functools.partial(parse_quantity, name, text, dict(out)))
-            self.check_atoms(value, q)
-            out[name] = q
-        return out
-
-    def constraint(self, node: Node, time: TimeSpec) -> Linear:
-        text = self.string(node)
-        atom = self.wrap(node, lambda: parse_atom(text, timed=True, quantities=self.quantities))
-        if not isinstance(atom, Linear):  # parse_atom(timed=True) returns only linear relations
-            raise self.error(node, f"{text!r} is not a linear relation")
-        self.check_atoms(node, atom)
-        delta = time.slice_duration
-        for term in atom.terms:
-            if term.time is None or math.isinf(term.time):
-                continue
-            k = slice_boundary(term.time, delta)
-            if k is None:
-                raise self.error(
-                    node,
-                    f"time {term.time:g} s in {text!r} is not a slice boundary: slices are "
-                    f"{delta:g} s long, so use a multiple of {delta:g} s or 'end'",
-                )
-            if k > time.min_slices:
-                raise self.error(
-                    node,
-                    f"time {term.time:g} s in {text!r} lies beyond the shortest horizon "
-                    f"({time.min_slices} slices of {delta:g} s); use 'end' for the last instant",
-                )
-        return atom
-
-    def user_regions(self, node: Node, road: dict[str, Box]) -> dict[str, Box]:
-        out = {}
-        items = self.named(node, "a box [xlo, xhi, ylo, yhi] in metres")
-        self.count(node, items, MAX_REGIONS, "regions", "MAX_REGIONS")
-        for name, value in items.items():
-            if name in road:
-                raise self.error(
-                    value, f"region {name!r} is already a region of the road; choose another name"
-                )
-            out[name] = self.box(name, value)
-        return out
-
-    def box(self, name: str, node: Node) -> Box:
-        """The user region ``name``: a non-empty box [xlo, xhi, ylo, yhi] in metres."""
-        if not isinstance(node.value, list) or len(node.value) != 4:
-            raise self.error(
-                node, f"a region is [xlo, xhi, ylo, yhi] in metres, got {_kind(_plain(node))}"
-            )
-        xlo, xhi, ylo, yhi = (self.number(v) for v in node.value)
-        if not (xlo < xhi and ylo < yhi):
-            raise self.error(
-                node,
-                f"region {name!r} [{xlo:g}, {xhi:g}, {ylo:g}, {yhi:g}] is empty: "
-                "need xlo < xhi and ylo < yhi",
-            )
-        return Box(xlo, xhi, ylo, yhi)
-
 
 def load_scenario(path: str | Path) -> ScenarioSpec:
     """Read and validate the abstract scenario in ``path``.
@@ -693,20 +374,6 @@ def _check_slices_fit(
         )
 
 
-def _check_atom_count(
-    r: _Reader,
-    root: Node,
-    scenes: tuple[SceneSpec, ...],
-    always: tuple[Formula, ...],
-    constraints: tuple[Linear, ...],
-) -> None:
-    """The scenes, ``always`` and constraints hold at most MAX_FORMULA_ATOMS atoms in all."""
-    n_atoms = sum(len(atoms_of(f)) for f in (*(s.formula for s in scenes), *always))
-    n_atoms += len(constraints)
-    if n_atoms > MAX_FORMULA_ATOMS:
-        raise r.error(root, over_limit(f"{n_atoms} atoms", MAX_FORMULA_ATOMS, "MAX_FORMULA_ATOMS"))
-
-
 def _top_level(r: _Reader, root: Node) -> dict[str, Node]:
     """The scenario's top-level mapping: known keys, the required ones, actors or vehicles."""
     allowed = {
@@ -783,26 +450,7 @@ _ENCODING_KEYS: dict[str, tuple[str, Callable[[_Reader, Node], AnyValue]]] = {
 order, which is the order their errors are found in) """
 
 
-def _scenes(r: _Reader, node: Node) -> tuple[SceneSpec, ...]:
-    """The ``scenes`` list: at least one, each name once."""
-    scene_nodes = r.sequence(node)
-    if not scene_nodes:
-        raise r.error(node, "needs at least one scene, e.g. - {name: drive, all: [...]}")
-    r.count(node, scene_nodes, MAX_SCENES, "scenes", "MAX_SCENES")
-    scenes = tuple(r.scene(s) for s in scene_nodes)
-    first: dict[str, int] = {}
-    for scene_node, scene in zip(scene_nodes, scenes, strict=True):
-        if scene.name in first:
-            raise r.error(
-                scene_node.value["name"],
-                f"scene name {scene.name!r} is already used at line {first[scene.name]}; "
-                "give every scene its own name",
-            )
-        first[scene.name] = scene_node.line
-    return scenes
-
-
-def _items(r: _Reader, m: dict[str, Node], key: str) -> list[Node]:
+def _items(r: _NodeReader, m: dict[str, Node], key: str) -> list[Node]:
     return _optional(m, key, r.sequence, [])
 
 
@@ -818,60 +466,6 @@ def _stem_name(stem: str) -> str:
     """
     name = re.sub(r"[^A-Za-z0-9_.\-]", "_", stem).lstrip(".-")[:MAX_NAME_LENGTH]
     return name or "scenario"
-
-
-def _short(value: int) -> str:
-    """An integer for a message, shortened when it has many digits."""
-    text = str(value)
-    return text if len(text) <= 30 else f"{text[:6]}... ({len(text)} digits)"
-
-
-def _suggest(name: str, choices: Iterable[str]) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def _is_float(text: str) -> bool:
-    try:
-        return math.isfinite(float(text))
-    except ValueError:
-        return False
-
-
-def _numeric_text_problem(value: AnyValue) -> str | None:
-    """Why a text that reads as a number is refused where a number is due (None otherwise)."""
-    if not isinstance(value, str):
-        return None
-    if _EXPONENT.match(value.strip()):
-        return (
-            f"must be a number, got the text {value!r}: YAML reads an exponent without a decimal "
-            f"point and sign as text; write it with one, e.g. {_with_point(value.strip())}"
-        )
-    if _is_float(value):
-        return f"must be a number, got the text {value!r}; write it without quotes"
-    return None
-
-
-def _bound_problem(
-    written: AnyValue, value: float, *, positive: bool, minimum: float | None
-) -> str | None:
-    """Why ``value`` (as ``written``) breaks a lower bound: positive, or >= minimum (None: fine)."""
-    if positive and value <= 0:
-        return f"must be a positive number, got {written!r}"
-    if minimum is not None and value < minimum:
-        return f"must be >= {minimum:g}, got {written!r}"
-    return None
-
-
-def _is_whole_float(value: AnyValue) -> bool:
-    """Whether ``value`` is a finite float with a whole value (``3.0``)."""
-    return isinstance(value, float) and math.isfinite(value) and value.is_integer()
-
-
-def _with_point(text: str) -> str:
-    mantissa, _, exponent = text.lower().partition("e")
-    mantissa = mantissa if "." in mantissa else mantissa + ".0"
-    return f"{mantissa}e{exponent if exponent[0] in '+-' else '+' + exponent}"
 
 
 def _heading_in(heading: float, interval: HeadingInterval) -> bool:
