@@ -13,7 +13,7 @@ from tscenv.spec import limits
 from tscenv.spec.coverage import parse_range
 from tscenv.spec.loader import load_scenario, parse_scenario
 from tscenv.spec.road import RoadSpec
-from tscenv.spec.scene import parse_atom
+from tscenv.spec.scene_parser import parse_atom
 from tscenv.spec.vehicle import VehicleParams
 
 BASE = """\

@@ -8,7 +8,8 @@ from tscenv.errors import SpecError
 from tscenv.solve.scenario import solve_scenario
 from tscenv.solve.sweep import parse_axis, run_sweep
 from tscenv.spec.loader import parse_scenario
-from tscenv.spec.scene import Linear, Term, parse_atom
+from tscenv.spec.scene import Linear, Term
+from tscenv.spec.scene_parser import parse_atom
 from tscenv.verify.checker import verify_scenario
 from tscenv.verify.monitor import monitor_scenario
 

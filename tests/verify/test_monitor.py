@@ -17,7 +17,8 @@ from tscenv.solve.scenario import solve_scenario
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.scene import Any, parse_atom
+from tscenv.spec.scene import Any
+from tscenv.spec.scene_parser import parse_atom
 from tscenv.spec.vehicle import VehicleParams
 from tscenv.verify.monitor import monitor_scenario, sample_scenario, sample_slice
 from tscenv.verify.semantics import SceneTracker, evaluate_formula

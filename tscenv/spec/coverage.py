@@ -32,7 +32,8 @@ from typing import ClassVar, Literal
 
 from tscenv.errors import SpecError
 from tscenv.spec.limits import MAX_BINS, MAX_MAGNITUDE, over_limit
-from tscenv.spec.scene import Linear, parse_atom, slice_boundary
+from tscenv.spec.scene import Linear, slice_boundary
+from tscenv.spec.scene_parser import parse_atom
 
 _ACTOR_FEATURE = re.compile(r"\s*(headings|reverse|lanes)\s*\(\s*([A-Za-z_]\w*)\s*\)\s*\Z")
 _LANE_FEATURE = re.compile(r"\s*lane\s*\(\s*([A-Za-z_]\w*)\s*\)\s*@\s*(\S+)\s*\Z")

@@ -30,10 +30,9 @@ from tscenv.spec.scene import (
     Linear,
     actors_of,
     atoms_of,
-    parse_atom,
-    parse_quantity,
     slice_boundary,
 )
+from tscenv.spec.scene_parser import parse_atom, parse_quantity
 from tscenv.spec.yaml_tree import Node, _kind, _plain
 
 
