@@ -24,7 +24,8 @@ from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library, write_scenario
 from tscenv.solve.library import sample_library
 from tscenv.solve.scenario import solve_scenario
-from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
+from tscenv.solve.sweep import parse_axis, run_sweep
+from tscenv.solve.sweep_files import write_sweep
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec

@@ -12,7 +12,8 @@ from tscenv.cli import main
 from tscenv.errors import SpecError
 from tscenv.evaluation.sweep_plot import plot_sweep
 from tscenv.scenario.io import read_scenario
-from tscenv.solve.sweep import parse_axis, run_sweep, write_sweep
+from tscenv.solve.sweep import parse_axis, run_sweep
+from tscenv.solve.sweep_files import write_sweep
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import parse_scenario
 from tscenv.verify import verify_scenario

@@ -191,7 +191,7 @@ def _write(
     from pathlib import Path
 
     from tscenv.evaluation.sweep_plot import plot_sweep
-    from tscenv.solve.sweep import write_sweep
+    from tscenv.solve.sweep_files import write_sweep
 
     rates = None
     if args.agent is not None:
