@@ -278,7 +278,7 @@ def table(rows: Sequence[dict[str, Any]]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark, print the table, write the JSON (2 on bad input)."""
-    from tscenv.replay.env import resolve_spec
+    from tscenv.replay.scenarios import resolve_spec
 
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.falsify", description=__doc__.splitlines()[0]

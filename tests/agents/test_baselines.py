@@ -7,7 +7,7 @@ import pytest
 import tscenv.envs  # noqa: F401
 from agents import BASELINES, AgentError, env_overrides, make_agent
 from agents.policy import Policy
-from tscenv.replay.env import resolve_spec
+from tscenv.replay.scenarios import resolve_spec
 
 
 def _env(**kwargs: object) -> gym.Env:  # type: ignore[type-arg]

@@ -9,7 +9,7 @@ import tscenv.envs  # noqa: F401
 from agents import env_overrides, make_agent
 from tscenv.envs import ENV_IDS
 from tscenv.evaluation.episodes import EpisodePlan, run_episode
-from tscenv.replay.env import resolve_spec
+from tscenv.replay.scenarios import resolve_spec
 
 BUNDLED = [(env_id, name) for env_id, name in ENV_IDS.items() if name is not None]
 QUICK_LIBRARY = 50

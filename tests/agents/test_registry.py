@@ -20,7 +20,7 @@ from agents.registry import (
     read_model_data,
 )
 from tscenv.cli import main
-from tscenv.replay.env import resolve_spec
+from tscenv.replay.scenarios import resolve_spec
 
 sb3 = pytest.importorskip("stable_baselines3")
 

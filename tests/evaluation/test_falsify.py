@@ -23,7 +23,7 @@ from tscenv.evaluation.falsify import (
     play_scenario,
 )
 from tscenv.evaluation.policy import agent_registry
-from tscenv.replay.env import resolve_spec
+from tscenv.replay.scenarios import resolve_spec
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import read_library

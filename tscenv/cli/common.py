@@ -128,7 +128,7 @@ def check_agent(agent: str, scenario: str) -> None:
     import warnings
 
     from tscenv.evaluation.policy import agent_registry
-    from tscenv.replay.env import resolve_spec
+    from tscenv.replay.scenarios import resolve_spec
 
     agents = agent_registry()
     agents.env_overrides(agent, resolve_spec(scenario))  # unknown name or no such file

@@ -85,6 +85,6 @@ def _check_abstract(abstract: str | None, sc: ConcreteScenario) -> None:
             key="--abstract",
         )
     if abstract is not None:
-        from tscenv.replay.env import resolve_spec
+        from tscenv.replay.scenarios import resolve_spec
 
         resolve_spec(abstract)  # a bad YAML fails here, before the replay

@@ -237,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_env_kwargs(args: argparse.Namespace, agents: AgentRegistry) -> dict[str, Any]:
     """The env's ``gym.make`` kwargs: the command line's, the agent's overrides, --env-config."""
-    from tscenv.replay.env import resolve_spec
+    from tscenv.replay.scenarios import resolve_spec
 
     kwargs = env_kwargs(args)
     spec = resolve_spec(kwargs["scenario"])

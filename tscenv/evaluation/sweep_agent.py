@@ -35,7 +35,7 @@ def cell_success_rates(
     """
     from tscenv.evaluation.episodes import EpisodePlan, run_episodes
     from tscenv.evaluation.policy import agent_registry
-    from tscenv.replay.env import resolve_spec
+    from tscenv.replay.scenarios import resolve_spec
 
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     spec = resolve_spec(scenario)

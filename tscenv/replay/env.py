@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import math
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -15,26 +13,20 @@ from highway_env.envs.common.action import DiscreteMetaAction
 from highway_env.envs.common.observation import KinematicObservation
 from highway_env.vehicle.graphics import VehicleGraphics
 
-from tscenv.data import bundled_names, load_named_scenario
 from tscenv.errors import SpecError
 from tscenv.replay.ego import EgoMDPVehicle, EgoVehicle, continuous_action
 from tscenv.replay.observation import FastKinematicObservation
 from tscenv.replay.reactive import ReactiveVehicle
 from tscenv.replay.road import arm_of, build_road, road_spec_from_dict
+from tscenv.replay.scenarios import LIBRARY_KEYS, judged_spec, load_library, resolve_spec
 from tscenv.replay.vehicle import TrajectoryVehicle
-from tscenv.scenario.behaviour import behaviour_digests, split_digests
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.scenario.io import read_library
 from tscenv.scenario.library import Library
 from tscenv.scenario.state import actor_state
 from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
-from tscenv.spec.scene import actors_of, atoms_of
 from tscenv.verify.semantics import SceneTracker
 from tscenv.verify.states import SampledActor, road_margin, separation
-
-LIBRARY_KEYS = ("scenario", "library", "library_size", "library_seed", "split")
-""" The configuration keys that select the scenarios (a change reloads them at the next reset) """
 
 
 def check_keys(config: dict[str, Any], known: dict[str, Any]) -> None:
@@ -52,15 +44,6 @@ def check_keys(config: dict[str, Any], known: dict[str, Any]) -> None:
                 "configuration)",
                 key=str(key),
             )
-
-
-def resolve_spec(scenario: str | Path) -> ScenarioSpec:
-    """Return the abstract scenario of a bundled name or a YAML path (``load_named_scenario``).
-
-    Raises:
-        SpecError: Neither a bundled name nor a readable YAML file.
-    """
-    return load_named_scenario(scenario)
 
 
 ActorState = tuple[float, float, float, float, float]
@@ -121,7 +104,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
     def _load(self, config: dict[str, Any]) -> dict[str, Any]:
         """Load the spec and library of ``config``; return the keys that follow the scenario."""
         self.spec_ = resolve_spec(config["scenario"])
-        self.scenarios = self._load_library(config)
+        self.scenarios = load_library(config, self.default_library)
         self._library_config = {k: config[k] for k in LIBRARY_KEYS}
         derived: dict[str, Any] = {}
         if "action" not in self._user_keys:
@@ -201,41 +184,6 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
             return {"type": "DiscreteMetaAction"}
         return continuous_action(self.scenarios[0].actors["ego"].params)
 
-    def _load_library(self, config: dict[str, Any]) -> Library:
-        library = config["library"]
-        scenarios: Library
-        if isinstance(library, (list, tuple)):
-            scenarios = _given_library(library)
-        elif library is not None:
-            scenarios = Library.of(read_library(library, require_actor="ego"))
-        else:
-            scenarios = self._bundled_library(config)
-        split = config["split"]
-        if split is not None:
-            scenarios = _split(scenarios, split, config["scenario"])
-        if not scenarios:
-            raise SpecError(
-                f"no scenarios in the library{f' for split {split!r}' if split else ''}; "
-                "a held-out split needs a library of at least two behaviours: raise "
-                "library_size or sample more (`tscenv sample -n N`)",
-                key="library",
-            )
-        return scenarios
-
-    def _bundled_library(self, config: dict[str, Any]) -> Library:
-        """The default library of the bundled scenario that ``config`` names."""
-        name = str(config["scenario"])
-        if name not in bundled_names():
-            raise SpecError(
-                f"scenario {config['scenario']!r} is not bundled: pass library=PATH "
-                f"(e.g. from `tscenv sample`)",
-                key="library",
-            )
-        size = config["library_size"]
-        return self.default_library(
-            name, None if size is None else int(size), int(config["library_seed"])
-        )
-
     def default_library(self, name: str, size: int | None, seed: int) -> Library:
         """Return the default library of bundled scenario ``name`` (``tscenv.envs`` has them).
 
@@ -275,7 +223,7 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         self.scenario = self.scenarios[int(index)]
         self._index = int(index)
         self.tracker = SceneTracker(
-            _judged(self.spec_, str(self.config["traffic"])),
+            judged_spec(self.spec_, str(self.config["traffic"])),
             tol=float(self.config["monitor_tolerance"]),
             speed_tol=float(self.config["monitor_speed_tolerance"]),
         )
@@ -539,53 +487,4 @@ class ReplayEnv(AbstractEnv):  # type: ignore[misc]
         }
 
 
-def _judged(spec: ScenarioSpec, traffic: str) -> ScenarioSpec:
-    """The spec an episode is judged by: with reactive traffic, no ``always`` of traffic alone.
-
-    A reactive car leaves its plan to yield to the ego (slower than planned, later into its
-    scenes), so what the plan promised about traffic alone, ``speed(other, 8, 25)`` say, is no
-    longer the ego's to keep; the formulas that mention the ego, and every scene, still count.
-    """
-    if traffic != "reactive":
-        return spec
-    kept = tuple(f for f in spec.always if any("ego" in actors_of(atom) for atom in atoms_of(f)))
-    return spec if kept == spec.always else dataclasses.replace(spec, always=kept)
-
-
-def _given_library(library: list[ConcreteScenario] | tuple[ConcreteScenario, ...]) -> Library:
-    """The library of the given scenarios, each of which must have a moving ego.
-
-    Raises:
-        SpecError: A scenario has no moving actor named ``ego``.
-    """
-    scenarios = Library.of(library)
-    for sc in scenarios:
-        ego = sc.actors.get("ego")
-        if ego is None or ego.static:
-            raise SpecError(
-                f"scenario {sc.id!r} has no moving actor named 'ego' (its actors: "
-                f"{', '.join(sc.actors)}): the agent drives the ego",
-                key="library",
-            )
-    return scenarios
-
-
-def _split(scenarios: Library, split: str, scenario: Any) -> Library:
-    """The scenarios of ``split`` (``tscenv.scenario.behaviour.split_library``).
-
-    From the library's recorded behaviour digests if it has them (the shipped libraries do),
-    else from its trajectories.
-
-    Raises:
-        SpecError: ``split`` is neither ``train`` nor ``test``.
-    """
-    if split not in ("train", "test"):
-        raise SpecError(f"split must be 'train' or 'test', got {split!r}", key="split")
-    digests = scenarios.behaviour_digests
-    if digests is None:
-        digests = tuple(behaviour_digests(scenarios, resolve_spec(scenario).quantities))
-    splits = split_digests(digests)
-    return scenarios.select(k for k, s in enumerate(splits) if s == split)
-
-
-__all__ = ["ReplayEnv", "resolve_spec"]
+__all__ = ["ReplayEnv"]
