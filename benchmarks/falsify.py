@@ -46,7 +46,8 @@ import numpy as np
 from benchmarks.common import RESULTS, write_json
 from tscenv.cli import main as tscenv_main
 from tscenv.errors import SolverTimeout, TscenvError, UnsatisfiableError
-from tscenv.evaluation.falsify import binned, play_scenario
+from tscenv.evaluation.falsify import binned
+from tscenv.evaluation.falsify_play import play_scenario
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.coverage import BinsFeature, Feature

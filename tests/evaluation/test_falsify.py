@@ -20,8 +20,8 @@ from tscenv.evaluation.falsify import (
     FalsifyReport,
     binned,
     neighbourhood,
-    play_scenario,
 )
+from tscenv.evaluation.falsify_play import play_scenario
 from tscenv.evaluation.policy import agent_registry
 from tscenv.replay.scenarios import resolve_spec
 from tscenv.scenario.behaviour import scenario_behaviour
@@ -250,7 +250,7 @@ def test_an_interrupted_run_writes_what_it_found(
         played.append(sc)
         return {"success": False, "violation": "always: a made-up violation", "time": 3.0}
 
-    monkeypatch.setattr("tscenv.evaluation.falsify.ScenarioPlayer.__call__", play)
+    monkeypatch.setattr("tscenv.evaluation.falsify_play.ScenarioPlayer.__call__", play)
     out = tmp_path / "run"
     before = signal.getsignal(signal.SIGINT)
     assert _falsify(out, "-q") == 130
