@@ -30,7 +30,7 @@ import numpy as np
 
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.spec.classkey import class_key
-from tscenv.spec.config import MAX_KEY_MARGIN, EncodingConfig
+from tscenv.spec.config import EncodingConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.road import Box
 from tscenv.spec.scenario import ScenarioSpec
@@ -38,6 +38,7 @@ from tscenv.verify.bounds import ActorBounds, actor_bounds
 from tscenv.verify.features import FeatureReader
 from tscenv.verify.labels import check_labels
 from tscenv.verify.motion import duplicate_motions
+from tscenv.verify.records import valid_key_margin
 from tscenv.verify.report import KeyCheck, KeyFailure
 from tscenv.verify.split import SceneTruth, canonical_split, road_hull
 
@@ -70,8 +71,7 @@ class KeyReport:
 def key_margin(sc: ConcreteScenario, spec: ScenarioSpec | None = None) -> float:
     """The key margin mu: the scenario's ``key_margin``, else the spec's, else the default."""
     recorded: Any = sc.extra.get("key_margin")
-    number = isinstance(recorded, (int, float)) and not isinstance(recorded, bool)
-    if number and 0 < recorded <= MAX_KEY_MARGIN:  # records.py reports one out of range
+    if valid_key_margin(recorded):  # the record check reports any other value
         return float(recorded)
     return (spec.encoding if spec is not None else EncodingConfig()).key_margin
 

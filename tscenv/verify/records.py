@@ -193,7 +193,7 @@ def _encoding(extra: Mapping[str, Any]) -> list[RecordFailure]:
     ]
 
 
-def _valid_key_margin(value: Any) -> bool:
+def valid_key_margin(value: Any) -> bool:
     """A key margin is a number in (0, MAX_KEY_MARGIN]."""
     return _is_number(value) and 0 < value <= MAX_KEY_MARGIN
 
@@ -209,7 +209,7 @@ def _valid_steering_rate(value: Any) -> bool:
 
 
 _ENCODING_RULES: tuple[tuple[str, Callable[[Any], bool], str], ...] = (
-    ("key_margin", _valid_key_margin, f"key_margin must be a number in (0, {MAX_KEY_MARGIN:g}] m"),
+    ("key_margin", valid_key_margin, f"key_margin must be a number in (0, {MAX_KEY_MARGIN:g}] m"),
     ("continuity", _valid_continuity, "continuity must be 'C1' or 'C2'"),
     (
         "steering_rate_max_deg",
@@ -245,5 +245,6 @@ __all__ = [
     "duplicate_failures",
     "empty_input",
     "record_failures",
+    "valid_key_margin",
     "with_record_checks",
 ]
