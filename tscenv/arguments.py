@@ -11,7 +11,7 @@ import argparse
 import math
 from collections.abc import Callable
 
-from tscenv.spec.limits import MAX_EPISODES, MAX_SLICES, MAX_WORKERS
+from tscenv.spec.limits import MAX_EPISODES, MAX_SIBLINGS, MAX_SLICES, MAX_WORKERS
 
 
 def _integer(text: str) -> int:
@@ -34,6 +34,16 @@ def non_negative_int(text: str) -> int:
     value = _integer(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
+    return value
+
+
+def sibling_count(text: str) -> int:
+    """``--siblings``: 0 .. MAX_SIBLINGS."""
+    value = non_negative_int(text)
+    if value > MAX_SIBLINGS:
+        raise argparse.ArgumentTypeError(
+            f"must be at most {MAX_SIBLINGS:,} (MAX_SIBLINGS), got {text}"
+        )
     return value
 
 

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from tscenv.arguments import positive_float, positive_int, worker_count
+from tscenv.arguments import positive_float, positive_int, sibling_count, worker_count
 from tscenv.cli.common import (
     add_scenario_argument,
     add_seed_argument,
@@ -62,6 +62,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="checks without bound propagation, under a work budget: as complete, but other "
         "models (a seed's library differs from the default search's); its rate against the "
         "default's: the README's Performance section",
+    )
+    parser.add_argument(
+        "--siblings",
+        type=sibling_count,
+        default=0,
+        metavar="K",
+        help="after each model, up to K more classes from its convex cell (the same scenes, "
+        "scene timing and heading labels; other speeds, gaps and lanes over time): several "
+        "times the scenarios per second, another library (default 0; see docs/encoding.md)",
     )
     parser.add_argument(
         "--workers",
@@ -139,7 +148,12 @@ def run(args: argparse.Namespace) -> int:
         out,
         args.n,
         features=features,
-        config=SolverConfig(seed=args.seed, timeout=args.timeout, quick_checks=args.quick_checks),
+        config=SolverConfig(
+            seed=args.seed,
+            timeout=args.timeout,
+            quick_checks=args.quick_checks,
+            siblings=args.siblings,
+        ),
         slices=slices,
         resume=args.resume,
         progress=not args.quiet,

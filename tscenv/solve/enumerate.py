@@ -29,6 +29,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.solve.cell import Siblings
 from tscenv.solve.cube import Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
@@ -68,6 +69,8 @@ class EnumerationStats:
     so this proves completeness only when ``rejected`` is 0: see :attr:`proved_complete`) """
     over_budget: int = 0
     """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
+    siblings: int = 0
+    """ Scenarios found in an earlier model's cell (``SolverConfig.siblings``) """
     held: int = 0
     """ Models held back because their behaviour repeated one found (emitted, if the run
     gets that far, once no new behaviour is left: ``Enumerator._next``) """
@@ -148,6 +151,9 @@ class Enumerator:
         """ The last check ended the search (UNSAT or a timeout): the held models come out """
         self._held: deque[ConcreteScenario] = deque()
         """ Models held back because their behaviour repeats one found (:meth:`_next`) """
+        self._cube_clause: z3.BoolRef | None = None
+        self._siblings: Siblings | None = None
+        """ The cells of the models (``config.siblings`` > 0, without recentring) """
 
     def open(self) -> int:
         """Make the first check, if not made yet; return the run's N.
@@ -172,6 +178,16 @@ class Enumerator:
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
                 self._steering = Steering(proj)
+                if self.config.siblings and not self.recenter:
+                    self._siblings = Siblings(
+                        enc.assertions(),
+                        proj,
+                        self._steering,
+                        self._index,
+                        seed=self.config.seed,
+                        quota=self.config.siblings,
+                        extra=() if self._cube_clause is None else (self._cube_clause,),
+                    )
                 if self.config.quick_checks:
                     self._checker = QuickChecker(solver)
                 self._has_model = True
@@ -206,6 +222,7 @@ class Enumerator:
         Returns the encoding, its feature encoding, the solver, the last answer and when that
         check started.
         """
+        self._cube_clause = None
         enc = ScenarioEncoding(self.spec, n, canonical=False)
         solver = make_solver(enc, self.config)
         solver.add(*enc.assertions())
@@ -227,7 +244,8 @@ class Enumerator:
                 ef.positions[0].literals if ef.feature.kind == "bins" else ()
                 for ef in proj.features
             ]
-            solver.add(cube_constraint(literals, split, self.cube))
+            self._cube_clause = cube_constraint(literals, split, self.cube)
+            solver.add(self._cube_clause)
             start = time.perf_counter()
             answer = solver.check()
         return enc, proj, solver, answer, start
@@ -239,7 +257,7 @@ class Enumerator:
         count = 0
         for features in records:
             truth = proj.truth_from_record(features)
-            solver.add(proj.blocking(truth), *self._steering.found(truth, steered=None))
+            self._block_class(proj, solver, truth, steered=None)
             self._has_model = False
             count += 1
         self.stats.resumed += count
@@ -392,6 +410,13 @@ class Enumerator:
             if self._ended:
                 self._ended = False  # a later call checks again (as it always did)
                 return None
+            sibling = self._siblings.next() if self._siblings is not None else None
+            if sibling is not None:
+                self.stats.siblings += 1
+                sc = self._model_scenario(enc, proj, solver, steered=None, model=sibling)
+                if not self._held_back(sc):
+                    return sc
+                continue
             answer, steered = self._answer(proj, solver)
             self.stats.seconds = time.perf_counter() - start
             if answer != z3.sat:
@@ -446,21 +471,44 @@ class Enumerator:
         solver: z3.Solver,
         *,
         steered: Group | None,
+        model: z3.ModelRef | None = None,
     ) -> ConcreteScenario:
-        """The scenario of the solver's model, its class blocked (and recentred if asked)."""
-        model = solver.model()
+        """The scenario of the solver's model, its class blocked (and recentred if asked).
+
+        ``model`` is a sibling's, from its cell's solver (None: the solver's model, whose
+        cell then becomes the current one).
+        """
+        sibling = model is not None
+        if model is None:
+            model = solver.model()
         values = ModelValues(model, self._index)
         truth = values.bools_of(proj.literals)
         key, features = proj.key(truth)
-        assert self._steering is not None
-        solver.add(proj.blocking(truth), *self._steering.found(truth, steered=steered))
+        self._block_class(proj, solver, truth, steered=steered)
         self._last = truth
+        if self._siblings is not None and not sibling:
+            self._siblings.open(model)
         if self.recenter:
             model = self._recentred(enc, proj, model)
             values = ModelValues(model, self._index)
         return concrete_from_model(
             enc, model, seed=self.config.seed, class_key=key, features=features, values=values
         )
+
+    def _block_class(
+        self,
+        proj: FeatureEncoding,
+        solver: z3.Solver,
+        truth: list[bool],
+        *,
+        steered: Group | None,
+    ) -> None:
+        """Block a class (its literals' ``truth``) in the solver, the steering and the cells."""
+        assert self._steering is not None
+        blocking = proj.blocking(truth)
+        solver.add(blocking, *self._steering.found(truth, steered=steered))
+        if self._siblings is not None:
+            self._siblings.found(truth, blocking)
 
     def _steered_check(
         self, proj: FeatureEncoding, solver: z3.Solver

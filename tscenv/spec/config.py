@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 from tscenv.errors import SpecError
-from tscenv.spec.limits import MAX_DEGREE, over_limit
+from tscenv.spec.limits import MAX_DEGREE, MAX_SIBLINGS, over_limit
 
 AccBound = Literal["paper", "tight"]
 Continuity = Literal["C1", "C2"]
@@ -119,9 +119,25 @@ class SolverConfig:
     the overtaking, as complete and deterministic, but another search: the library of a seed
     differs from the default one (which the default environment libraries are made with) """
 
+    siblings: int = 0
+    """ Enumeration: after each model, up to this many more classes from its convex cell, on a
+    small solver of their own (``tscenv.solve.cell``): the same scenes, scene timing and heading
+    labels, other speeds, gaps and lanes over time. Several times the models per second, as
+    sound and deterministic; another library than the default 0 (which the environment
+    libraries are made with) """
+
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise SpecError(f"must be a non-negative integer, got {self.seed!r}", key="seed")
+        if (
+            not isinstance(self.siblings, int)
+            or isinstance(self.siblings, bool)
+            or not 0 <= self.siblings <= MAX_SIBLINGS
+        ):
+            raise SpecError(
+                f"must be an integer from 0 to {MAX_SIBLINGS}, got {self.siblings!r}",
+                key="siblings",
+            )
         if not self.timeout > 0:
             raise SpecError(f"must be positive, got {self.timeout!r}", key="timeout")
 

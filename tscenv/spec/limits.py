@@ -103,6 +103,9 @@ MAX_EXPORT_SAMPLES: Final = 100_000
 MAX_WORKERS: Final = 256
 """ Most parallel workers a command starts (``--workers``) """
 
+MAX_SIBLINGS: Final = 10_000
+""" Siblings per model at most (``SolverConfig.siblings``, ``tscenv sample --siblings``) """
+
 MAX_CUBES: Final = 64
 """ Most cubes of a parallel enumeration (``--cubes``): each holds a solver (tens of MB) in its
 worker while the run lasts, all of them in one process with one worker """
