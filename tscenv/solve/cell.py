@@ -40,6 +40,10 @@ pseudo-Boolean constraint, a linear atom """
 FIRST_BUDGET = 10_000_000
 """ Work budget of a cell's first check [z3 resource units]: it moves from the last cell's basis
 to this one (about 0.1 s on the overtaking), as far as a steered check of the run """
+CELL_GROUPS = ("bins", "lanes")
+""" The steering groups (``tscenv.solve.steering``) whose features a cell leaves free: its
+siblings ask in turn for a new value of each, as the run's models ask of every group """
+
 SIBLING_BUDGET = 300_000
 """ Work budget of a cell's later checks: about ten times a median one """
 
@@ -239,6 +243,14 @@ class Siblings:
         self.solver.add(*proj.definitions, *extra)
         self.novel = z3.Bool("cell.novel", proj.ctx)
         """ Assumed by every check: the behaviour is new """
+        self._groups = [
+            (z3.Bool(f"cell.novel.{g.name}", proj.ctx), g.features)
+            for g in steering.groups
+            if g.name in CELL_GROUPS
+        ]
+        """ Per group a cell can move in, its activation literal and its features """
+        self._alive: list[bool] = []
+        """ Per group, whether the open cell may still have a new value of it """
         self._formula: CompiledFormula | None = None
         self._open = False
         """ Whether a cell is open (a scope pushed) """
@@ -249,6 +261,19 @@ class Siblings:
         self.over_budget = 0
         """ Checks that ran past :data:`SIBLING_BUDGET` (each closes its cell) """
 
+    def _check(self, budget: int, *assumptions: z3.BoolRef) -> z3.CheckSatResult:
+        """One check under ``assumptions`` within ``budget`` (counted when it runs past it)."""
+        s = self.solver
+        before = rlimit_count(s)
+        s.set("rlimit", budget)
+        try:
+            answer = s.check(*assumptions)
+        finally:
+            s.set("rlimit", 0)
+        if ran_out(s, answer, before, budget):
+            self.over_budget += 1
+        return answer
+
     def found(self, truth: Sequence[bool], blocking: z3.BoolRef) -> None:
         """Record a class of the run (its literals' ``truth`` and blocking clause)."""
         clauses = [blocking]
@@ -256,6 +281,8 @@ class Siblings:
         if behaviour is not None:
             differs = self.proj.blocking(truth, only=behaviour.features)
             clauses.append(z3.Implies(self.novel, differs))
+        for literal, features in self._groups:
+            clauses.append(z3.Implies(literal, self.proj.blocking(truth, only=features)))
         self.solver.add(*clauses)
         if self._open:
             self._scoped += clauses
@@ -272,6 +299,7 @@ class Siblings:
         self.solver.add(*atoms, *fixed)
         self._open = True
         self._left = self.quota
+        self._alive = [True] * len(self._groups)
 
     def close(self) -> None:
         """Close the current cell, if one is open."""
@@ -293,21 +321,20 @@ class Siblings:
         if not self._left:
             self.close()
             return None
-        s = self.solver
         budget = FIRST_BUDGET if self._left == self.quota else SIBLING_BUDGET
-        before = rlimit_count(s)
-        s.set("rlimit", budget)
-        try:
-            answer = s.check(self.novel)
-        finally:
-            s.set("rlimit", 0)
+        answer = z3.unknown
+        if self._groups:
+            turn = (self.quota - self._left) % len(self._groups)
+            if self._alive[turn]:
+                answer = self._check(budget, self.novel, self._groups[turn][0])
+                self._alive[turn] = answer == z3.sat
         if answer != z3.sat:
-            if ran_out(s, answer, before, budget):
-                self.over_budget += 1
+            answer = self._check(budget, self.novel)
+        if answer != z3.sat:
             self.close()
             return None
         self._left -= 1
-        return s.model()
+        return self.solver.model()
 
 
 __all__ = ["FIRST_BUDGET", "SIBLING_BUDGET", "CompiledFormula", "Siblings"]
