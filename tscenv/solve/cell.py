@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 
 import z3
 
+from tscenv.encoding.expr import all_of
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.solver import ran_out, rlimit_count
@@ -296,7 +297,7 @@ class Siblings:
         atoms = self._formula.cell(model, values.bool_of)
         fixed = [v if values.bool_of(v) else z3.Not(v) for v in self._formula.variables]
         self.solver.push()
-        self.solver.add(*atoms, *fixed)
+        self.solver.add(all_of([*atoms, *fixed]))  # one term: z3's Python add casts each
         self._open = True
         self._left = self.quota
         self._alive = [True] * len(self._groups)
