@@ -22,6 +22,7 @@ from benchmarks.common import read_results, replace_section, training_summary
 BENCHMARKS = (
     "solve_paper",
     "enumerate",
+    "siblings",
     "workers",
     "peers",
     "scaling",
@@ -36,6 +37,7 @@ QUICK_SKIP = frozenset({"workers"})
 QUICK_ARGS: dict[str, list[str]] = {
     "solve_paper": ["--seeds", "3"],
     "enumerate": ["-n", "100"],
+    "siblings": ["--quick"],
     "workers": [],
     "peers": ["--quick"],
     "scaling": ["--quick"],
@@ -100,6 +102,9 @@ def render() -> str:
                 f"end / at 50: {_f(q['time_per_model_end_over_50'])}.",
                 "",
             ]
+    d = read_results("siblings")
+    if d:
+        out += _siblings_section(d)
     d = read_results("workers")
     if d:
         out += _workers_section(d)
@@ -307,6 +312,25 @@ def _peers_grid_key(g: dict[str, Any] | None, budget: Any, feasible: Any) -> lis
             f"cell differs from the judge's: {s['encoded_cell_mismatches']}; rejected by the "
             f"judge: {s['judge_rejected']}.",
         ]
+    return out
+
+
+def _siblings_section(d: dict[str, Any]) -> list[str]:
+    """The siblings' table per scenario (``benchmarks.siblings``)."""
+    from benchmarks.siblings import table_lines
+
+    out = [
+        "Siblings (`tscenv sample --siblings K`, `python -m benchmarks.siblings`): after each "
+        "model, up to K more classes from its convex cell, on a solver of their own (the same "
+        "scenes, scene timing and heading labels; other speeds, gaps and lanes over time; "
+        "[docs/encoding.md](docs/encoding.md#siblings-several-classes-from-one-models-cell---"
+        "siblings-k)). Whole runs, verification on a second process, the counts in turn in one "
+        "run; behaviours, lane patterns, speed-gap bins and scene timings are counted from the "
+        "trajectories:",
+        "",
+    ]
+    for name, rows in d["scenarios"].items():
+        out += [f"**{name}**:", "", *table_lines(rows), ""]
     return out
 
 

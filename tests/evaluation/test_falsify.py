@@ -81,6 +81,14 @@ def test_a_run_stops_at_max_evaluations_exactly(report: FalsifyReport) -> None:
     assert [o.scenario.index for o in report.outcomes] == list(range(EVALUATIONS))
 
 
+def _labels(sc: ConcreteScenario) -> tuple[object, ...]:
+    """A scenario's scene timing and heading labels: what a sibling keeps of its failure."""
+    headings = tuple(
+        tuple(s.heading_interval_deg for s in actor.slices) for actor in sc.actors.values()
+    )
+    return sc.scene_of_slice, headings
+
+
 def test_exploit_steps_stay_in_the_neighbourhood_of_a_failure(
     spec: ScenarioSpec, report: FalsifyReport
 ) -> None:
@@ -104,7 +112,12 @@ def test_exploit_steps_stay_in_the_neighbourhood_of_a_failure(
                 for text, (lo, hi) in box.items()
             )
         ]
-        assert inside, (o.scenario.id, {f.text: o.scenario.features[f.text] for f in features})
+        # Or a sibling: the scene timing and heading labels of a failure (its convex cell).
+        sibling = any(_labels(f) == _labels(o.scenario) for f in earlier)
+        assert inside or sibling, (
+            o.scenario.id,
+            {f.text: o.scenario.features[f.text] for f in features},
+        )
     # Near failures, the fake agent fails more often than on the explored scenarios.
     explored = [o for o in report.outcomes if o.phase == "explore"]
     rate = sum(o.mode is not None for o in exploit) / len(exploit)

@@ -5,13 +5,22 @@ its budget where the agent fails:
 
 - **explore**: the next scenario of an all-SMT enumeration of the whole scenario (steered, so
   consecutive scenarios differ in what they do: ``tscenv.solve.steering``);
-- **exploit**: around a failure, a *neighbourhood*: the same scenario with every binned feature
-  of the class key (initial speeds, gaps, named quantities) held within one bin of the
-  failure's, enumerated on the explore enumeration's own solver under an assumption that holds
-  the box (``Enumerator.near``), so every class played so far is blocked and nothing is encoded
-  afresh. A neighbourhood that runs out of classes is exhausted, and the solver proved it: no
-  other scenario of that box exists (``cells proved empty``). A failure's neighbourhood is
-  searched once.
+- **exploit**: around a failure, a *neighbourhood* of one of two kinds:
+
+  - ``cell``: the failure's *siblings*, new behaviours in its convex cell (its scenes, scene
+    timing and heading labels fixed; speeds, gaps and lanes over time free), enumerated on a
+    small solver of their own at a fraction of a full check's cost (``tscenv.solve.cell``);
+  - ``box``: the same scenario with every binned feature of the class key (initial speeds,
+    gaps, named quantities) held within one bin of the failure's and the traffic's lanes
+    kept: the failure's siblings in the box first, then the box itself, enumerated on the
+    explore enumeration's own solver under an assumption that holds it (``Enumerator.near``).
+    A box that runs out of classes is exhausted, and the solver proved it: no other scenario
+    of that box exists (``cells proved empty``).
+
+  Every class played so far is blocked in both, and nothing is encoded afresh. Which kind a
+  failure gets follows the failure rates so far (``Falsifier._next_kind``): an agent that
+  fails by its timing fails again on siblings across the cell, one that fails at a speed
+  fails again inside the box. A failure's neighbourhood is searched once.
 
 Turns alternate: ``explore_every`` - 1 exploit steps (while failures wait) for every explore
 step. Every scenario is verified and monitored by the enumerator before it is played, so a
@@ -45,6 +54,8 @@ if TYPE_CHECKING:
     from tscenv.solve.enumerate import Enumerator
 
 FailureMode = Literal["collision", "offroad", "always", "scene"]
+Neighbourhood = Literal["cell", "box"]
+""" How an exploit step looks around a failure (module doc) """
 Phase = Literal["explore", "exploit"]
 """ How a scenario was chosen: the next of the enumeration, or near a failure (module doc) """
 FalsifyStop = Literal["", "budget", "max_evaluations", "complete", "timeout", "interrupted"]
@@ -101,6 +112,10 @@ class FalsifyReport:
     exhausted: list[dict[str, tuple[float, float]]] = field(default_factory=list)
     """ Neighbourhoods the solver proved to hold no further scenario: feature text -> range """
     seconds: float = 0.0
+    tries: dict[Neighbourhood, list[int]] = field(
+        default_factory=lambda: {"cell": [0, 0], "box": [0, 0]}
+    )
+    """ Per kind of neighbourhood, [failures, scenarios played] (``Falsifier._next_kind``) """
     stopped_by: FalsifyStop = ""
     """ ``budget``, ``max_evaluations``, ``complete`` (no scenario left to explore),
     ``timeout`` (the explore enumeration's solver gave up) or ``interrupted`` (Ctrl-C) """
@@ -224,6 +239,12 @@ class Falsifier:
         """ The neighbourhood being searched (``_search``), if any """
         self._should_stop: Callable[[], bool] | None = None
         """ The ``should_stop`` of the current :meth:`run` """
+        self._kind: Neighbourhood = "cell"
+        """ The kind of the neighbourhood being searched """
+        self._kinds: dict[int, Neighbourhood] = {}
+        """ The kind of neighbourhood of each exploit scenario in flight, by index """
+        self._searched = 0
+        """ Neighbourhoods begun """
 
     def run(
         self,
@@ -277,7 +298,9 @@ class Falsifier:
         from tscenv.spec.config import SolverConfig
 
         cfg = self.config
-        explore = Enumerator(self.spec, features=self.features, config=SolverConfig(seed=cfg.seed))
+        explore = Enumerator(
+            self.spec, features=self.features, config=SolverConfig(seed=cfg.seed), cells=True
+        )
         explored = explore.run(10**9, verify_workers=0)
         with players(self.play, cfg.workers) as (submit, depth):
             pending: deque[tuple[ConcreteScenario, Phase, Callable[[], Mapping[str, Any]]]]
@@ -294,6 +317,8 @@ class Falsifier:
                         break
                     sc, phase = choice
                     index = len(self.report.outcomes) + len(pending)
+                    if phase == "exploit":
+                        self._kinds[index] = self._kind
                     sc = dataclasses.replace(sc, id=f"{self.spec.name}-f{index:07d}", index=index)
                     pending.append((sc, phase, submit(sc)))
                 if not pending:
@@ -312,7 +337,8 @@ class Falsifier:
             exploit = bool(self._waiting) and self._step % self.config.explore_every != 0
             self._step += 1
             if exploit:
-                self._neighbours = self._search(explore, self._waiting.pop(0))
+                self._kind = self._next_kind()
+                self._neighbours = self._search(explore, self._waiting.pop(0), self._kind)
                 continue
             return _next_explored(explore, explored)
 
@@ -341,19 +367,52 @@ class Falsifier:
             return "max_evaluations"
         return ""
 
-    def _search(self, explore: Enumerator, failure: ConcreteScenario) -> Iterator[ConcreteScenario]:
+    def _next_kind(self) -> Neighbourhood:
+        """The kind of the next neighbourhood: the one whose scenarios failed more often.
+
+        Each kind is tried :data:`FIRST_TRIES` times first, in turn, and every
+        :data:`OTHER_EVERY`-th neighbourhood is of the other kind, so that both keep being
+        measured (failures + 1 over played + 2: a kind never tried counts one half).
+        """
+        self._searched += 1
+        done = self._searched
+        cell, box = self.report.tries["cell"], self.report.tries["box"]
+        if done <= 2 * FIRST_TRIES:
+            return "cell" if done % 2 else "box"
+        better: Neighbourhood = (
+            "cell" if (cell[0] + 1) * (box[1] + 2) >= (box[0] + 1) * (cell[1] + 2) else "box"
+        )
+        if done % OTHER_EVERY == 0:
+            return "box" if better == "cell" else "cell"
+        return better
+
+    def _search(
+        self, explore: Enumerator, failure: ConcreteScenario, kind: Neighbourhood
+    ) -> Iterator[ConcreteScenario]:
         """The scenarios of a failure's neighbourhood not seen yet (module doc).
 
-        Searched on the explore enumeration's own solver, under a literal that holds the
-        neighbourhood (``Enumerator.near``): every class played so far is blocked there
-        already, and no encoding is made afresh. A neighbourhood on which z3 gives up is left
-        (neither searched nor proved empty).
+        A ``cell`` neighbourhood is the failure's siblings (``Enumerator.siblings_of``: new
+        behaviours in its convex cell, with its scene timing and heading labels, on a small
+        solver of their own); a ``box`` one, its siblings inside the box, then the rest of the
+        box, searched on the explore enumeration's own solver under a literal that holds it
+        (``Enumerator.near``). Every class played so far is blocked on both already, and no
+        encoding is made afresh. A box on which z3 gives up is left (neither searched nor
+        proved empty).
         """
+        wanted = self.config.neighbourhood
+        within = None
+        if kind == "box":
+            within = explore.near_constraint(failure.features, hold=self._traffic_lanes)
+        for sibling in explore.siblings_of(failure, wanted, within=within):
+            wanted -= 1
+            yield sibling
+        if not wanted:
+            return
         literal = explore.near(failure.features, hold=self._traffic_lanes)
         if literal is None:
             return
         _, box = neighbourhood(self.spec, failure, self.features)
-        for _ in range(self.config.neighbourhood):
+        for _ in range(wanted):
             sc = explore.next_near(literal)
             if sc is None:
                 if explore.stats.stopped_by == "interrupted":  # z3 swallowed a Ctrl-C
@@ -382,10 +441,20 @@ class Falsifier:
             phase=phase,
         )
         self.report.outcomes.append(outcome)
+        kind = self._kinds.pop(sc.index, None)
+        if kind is not None:
+            self.report.tries[kind][0] += mode is not None
+            self.report.tries[kind][1] += 1
         if mode is not None:
             self._waiting.append(sc)
         if on_outcome is not None:
             on_outcome(outcome)
+
+
+FIRST_TRIES = 2
+""" Neighbourhoods of each kind tried, in turn, before their failure rates choose """
+OTHER_EVERY = 4
+""" Every this many neighbourhoods, one of the kind that fails less (still measured) """
 
 
 def feature_of(spec: ScenarioSpec, text: str) -> Feature:

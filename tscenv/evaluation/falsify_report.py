@@ -60,6 +60,10 @@ def write_falsify(
         "distinct_failure_behaviours": report.distinct_failures(spec.quantities),
         "neighbourhoods_proved_empty": len(report.exhausted),
         "proved_empty": report.exhausted,
+        "near_failures": {
+            kind: {"played": played, "failures": failed}
+            for kind, (failed, played) in report.tries.items()
+        },
     }
     atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     plot_failures(report, spec, out / "failures.png")
@@ -75,6 +79,14 @@ def write_falsify(
         + (", ".join(f"{m} {n}" for m, n in sorted(modes.items())) or "none")
         + ". Each is a verified scenario in [failures.jsonl](failures.jsonl); replay them with "
         "`tscenv evaluate --library failures.jsonl --split all`.",
+        "",
+        "Near failures: "
+        + ", ".join(
+            f"{kind} neighbourhoods {failed} failures in {played} played"
+            for kind, (failed, played) in report.tries.items()
+        )
+        + " (a cell: the failure's siblings, its scene timing kept; a box: its binned features "
+        "within a bin).",
         "",
         f"{len(report.exhausted)} neighbourhoods of failures were searched to the end: the solver "
         "proved that they hold no further scenario (hatched in the map).",

@@ -255,8 +255,8 @@ class Siblings:
         self._formula: CompiledFormula | None = None
         self._open = False
         """ Whether a cell is open (a scope pushed) """
-        self._left = 0
-        """ Siblings the open cell may still give """
+        self._left = self._quota = 0
+        """ Siblings the open cell may still give, and could at its opening """
         self._scoped: list[z3.BoolRef] = []
         """ Clauses added while a cell is open: added again once it is closed """
         self.over_budget = 0
@@ -288,8 +288,14 @@ class Siblings:
         if self._open:
             self._scoped += clauses
 
-    def open(self, model: z3.ModelRef) -> None:
-        """Make ``model``'s cell the current one (closing the last one)."""
+    def open(
+        self, model: z3.ModelRef, quota: int | None = None, within: z3.BoolRef | None = None
+    ) -> None:
+        """Make ``model``'s cell the current one (closing the last one).
+
+        ``quota``: siblings it may give (None: the run's); ``within``: a constraint its
+        siblings meet as well.
+        """
         self.close()
         if self._formula is None:
             self._formula = CompiledFormula(self.assertions)
@@ -298,8 +304,10 @@ class Siblings:
         fixed = [v if values.bool_of(v) else z3.Not(v) for v in self._formula.variables]
         self.solver.push()
         self.solver.add(all_of([*atoms, *fixed]))  # one term: z3's Python add casts each
+        if within is not None:
+            self.solver.add(within)
         self._open = True
-        self._left = self.quota
+        self._quota = self._left = self.quota if quota is None else quota
         self._alive = [True] * len(self._groups)
 
     def close(self) -> None:
@@ -322,20 +330,25 @@ class Siblings:
         if not self._left:
             self.close()
             return None
-        budget = FIRST_BUDGET if self._left == self.quota else SIBLING_BUDGET
-        answer = z3.unknown
-        if self._groups:
-            turn = (self.quota - self._left) % len(self._groups)
-            if self._alive[turn]:
-                answer = self._check(budget, self.novel, self._groups[turn][0])
-                self._alive[turn] = answer == z3.sat
-        if answer != z3.sat:
-            answer = self._check(budget, self.novel)
+        budget = FIRST_BUDGET if self._left == self._quota else SIBLING_BUDGET
+        answer = self._search(budget)
         if answer != z3.sat:
             self.close()
             return None
         self._left -= 1
         return self.solver.model()
+
+    def _search(self, budget: int) -> z3.CheckSatResult:
+        """A new behaviour: new in the group whose turn it is, if it can be."""
+        answer = z3.unknown
+        if self._groups:
+            turn = (self._quota - self._left) % len(self._groups)
+            if self._alive[turn]:
+                answer = self._check(budget, self.novel, self._groups[turn][0])
+                self._alive[turn] = answer == z3.sat
+        if answer != z3.sat:
+            answer = self._check(budget, self.novel)
+        return answer
 
 
 __all__ = ["FIRST_BUDGET", "SIBLING_BUDGET", "CompiledFormula", "Siblings"]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections import deque
+from collections import OrderedDict, deque
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -45,6 +45,9 @@ from tscenv.spec.config import SolverConfig
 from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import accepts
+
+KEPT_CELLS = 64
+""" Models an enumerator made with ``cells`` keeps for :meth:`Enumerator.siblings_of` """
 
 StoppedBy = Literal["", "count", "complete", "timeout", "interrupted"]
 """ Why an enumeration stopped (``""`` while it runs) """
@@ -107,6 +110,9 @@ class Enumerator:
         recenter: Move each model into the interior of its class before it is emitted
             (``tscenv.solve.recenter``; a few LPs per model, several times slower).
         cube: Enumerate only this cube of the class space (``tscenv.solve.cube``; None: all).
+        cells: Keep the cells of the last :data:`KEPT_CELLS` scenarios, for :meth:`siblings_of`
+            (without recentring). With ``config.siblings`` > 0 every model's cell also gives
+            siblings right after it.
     """
 
     def __init__(
@@ -119,8 +125,10 @@ class Enumerator:
         samples_per_slice: int = 100,
         recenter: bool = False,
         cube: Cube | None = None,
+        cells: bool = False,
     ) -> None:
         self.spec = spec
+        self.cells = cells
         self.recenter = recenter
         self.cube = cube
         self.features = features if features is not None else spec.features()
@@ -153,7 +161,9 @@ class Enumerator:
         """ Models held back because their behaviour repeats one found (:meth:`_next`) """
         self._cube_clause: z3.BoolRef | None = None
         self._siblings: Siblings | None = None
-        """ The cells of the models (``config.siblings`` > 0, without recentring) """
+        """ The cells of the models (``config.siblings`` > 0 or ``cells``, without recentring) """
+        self._models: OrderedDict[str, z3.ModelRef] = OrderedDict()
+        """ With ``cells``: the last models, by class key (:meth:`siblings_of`) """
 
     def open(self) -> int:
         """Make the first check, if not made yet; return the run's N.
@@ -178,7 +188,7 @@ class Enumerator:
             if answer == z3.sat:
                 self._enc, self._proj, self._solver = enc, proj, solver
                 self._steering = Steering(proj)
-                if self.config.siblings and not self.recenter:
+                if (self.config.siblings or self.cells) and not self.recenter:
                     self._siblings = Siblings(
                         enc.assertions(),
                         proj,
@@ -337,6 +347,19 @@ class Enumerator:
         record's values exactly. None if the key has no binned feature the record gives.
         """
         _, proj, solver = self._open()
+        box = self.near_constraint(record, width, hold)
+        if box is None:
+            return None
+        literal = z3.FreshBool("near", proj.ctx)
+        solver.add(z3.Implies(literal, box))
+        self._has_model = False
+        return literal
+
+    def near_constraint(
+        self, record: Mapping[str, Any], width: int = 1, hold: Collection[str] = ()
+    ) -> z3.BoolRef | None:
+        """The constraint :meth:`near` holds under its literal (None: no binned feature)."""
+        _, proj, _ = self._open()
         binned = [i for i, ef in enumerate(proj.features) if ef.feature.kind == "bins"]
         parts = []
         for i, k in zip(binned, proj.bins_from_record(record, binned), strict=True):
@@ -350,10 +373,7 @@ class Enumerator:
         held = [i for i, ef in enumerate(proj.features) if ef.feature.text in hold]
         if held:
             parts.append(proj.same_as(proj.truth_from_record(record), held))
-        literal = z3.FreshBool("near", proj.ctx)
-        solver.add(z3.Implies(literal, z3.And(parts)))
-        self._has_model = False
-        return literal
+        return z3.And(parts)
 
     def next_near(self, literal: z3.BoolRef) -> ConcreteScenario | None:
         """The next verified scenario of a new class under ``literal`` (:meth:`near`), or None.
@@ -387,6 +407,36 @@ class Enumerator:
                 return dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
             self.stats.rejected += 1
 
+    def siblings_of(
+        self, sc: ConcreteScenario, n: int, within: z3.BoolRef | None = None
+    ) -> Iterator[ConcreteScenario]:
+        """Up to ``n`` verified scenarios of new classes in ``sc``'s cell (``tscenv.solve.cell``).
+
+        ``sc`` is one of the last :data:`KEPT_CELLS` scenarios of this enumerator (made with
+        ``cells``); nothing comes for another. Its siblings keep its scenes, scene timing and
+        heading labels and move otherwise (speeds, gaps, lanes over time); each is a new
+        behaviour. Fewer than ``n`` come when the cell has no further new behaviour within
+        the checks' work budget. ``within`` (from :meth:`near_constraint`) holds them inside
+        a box as well.
+        """
+        model = self._models.get(sc.class_key)
+        if model is None or self._siblings is None:
+            return
+        enc, proj, solver = self._open()
+        # No try/finally: a generator left unfinished is closed by the garbage collector, maybe
+        # after z3's context, and a z3 call then crashes. Its cell stays open, unused, until
+        # the next one opens (the run draws from it only with ``config.siblings``).
+        self._siblings.open(model, quota=n, within=within)
+        while (found := self._siblings.next()) is not None:
+            sibling = self._model_scenario(enc, proj, solver, steered=None, model=found)
+            self.stats.siblings += 1
+            if not _accept(self.spec, sibling, self.samples):
+                self.stats.rejected += 1
+                continue
+            index = self.stats.found
+            self.stats.found += 1
+            yield dataclasses.replace(sibling, id=f"{self.spec.name}-{index:07d}", index=index)
+
     def _next(
         self,
         enc: ScenarioEncoding,
@@ -410,7 +460,9 @@ class Enumerator:
             if self._ended:
                 self._ended = False  # a later call checks again (as it always did)
                 return None
-            sibling = self._siblings.next() if self._siblings is not None else None
+            sibling = None
+            if self._siblings is not None and self.config.siblings:
+                sibling = self._siblings.next()
             if sibling is not None:
                 self.stats.siblings += 1
                 sc = self._model_scenario(enc, proj, solver, steered=None, model=sibling)
@@ -486,8 +538,12 @@ class Enumerator:
         key, features = proj.key(truth)
         self._block_class(proj, solver, truth, steered=steered)
         self._last = truth
-        if self._siblings is not None and not sibling:
+        if self._siblings is not None and not sibling and self.config.siblings:
             self._siblings.open(model)
+        if self.cells:
+            self._models[key] = model
+            while len(self._models) > KEPT_CELLS:
+                self._models.popitem(last=False)
         if self.recenter:
             model = self._recentred(enc, proj, model)
             values = ModelValues(model, self._index)
