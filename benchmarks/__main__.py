@@ -204,6 +204,21 @@ def _peers_section(d: dict[str, Any]) -> list[str]:
     return out
 
 
+def _ratios(ratios: dict[str, dict[str, float | None]]) -> str:
+    """Per peer, a generator's ratios per second and in the budget, as one clause."""
+    return "; ".join(
+        f"{k}: "
+        + ", ".join(
+            f"{what} {'-' if v.get(key) is None else f'{v[key]:.2f}x'}"
+            for key, what in (
+                ("behaviours_per_second", "per second"),
+                ("behaviours_in_budget", "in the budget"),
+            )
+        )
+        for k, v in ratios.items()
+    )
+
+
 def _peers_scenario(name: str, d: dict[str, Any]) -> list[str]:
     """One scenario's behaviour table, ratios, grid line, grid-key table and rejections."""
     budget = d.get("budget_s")
@@ -225,18 +240,14 @@ def _peers_scenario(name: str, d: dict[str, Any]) -> list[str]:
             f"{_f(r['seconds'], 1)} | {_f(r['behaviours_per_second'])} | "
             f"{r['behaviours_in_budget']} | {r['scene_patterns']} | {cells} |"
         )
-    ratios = [
-        f"{k}: "
-        + ", ".join(
-            f"{what} {'-' if v.get(key) is None else f'{v[key]:.2f}x'}"
-            for key, what in (
-                ("behaviours_per_second", "per second"),
-                ("behaviours_in_budget", "in the budget"),
-            )
-        )
-        for k, v in d["ratios"].items()
-    ]
-    out += ["", "all-SMT / peer (- where the peer found none): " + "; ".join(ratios) + "."]
+    out += ["", "all-SMT / peer (- where the peer found none): " + _ratios(d["ratios"]) + "."]
+    if d.get("sibling_ratios"):
+        out += [
+            "",
+            f"all-SMT K={d['siblings']} (`--siblings {d['siblings']}`) / peer: "
+            + _ratios(d["sibling_ratios"])
+            + ".",
+        ]
     smt = d["rows"][-1]
     if grid:
         out += [

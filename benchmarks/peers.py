@@ -257,6 +257,10 @@ class GridEnumeration:
         }
 
 
+SIBLINGS = 29
+""" The sibling count of the ``all-SMT K=...`` row (``tscenv sample --siblings``) """
+
+
 def _ratio(smt: float, peer: float) -> float | None:
     return smt / peer if peer > 0 else None
 
@@ -279,6 +283,11 @@ def run_scenario(
         )
         for name, make in generators(spec).items()
     ]
+    # all-SMT with siblings (``tscenv sample --siblings``): beside the peers, before all-SMT,
+    # which stays the last row the ratios are taken of.
+    with_siblings = Enumerator(spec, config=SolverConfig(seed=seed, siblings=SIBLINGS))
+    sibling_models = models if quick else max(models, attempts)
+    jobs.append((Trace(f"all-SMT K={SIBLINGS}", sibling_models), smt_runs(with_siblings, [])))
     smt = Trace("all-SMT", models)
     own: list[tuple[str, dict[str, Any]]] = []
     enumerator = Enumerator(spec, config=SolverConfig(seed=seed))
@@ -307,6 +316,15 @@ def run_scenario(
             k: _ratio(rows[-1][k], r[k]) for k in ("behaviours_per_second", "behaviours_in_budget")
         }
         for r in rows[:-1]
+        if not r["generator"].startswith("all-SMT")
+    }
+    siblings_row = rows[-2]
+    sibling_ratios = {
+        r["generator"]: {
+            k: _ratio(siblings_row[k], r[k])
+            for k in ("behaviours_per_second", "behaviours_in_budget")
+        }
+        for r in rows[:-2]
     }
     # The grid key: every generator by the judge's cells, all-SMT also on the grid's features.
     grid_rows = [t.grid_row(budget, grid) for t in traces]
@@ -315,7 +333,7 @@ def run_scenario(
             k: _ratio(grid_rows[-1][k], r[k])
             for k in ("cells_in_budget", "grid_distinct_per_second")
         }
-        for r in grid_rows[:-2]
+        for r in grid_rows[:-3]
     }
     grid_info = {
         "axes": list(axes),
@@ -338,6 +356,8 @@ def run_scenario(
         "grid": grid_info,
         "rows": rows,
         "ratios": ratios,
+        "sibling_ratios": sibling_ratios,
+        "siblings": SIBLINGS,
         "grid_key": {"rows": grid_rows, "ratios": grid_ratios, "all_smt": summary},
     }
 

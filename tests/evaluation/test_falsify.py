@@ -330,3 +330,16 @@ def test_a_budget_must_be_a_positive_number(
         main(argv)
     assert info.value.code == 2
     assert "--budget" in capsys.readouterr().err
+
+
+def test_neighbourhoods_go_to_the_kind_that_fails_more_often(spec: ScenarioSpec) -> None:
+    falsifier = Falsifier(spec, no_agent, FalsifyConfig(budget=1.0), play=fake_play)
+    # Each kind twice, in turn, before any rate is known.
+    assert [falsifier._next_kind() for _ in range(4)] == ["cell", "box", "cell", "box"]
+    falsifier.report.tries = {"cell": [1, 8], "box": [6, 8]}
+    # The box fails more often: it gets the neighbourhoods, but every fourth (the 8th, 12th)
+    # goes to the cell, which keeps being measured.
+    kinds = [falsifier._next_kind() for _ in range(8)]
+    assert kinds == ["box", "box", "box", "cell", "box", "box", "box", "cell"]
+    falsifier.report.tries = {"cell": [7, 8], "box": [6, 8]}
+    assert falsifier._next_kind() == "cell"

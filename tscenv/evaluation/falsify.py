@@ -76,6 +76,9 @@ class FalsifyConfig:
     """ One explore step in this many, while failures wait for their neighbourhood """
     neighbourhood: int = 4
     """ Scenarios enumerated per neighbourhood """
+    kinds: Literal["adaptive", "cell", "box"] = "adaptive"
+    """ The neighbourhoods searched (module doc): ``cell``, ``box``, or ``adaptive`` (either,
+    by the failure rates so far: ``Falsifier._next_kind``) """
     traffic: str = "replay"
     """ The environment's traffic: ``replay`` or ``reactive`` """
     workers: int = 1
@@ -87,6 +90,8 @@ class FalsifyConfig:
             raise ValueError(f"budget must be positive, got {self.budget!r}")
         if self.explore_every < 1 or self.neighbourhood < 1 or self.workers < 1:
             raise ValueError("explore_every, neighbourhood and workers must be >= 1")
+        if self.kinds not in ("adaptive", "cell", "box"):
+            raise ValueError(f"kinds must be adaptive, cell or box, got {self.kinds!r}")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -374,6 +379,8 @@ class Falsifier:
         :data:`OTHER_EVERY`-th neighbourhood is of the other kind, so that both keep being
         measured (failures + 1 over played + 2: a kind never tried counts one half).
         """
+        if self.config.kinds != "adaptive":
+            return self.config.kinds
         self._searched += 1
         done = self._searched
         cell, box = self.report.tries["cell"], self.report.tries["box"]
