@@ -333,7 +333,8 @@ def test_a_budget_must_be_a_positive_number(
 
 
 def test_neighbourhoods_go_to_the_kind_that_fails_more_often(spec: ScenarioSpec) -> None:
-    falsifier = Falsifier(spec, no_agent, FalsifyConfig(budget=1.0), play=fake_play)
+    config = FalsifyConfig(budget=1.0, kinds="adaptive")
+    falsifier = Falsifier(spec, no_agent, config, play=fake_play)
     # Each kind twice, in turn, before any rate is known.
     assert [falsifier._next_kind() for _ in range(4)] == ["cell", "box", "cell", "box"]
     falsifier.report.tries = {"cell": [1, 8], "box": [6, 8]}
@@ -343,3 +344,29 @@ def test_neighbourhoods_go_to_the_kind_that_fails_more_often(spec: ScenarioSpec)
     assert kinds == ["box", "box", "box", "cell", "box", "box", "box", "cell"]
     falsifier.report.tries = {"cell": [7, 8], "box": [6, 8]}
     assert falsifier._next_kind() == "cell"
+
+
+@pytest.mark.parametrize("kinds", ["cell", "adaptive"])
+def test_cell_neighbourhoods_are_siblings_of_a_failure_and_are_counted(
+    spec: ScenarioSpec, kinds: str
+) -> None:
+    config = FalsifyConfig(budget=600.0, seed=0, max_evaluations=EVALUATIONS, kinds=kinds)  # type: ignore[arg-type]
+    report = Falsifier(spec, no_agent, config, play=fake_play).run()
+    assert len(report.outcomes) == EVALUATIONS
+    exploit = [o for o in report.outcomes if o.phase == "exploit"]
+    assert exploit and report.tries["cell"][1] > 0
+    # Every exploit scenario is counted under the kind of its neighbourhood.
+    assert sum(played for _, played in report.tries.values()) == len(exploit)
+    assert sum(failed for failed, _ in report.tries.values()) == sum(
+        o.mode is not None for o in exploit
+    )
+    if kinds == "cell":
+        failures = [o.scenario for o in report.outcomes if o.mode is not None]
+        siblings = [o for o in exploit if any(_labels(f) == _labels(o.scenario) for f in failures)]
+        assert siblings  # the cell's siblings keep a failure's scene timing and labels
+    assert len({o.scenario.class_key for o in report.outcomes}) == EVALUATIONS
+
+
+def test_falsify_refuses_an_unknown_kind_of_neighbourhood() -> None:
+    with pytest.raises(ValueError, match="kinds"):
+        FalsifyConfig(kinds="sphere")  # type: ignore[arg-type]

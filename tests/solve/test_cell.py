@@ -128,6 +128,7 @@ def test_sample_takes_siblings(
     assert code == 0
     library = read_library(out)
     assert len({sc.class_key for sc in library}) == len(library) == SMALL_CLASSES
+    assert "of them siblings" in capsys.readouterr().out
     with pytest.raises(SystemExit) as exit_info:
         main(["sample", str(spec), "-n", "2", "--siblings", "-1", "-o", str(out)])
     assert exit_info.value.code == 2

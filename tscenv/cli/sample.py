@@ -165,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{spec.name}: {stats.found} new scenarios ({total} in {out}) with N = {stats.n_slices} "
         f"in {stats.seconds:.1f} s ({rate:.1f}/s), each verified and monitored"
+        + (f"; {stats.siblings} of them siblings" if stats.siblings else "")
     )
     if stats.rejected:
         _report_dropped(stats)

@@ -5,22 +5,24 @@ its budget where the agent fails:
 
 - **explore**: the next scenario of an all-SMT enumeration of the whole scenario (steered, so
   consecutive scenarios differ in what they do: ``tscenv.solve.steering``);
-- **exploit**: around a failure, a *neighbourhood* of one of two kinds:
+- **exploit**: around a failure, a *neighbourhood* of one of two kinds
+  (``FalsifyConfig.kinds``):
 
+  - ``box`` (the default): the same scenario with every binned feature of the class key
+    (initial speeds, gaps, named quantities) held within one bin of the failure's and the
+    traffic's lanes kept, enumerated on the explore enumeration's own solver under an
+    assumption that holds the box (``Enumerator.near``). A box that runs out of classes is
+    exhausted, and the solver proved it: no other scenario of that box exists (``cells proved
+    empty``);
   - ``cell``: the failure's *siblings*, new behaviours in its convex cell (its scenes, scene
     timing and heading labels fixed; speeds, gaps and lanes over time free), enumerated on a
-    small solver of their own at a fraction of a full check's cost (``tscenv.solve.cell``);
-  - ``box``: the same scenario with every binned feature of the class key (initial speeds,
-    gaps, named quantities) held within one bin of the failure's and the traffic's lanes
-    kept: the failure's siblings in the box first, then the box itself, enumerated on the
-    explore enumeration's own solver under an assumption that holds it (``Enumerator.near``).
-    A box that runs out of classes is exhausted, and the solver proved it: no other scenario
-    of that box exists (``cells proved empty``).
+    small solver of their own at a fraction of a full check's cost (``tscenv.solve.cell``),
+    then the box for the rest;
+  - ``adaptive``: either, by the failure rates of each so far (``Falsifier._next_kind``).
 
-  Every class played so far is blocked in both, and nothing is encoded afresh. Which kind a
-  failure gets follows the failure rates so far (``Falsifier._next_kind``): an agent that
-  fails by its timing fails again on siblings across the cell, one that fails at a speed
-  fails again inside the box. A failure's neighbourhood is searched once.
+  Every class played so far is blocked in both, and nothing is encoded afresh. An agent that
+  fails by its timing fails again on siblings across the cell, one that fails at a speed fails
+  again inside the box. A failure's neighbourhood is searched once.
 
 Turns alternate: ``explore_every`` - 1 exploit steps (while failures wait) for every explore
 step. Every scenario is verified and monitored by the enumerator before it is played, so a
@@ -76,8 +78,8 @@ class FalsifyConfig:
     """ One explore step in this many, while failures wait for their neighbourhood """
     neighbourhood: int = 4
     """ Scenarios enumerated per neighbourhood """
-    kinds: Literal["adaptive", "cell", "box"] = "adaptive"
-    """ The neighbourhoods searched (module doc): ``cell``, ``box``, or ``adaptive`` (either,
+    kinds: Literal["box", "cell", "adaptive"] = "box"
+    """ The neighbourhoods searched (module doc): ``box``, ``cell``, or ``adaptive`` (either,
     by the failure rates so far: ``Falsifier._next_kind``) """
     traffic: str = "replay"
     """ The environment's traffic: ``replay`` or ``reactive`` """
@@ -90,8 +92,8 @@ class FalsifyConfig:
             raise ValueError(f"budget must be positive, got {self.budget!r}")
         if self.explore_every < 1 or self.neighbourhood < 1 or self.workers < 1:
             raise ValueError("explore_every, neighbourhood and workers must be >= 1")
-        if self.kinds not in ("adaptive", "cell", "box"):
-            raise ValueError(f"kinds must be adaptive, cell or box, got {self.kinds!r}")
+        if self.kinds not in KINDS:
+            raise ValueError(f"kinds must be one of {', '.join(KINDS)}, got {self.kinds!r}")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -304,7 +306,10 @@ class Falsifier:
 
         cfg = self.config
         explore = Enumerator(
-            self.spec, features=self.features, config=SolverConfig(seed=cfg.seed), cells=True
+            self.spec,
+            features=self.features,
+            config=SolverConfig(seed=cfg.seed),
+            cells=cfg.kinds != "box",
         )
         explored = explore.run(10**9, verify_workers=0)
         with players(self.play, cfg.workers) as (submit, depth):
@@ -400,21 +405,19 @@ class Falsifier:
 
         A ``cell`` neighbourhood is the failure's siblings (``Enumerator.siblings_of``: new
         behaviours in its convex cell, with its scene timing and heading labels, on a small
-        solver of their own); a ``box`` one, its siblings inside the box, then the rest of the
-        box, searched on the explore enumeration's own solver under a literal that holds it
+        solver of their own), then the box for the rest; a ``box`` one, the box, searched on
+        the explore enumeration's own solver under a literal that holds it
         (``Enumerator.near``). Every class played so far is blocked on both already, and no
         encoding is made afresh. A box on which z3 gives up is left (neither searched nor
         proved empty).
         """
         wanted = self.config.neighbourhood
-        within = None
-        if kind == "box":
-            within = explore.near_constraint(failure.features, hold=self._traffic_lanes)
-        for sibling in explore.siblings_of(failure, wanted, within=within):
-            wanted -= 1
-            yield sibling
-        if not wanted:
-            return
+        if kind == "cell":
+            for sibling in explore.siblings_of(failure, wanted):
+                wanted -= 1
+                yield sibling
+            if not wanted:
+                return
         literal = explore.near(failure.features, hold=self._traffic_lanes)
         if literal is None:
             return
@@ -457,6 +460,9 @@ class Falsifier:
         if on_outcome is not None:
             on_outcome(outcome)
 
+
+KINDS = ("box", "cell", "adaptive")
+""" The values of ``FalsifyConfig.kinds`` (``tscenv falsify --neighbourhoods``) """
 
 FIRST_TRIES = 2
 """ Neighbourhoods of each kind tried, in turn, before their failure rates choose """

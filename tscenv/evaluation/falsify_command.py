@@ -84,6 +84,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="other vehicles follow their plans (replay, default) or react to the ego",
     )
     parser.add_argument(
+        "--neighbourhoods",
+        choices=("box", "cell", "adaptive"),
+        default="box",
+        help="around a failure: its binned features within a bin (box, default), its "
+        "siblings with its scene timing (cell), or either by their failure rates (adaptive)",
+    )
+    parser.add_argument(
         "--max-evaluations",
         type=episode_count,
         default=None,
@@ -262,6 +269,7 @@ def run(args: argparse.Namespace) -> int:
         max_evaluations=args.max_evaluations,
         traffic=args.traffic,
         workers=args.workers,
+        kinds=args.neighbourhoods,
     )
     out.mkdir(parents=True, exist_ok=True)
     if model:
