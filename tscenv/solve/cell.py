@@ -30,6 +30,7 @@ import z3
 
 from tscenv.encoding.expr import all_of
 from tscenv.encoding.features import FeatureEncoding
+from tscenv.errors import is_interrupt
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.solver import ran_out, rlimit_count
 from tscenv.solve.steering import Steering
@@ -263,7 +264,12 @@ class Siblings:
         """ Checks that ran past :data:`SIBLING_BUDGET` (each closes its cell) """
 
     def _check(self, budget: int, *assumptions: z3.BoolRef) -> z3.CheckSatResult:
-        """One check under ``assumptions`` within ``budget`` (counted when it runs past it)."""
+        """One check under ``assumptions`` within ``budget`` (counted when it runs past it).
+
+        Raises:
+            KeyboardInterrupt: z3 answered "canceled" short of the budget: a Ctrl-C it
+                swallowed (this solver has no timeout), which the run must still see.
+        """
         s = self.solver
         before = rlimit_count(s)
         s.set("rlimit", budget)
@@ -273,6 +279,8 @@ class Siblings:
             s.set("rlimit", 0)
         if ran_out(s, answer, before, budget):
             self.over_budget += 1
+        elif answer == z3.unknown and is_interrupt(s.reason_unknown()):
+            raise KeyboardInterrupt
         return answer
 
     def found(self, truth: Sequence[bool], blocking: z3.BoolRef) -> None:
