@@ -29,7 +29,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
-from tscenv.solve.cell import Siblings
+from tscenv.solve.cell import CELL_GROUPS, Siblings
 from tscenv.solve.cube import Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
 from tscenv.solve.scenario import concrete_from_model, slice_range
@@ -599,7 +599,14 @@ class Enumerator:
         the behaviour while that is asked for; clauses only accumulate, so it stays proved)
         and the next group is asked; a check past its budget ends the round.
         """
-        for group in steering.next_groups():
+        groups = steering.next_groups()
+        if self._siblings is not None and self.config.siblings:
+            # Siblings move the bins and the lanes: the run's own models look first for what a
+            # cell keeps (scene timings, directions), while such novelty is left. On the left
+            # turn, 1.4-1.5 times the scenarios per second at K = 4 and 9 (tscenv.solve.cell).
+            kept = [g for g in groups if g.name not in CELL_GROUPS]
+            groups = kept or groups
+        for group in groups:
             answer = self._check(solver, *steering.assumptions(group), budget=CHECK_BUDGET)
             if answer == z3.sat:
                 return answer, group
