@@ -13,7 +13,6 @@ from tscenv.scenario.io import read_library
 from tscenv.solve.cell import CompiledFormula
 from tscenv.solve.enumerate import Enumerator
 from tscenv.solve.extract import ModelValues
-from tscenv.solve.recenter import convex_cell
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.verify import accepts
@@ -47,7 +46,7 @@ EXTRA = {
 
 
 @pytest.mark.parametrize("extra", EXTRA)
-def test_a_compiled_formula_gives_the_convex_cell_of_every_model(extra: str) -> None:
+def test_the_cell_of_every_model_holds_there_and_implies_the_formula(extra: str) -> None:
     ctx = z3.Context()
     assertions = _formula(ctx)
     solver = z3.Solver(ctx=ctx)
@@ -58,7 +57,7 @@ def test_a_compiled_formula_gives_the_convex_cell_of_every_model(extra: str) -> 
     model = solver.model()
     compiled = CompiledFormula(assertions)
     cell = compiled.cell(model, ModelValues(model).bool_of)
-    assert [a.sexpr() for a in cell] == [a.sexpr() for a in convex_cell(assertions, model)]
+    assert cell and all(z3.is_true(model.eval(a, model_completion=True)) for a in cell)
     assert {str(v) for v in compiled.variables} == {"b", "c"}
     # The cell, with the Booleans fixed, implies every assertion.
     fixed = [

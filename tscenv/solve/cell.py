@@ -3,10 +3,11 @@
 A model of the enumeration fixes every Boolean of the scenario's encoding (scene of each slice,
 heading labels, reverse flags, the auxiliary Booleans) and, in every disjunction, a disjunct it
 satisfies. What remains is a conjunction of linear atoms: the model's *cell*, a convex polytope
-inside the feasible region (``tscenv.solve.recenter``'s ``convex_cell``). Every point of the cell
-satisfies the scenario and its canonical labels, so the scenes, their timing and the heading
-labels stay the model's; the coverage features that are functions of the trajectory alone
-(binned speeds and gaps, lanes over time) may take other values there.
+inside the feasible region (:meth:`CompiledFormula.cell`, which ``recenter.convex_cell`` uses
+too). Every point of the cell satisfies the scenario and its canonical labels, so the scenes,
+their timing and the heading labels stay the model's; the coverage features that are
+functions of the trajectory alone (binned speeds and gaps, lanes over time) may take other
+values there.
 
 :class:`Siblings` enumerates those other classes on a solver of its own, beside the run's: the
 feature definitions and the blocking clauses of every class found, and per cell a scope with the
@@ -18,8 +19,8 @@ none, or runs past its budget, closes the cell. Everything depends only on the m
 seed.
 
 :class:`CompiledFormula` walks the scenario's assertions once per run, so that the cell of each
-model is read without re-inspecting z3 terms (``convex_cell`` on the overtaking takes about
-0.4 s a model, nearly all in z3's Python predicates).
+model is read without re-inspecting z3 terms (walking them for each model took about 0.4 s a
+model on the overtaking, nearly all in z3's Python predicates).
 """
 
 from __future__ import annotations
@@ -92,9 +93,11 @@ class CompiledFormula:
         return index[root.get_id()]
 
     def cell(self, model: z3.ModelRef, boolean: Callable[[z3.BoolRef], bool]) -> list[z3.BoolRef]:
-        """The linear atoms of ``model``'s cell: ``convex_cell``'s, in the same order.
+        """The linear atoms of ``model``'s cell (module doc), the assertions' order kept.
 
-        They hold at ``model`` and, with the Booleans fixed, imply the assertions. ``boolean``
+        In a true ``Or`` the first child the model satisfies, in a true ``Implies`` its
+        premise's value, in an ``If`` its condition's. They hold at ``model`` and, with the
+        Booleans fixed, imply the assertions. ``boolean``
         gives a Boolean variable's value in the model (``ModelValues.bool_of``).
         """
         truth = _Truth(self, model, boolean)

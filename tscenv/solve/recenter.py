@@ -19,6 +19,9 @@ from fractions import Fraction
 
 import z3
 
+from tscenv.solve.cell import CompiledFormula
+from tscenv.solve.extract import ModelValues
+
 
 def _true(model: z3.ModelRef, e: z3.ExprRef) -> bool:
     return bool(z3.is_true(model.eval(e, model_completion=True)))
@@ -27,79 +30,11 @@ def _true(model: z3.ModelRef, e: z3.ExprRef) -> bool:
 def convex_cell(assertions: Iterable[z3.BoolRef], model: z3.ModelRef) -> list[z3.BoolRef]:
     """Return linear atoms that hold at ``model`` and imply ``assertions`` (Booleans fixed).
 
-    The conjunction of the atoms is a convex polytope (module doc).
+    The conjunction of the atoms is a convex polytope (module doc): in every true ``Or`` the
+    first child the model satisfies, in a true ``Implies`` its premise's value, in an ``If`` its
+    condition's (``tscenv.solve.cell.CompiledFormula``, which siblings compile once per run).
     """
-    out: list[z3.BoolRef] = []
-    stack: list[tuple[z3.BoolRef, bool]] = [(a, True) for a in assertions]
-    while stack:
-        e, positive = stack.pop()
-        # Invariant: e evaluates to `positive` in the model.
-        children = _reasons(e, positive, model)
-        if children is None:
-            out.append(e if positive else z3.Not(e))
-        else:
-            stack += children
-    return out
-
-
-Reasons = list[tuple[z3.BoolRef, bool]]
-""" Sub-formulas with the truth value they take in the model """
-
-
-def _reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons | None:
-    """What makes ``e`` evaluate to ``positive`` in ``model``; None for a linear atom.
-
-    A Boolean variable, literal or pseudo-Boolean constraint rests on nothing (the Booleans are
-    fixed separately).
-    """
-    if z3.is_const(e) and e.sort() == z3.BoolSort(e.ctx):
-        return []
-    if z3.is_not(e):
-        return [(e.arg(0), not positive)]
-    if z3.is_and(e) or z3.is_or(e):
-        return _junction_reasons(e, positive, model)
-    if z3.is_implies(e):
-        return _implication_reasons(e, positive, model)
-    if z3.is_app_of(e, z3.Z3_OP_ITE) and e.sort() == z3.BoolSort(e.ctx):
-        return _ite_reasons(e, positive, model)
-    if z3.is_eq(e) and e.arg(0).sort() == z3.BoolSort(e.ctx):
-        return _iff_reasons(e, positive, model)
-    if any(z3.is_app_of(e, op) for op in (z3.Z3_OP_PB_EQ, z3.Z3_OP_PB_LE, z3.Z3_OP_PB_GE)):
-        return []
-    return None
-
-
-def _ite_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
-    """A Boolean if-then-else: its condition's value and the branch it selects."""
-    c = e.arg(0)
-    branch = e.arg(1) if _true(model, c) else e.arg(2)
-    return [(c, _true(model, c)), (branch, positive)]
-
-
-def _iff_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
-    """An equivalence a == b: a's value, and b's equal (true) or opposite (false) to it."""
-    a, b = e.arg(0), e.arg(1)
-    va = _true(model, a)
-    return [(a, va), (b, va if positive else not va)]
-
-
-def _junction_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
-    """A true And or a false Or: every child; otherwise the first child that decides it."""
-    children = [e.arg(k) for k in range(e.num_args())]
-    if z3.is_and(e) == positive:
-        return [(c, positive) for c in children]
-    chosen = next(c for c in children if _true(model, c) == positive)
-    return [(chosen, positive)]
-
-
-def _implication_reasons(e: z3.BoolRef, positive: bool, model: z3.ModelRef) -> Reasons:
-    """A true a -> b: a false a alone, or a and b true; a false one: a true and b false."""
-    a, b = e.arg(0), e.arg(1)
-    if not positive:
-        return [(a, True), (b, False)]
-    if _true(model, a):
-        return [(a, True), (b, True)]
-    return [(a, False)]
+    return CompiledFormula(list(assertions)).cell(model, ModelValues(model).bool_of)
 
 
 def closure(atom: z3.BoolRef) -> z3.BoolRef:
