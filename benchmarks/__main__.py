@@ -244,9 +244,7 @@ def _peers_scenario(name: str, d: dict[str, Any]) -> list[str]:
     if d.get("sibling_ratios"):
         out += [
             "",
-            f"all-SMT K={d['siblings']} (`--siblings {d['siblings']}`) / peer: "
-            + _ratios(d["sibling_ratios"])
-            + ".",
+            _sibling_label(d) + _ratios(d["sibling_ratios"]) + ".",
         ]
     smt = d["rows"][-1]
     if grid:
@@ -326,6 +324,15 @@ def _peers_grid_key(g: dict[str, Any] | None, budget: Any, feasible: Any) -> lis
     return out
 
 
+def _sibling_label(d: dict[str, Any]) -> str:
+    """The peers' siblings row and its options, as the ratios' heading."""
+    blends = d.get("blends")
+    if blends:
+        options = f"--siblings {d['siblings']} --blends {blends}"
+        return f"all-SMT K={d['siblings']}+{blends} (`{options}`) / peer: "
+    return f"all-SMT K={d['siblings']} (`--siblings {d['siblings']}`) / peer: "
+
+
 def _siblings_section(d: dict[str, Any]) -> list[str]:
     """The siblings' table per scenario (``benchmarks.siblings``)."""
     from benchmarks.siblings import table_lines
@@ -335,9 +342,12 @@ def _siblings_section(d: dict[str, Any]) -> list[str]:
         "model, up to K more classes from its convex cell, on a solver of their own (the same "
         "scenes, scene timing and heading labels; other speeds, gaps and lanes over time; "
         "[docs/encoding.md](docs/encoding.md#siblings-several-classes-from-one-models-cell---"
-        "siblings-k)). Whole runs, verification on a second process, the counts in turn in one "
-        "run; behaviours, lane patterns, speed-gap bins and scene timings are counted from the "
-        "trajectories:",
+        "siblings-k)). K+B adds up to B blends per cell (`--blends B`): convex combinations "
+        "of the cell's models, with no solver check "
+        "([docs/encoding.md](docs/encoding.md#blends-convex-combinations-of-a-cells-models---"
+        "blends-b)). Whole runs, verification on a second process, the configurations in turn "
+        "in one run; behaviours, lane patterns, speed-gap bins and scene timings are counted "
+        "from the trajectories:",
         "",
     ]
     for name, rows in d["scenarios"].items():

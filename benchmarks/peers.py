@@ -259,6 +259,8 @@ class GridEnumeration:
 
 SIBLINGS = 29
 """ The sibling count of the ``all-SMT K=...`` row (``tscenv sample --siblings``) """
+BLENDS = 300
+""" The blends per cell of that row (``tscenv sample --blends``) """
 
 
 def _ratio(smt: float, peer: float) -> float | None:
@@ -283,11 +285,13 @@ def run_scenario(
         )
         for name, make in generators(spec).items()
     ]
-    # all-SMT with siblings (``tscenv sample --siblings``): beside the peers, before all-SMT,
-    # which stays the last row the ratios are taken of.
-    with_siblings = Enumerator(spec, config=SolverConfig(seed=seed, siblings=SIBLINGS))
+    # all-SMT with siblings and blends (``tscenv sample --siblings K --blends B``): beside the
+    # peers, before all-SMT, which stays the last row the ratios are taken of.
+    config = SolverConfig(seed=seed, siblings=SIBLINGS, blends=BLENDS)
+    with_siblings = Enumerator(spec, config=config)
     sibling_models = models if quick else max(models, attempts)
-    jobs.append((Trace(f"all-SMT K={SIBLINGS}", sibling_models), smt_runs(with_siblings, [])))
+    label = f"all-SMT K={SIBLINGS}+{BLENDS}"
+    jobs.append((Trace(label, sibling_models), smt_runs(with_siblings, [])))
     smt = Trace("all-SMT", models)
     own: list[tuple[str, dict[str, Any]]] = []
     enumerator = Enumerator(spec, config=SolverConfig(seed=seed))
@@ -358,6 +362,7 @@ def run_scenario(
         "ratios": ratios,
         "sibling_ratios": sibling_ratios,
         "siblings": SIBLINGS,
+        "blends": BLENDS,
         "grid_key": {"rows": grid_rows, "ratios": grid_ratios, "all_smt": summary},
     }
 

@@ -1,9 +1,11 @@
-"""Siblings against the default enumeration: rate and spread, in one run.
+"""Siblings and blends against the default enumeration: rate and spread, in one run.
 
-Run: ``python -m benchmarks.siblings [--siblings 0 4 9] [--rounds 1] [--quick]``. For the bundled
-overtaking (300 scenarios) and the left turn (60), it enumerates with each sibling count K
-(``tscenv sample --siblings K``, ``SolverConfig.siblings``; K = 0 is the default search), the
-counts taking turns within each round so that a busy machine slows them alike, and reports per K
+Run: ``python -m benchmarks.siblings [--siblings 0 4 9 29+300] [--rounds 1] [--quick]``. For the
+bundled overtaking (300 scenarios) and the left turn (60), it enumerates with each configuration:
+a sibling count K (``tscenv sample --siblings K``, ``SolverConfig.siblings``; K = 0 is the
+default search) or K+B, K siblings and up to B blends per cell (``--siblings K --blends B``,
+``tscenv.solve.blend``), the configurations taking turns within each round so that a busy machine
+slows them alike, and reports per configuration
 the whole run's time (the first check included, verification on a second process as ``tscenv
 sample`` does it), scenarios per second and its ratio to K = 0 (median over rounds), and the
 spread of what was found, computed from the trajectories (``tscenv.scenario.behaviour``):
@@ -29,20 +31,34 @@ SCENARIOS = {"overtake": 300, "left_turn": 60}
 QUICK = {"overtake": 60, "left_turn": 20}
 
 
-def run_one(name: str, n: int, siblings: int, seed: int) -> dict[str, Any]:
-    """Enumerate ``n`` scenarios of bundled ``name`` with ``siblings``; return the figures."""
+def parse_config(text: str) -> tuple[int, int]:
+    """``K`` or ``K+B``: siblings per model and blends per cell."""
+    siblings, _, blends = text.partition("+")
+    return int(siblings), int(blends or 0)
+
+
+def config_label(siblings: int, blends: int) -> str:
+    """The label of a configuration (``parse_config``'s inverse)."""
+    return f"{siblings}+{blends}" if blends else str(siblings)
+
+
+def run_one(name: str, n: int, siblings: int, seed: int, blends: int = 0) -> dict[str, Any]:
+    """Enumerate ``n`` scenarios of bundled ``name`` with ``siblings`` and ``blends``."""
     spec = load_scenario(bundled_scenario(name))
     start = time.perf_counter()
-    e = Enumerator(spec, config=SolverConfig(seed=seed, siblings=siblings))
+    e = Enumerator(spec, config=SolverConfig(seed=seed, siblings=siblings, blends=blends))
     found = list(e.run(n, verify_workers=1))
     seconds = time.perf_counter() - start
     behaviours = [scenario_behaviour(sc, spec.quantities) for sc in found]
     return {
         "siblings": siblings,
+        "blends": blends,
+        "config": config_label(siblings, blends),
         "n": len(found),
         "seconds": seconds,
         "rate": len(found) / seconds,
         "sibling_models": e.stats.siblings,
+        "blend_models": e.stats.blends,
         "rejected": e.stats.rejected,
         "behaviours": len({b.key for b in behaviours}),
         "lane_patterns": len({b.lanes for b in behaviours}),
@@ -52,28 +68,32 @@ def run_one(name: str, n: int, siblings: int, seed: int) -> dict[str, Any]:
 
 
 def run(
-    counts: list[int], rounds: int, seed: int, sizes: dict[str, int]
+    counts: list[int] | list[tuple[int, int]], rounds: int, seed: int, sizes: dict[str, int]
 ) -> dict[str, list[dict[str, Any]]]:
-    """Every scenario at every count, ``rounds`` times in turn; the rows per scenario."""
+    """Every scenario in every configuration, ``rounds`` times in turn; the rows per scenario.
+
+    A configuration is K or (K, B) (siblings, blends); the first is the baseline.
+    """
+    configs = [c if isinstance(c, tuple) else (c, 0) for c in counts]
     out: dict[str, list[dict[str, Any]]] = {}
     for name, n in sizes.items():
-        runs: dict[int, list[dict[str, Any]]] = {k: [] for k in counts}
+        runs: dict[tuple[int, int], list[dict[str, Any]]] = {k: [] for k in configs}
         for _ in range(rounds):
-            for k in counts:
-                r = run_one(name, n, k, seed)
+            for k in configs:
+                r = run_one(name, n, k[0], seed, blends=k[1])
                 runs[k].append(r)
                 print(
-                    f"  {name} K={k}: {r['n']} in {r['seconds']:.1f} s "
+                    f"  {name} K={r['config']}: {r['n']} in {r['seconds']:.1f} s "
                     f"({r['rate']:.2f}/s), {r['behaviours']} behaviours",
                     flush=True,
                 )
-        base = median([r["seconds"] for r in runs[counts[0]]])
+        base = median([r["seconds"] for r in runs[configs[0]]])
         rows = []
-        for k in counts:
+        for k in configs:
             row = dict(runs[k][-1])
             row["seconds"] = median([r["seconds"] for r in runs[k]])
             row["rate"] = row["n"] / row["seconds"]
-            row["speedup"] = base / row["seconds"] * row["n"] / runs[counts[0]][-1]["n"]
+            row["speedup"] = base / row["seconds"] * row["n"] / runs[configs[0]][-1]["n"]
             row["rounds"] = rounds
             rows.append(row)
         out[name] = rows
@@ -83,12 +103,19 @@ def run(
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the tables, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--siblings", type=int, nargs="+", default=[0, 4, 9])
+    parser.add_argument(
+        "--siblings",
+        type=parse_config,
+        nargs="+",
+        default=[(0, 0), (4, 0), (9, 0), (29, 300)],
+        metavar="K[+B]",
+        help="configurations: K siblings, or K siblings and up to B blends per cell",
+    )
     parser.add_argument("--rounds", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="60 overtakings, 20 left turns")
     args = parser.parse_args(argv)
-    counts = sorted(set(args.siblings) | {0})
+    counts = sorted(set(args.siblings) | {(0, 0)})
     rows = run(counts, args.rounds, args.seed, QUICK if args.quick else SCENARIOS)
     for name, table in rows.items():
         print(f"{name}:")
@@ -101,14 +128,15 @@ def main(argv: list[str] | None = None) -> int:
 def table_lines(rows: list[dict[str, Any]]) -> list[str]:
     """A scenario's rows as a Markdown table."""
     lines = [
-        "| K | scenarios | s | scenarios/s | x K = 0 | siblings | behaviours | lane patterns "
-        "| speed-gap bins | scene timings |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| K[+B] | scenarios | s | scenarios/s | x K = 0 | siblings | blends | behaviours "
+        "| lane patterns | speed-gap bins | scene timings |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['siblings']} | {r['n']} | {r['seconds']:.1f} | {r['rate']:.2f} | "
-            f"{r['speedup']:.2f} | {r['sibling_models']} | {r['behaviours']} | "
+            f"| {r.get('config', r['siblings'])} | {r['n']} | {r['seconds']:.1f} | "
+            f"{r['rate']:.2f} | {r['speedup']:.2f} | {r['sibling_models']} | "
+            f"{r.get('blend_models', 0)} | {r['behaviours']} | "
             f"{r['lane_patterns']} | {r['speed_gap_bins']} | {r['scene_timings']} |"
         )
     return lines

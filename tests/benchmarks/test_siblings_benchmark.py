@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from benchmarks.siblings import run, table_lines
+from benchmarks.siblings import parse_config, run, table_lines
 
 
 def test_the_benchmark_measures_each_count_and_counts_the_spread() -> None:
@@ -18,3 +18,11 @@ def test_the_benchmark_measures_each_count_and_counts_the_spread() -> None:
     assert with_siblings["scene_timings"] <= 8 - with_siblings["sibling_models"]
     lines = table_lines(rows)
     assert len(lines) == 4 and lines[2].startswith("| 0 | 8 |")
+
+
+def test_the_benchmark_takes_blends() -> None:
+    assert parse_config("29+300") == (29, 300) and parse_config("4") == (4, 0)
+    (row,) = run([(3, 6)], rounds=1, seed=0, sizes={"overtake": 12})["overtake"]
+    assert row["config"] == "3+6" and row["blend_models"] > 0 and row["rejected"] == 0
+    assert row["behaviours"] == 12
+    assert table_lines([row])[2].startswith("| 3+6 | 12 |")

@@ -73,6 +73,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "times the scenarios per second, another library (default 0; see docs/encoding.md)",
     )
     parser.add_argument(
+        "--blends",
+        type=sibling_count,
+        default=0,
+        metavar="B",
+        help="with --siblings: after each cell's siblings, up to B more classes blended from "
+        "its models (convex combinations, no solver check; speeds, gaps and lanes over time "
+        "between theirs; see docs/encoding.md) (default 0)",
+    )
+    parser.add_argument(
         "--workers",
         type=worker_count,
         default=None,
@@ -153,6 +162,7 @@ def run(args: argparse.Namespace) -> int:
             timeout=args.timeout,
             quick_checks=args.quick_checks,
             siblings=args.siblings,
+            blends=args.blends,
         ),
         slices=slices,
         resume=args.resume,
@@ -166,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
         f"{spec.name}: {stats.found} new scenarios ({total} in {out}) with N = {stats.n_slices} "
         f"in {stats.seconds:.1f} s ({rate:.1f}/s), each verified and monitored"
         + (f"; {stats.siblings} of them siblings" if stats.siblings else "")
+        + (f", {stats.blends} blends" if stats.blends else "")
     )
     if stats.rejected:
         _report_dropped(stats)

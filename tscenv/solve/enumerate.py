@@ -15,6 +15,7 @@ Writing the scenarios into a library file (``tscenv sample``) is ``tscenv.solve.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import time
 from collections import OrderedDict, deque
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
@@ -29,6 +30,7 @@ from tscenv.encoding.scenario import ScenarioEncoding
 from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
 from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.solve.blend import Blends, PointValues, Unsupported
 from tscenv.solve.cell import CELL_GROUPS, Siblings
 from tscenv.solve.cube import Cube, cube_constraint, cube_split
 from tscenv.solve.extract import ModelValues, TermIndex
@@ -74,6 +76,8 @@ class EnumerationStats:
     """ Checks that exceeded their work budget (``tscenv.solve.steering``) """
     siblings: int = 0
     """ Scenarios found in an earlier model's cell (``SolverConfig.siblings``) """
+    blends: int = 0
+    """ Scenarios blended from a cell's models (``SolverConfig.blends``) """
     held: int = 0
     """ Models held back because their behaviour repeated one found (emitted, if the run
     gets that far, once no new behaviour is left: ``Enumerator._next``) """
@@ -164,6 +168,10 @@ class Enumerator:
         """ The cells of the models (``config.siblings`` > 0 or ``cells``, without recentring) """
         self._models: OrderedDict[str, z3.ModelRef] = OrderedDict()
         """ With ``cells``: the last models, by class key (:meth:`siblings_of`) """
+        self._blends: Blends | None = None
+        """ The blends of each cell (``config.blends`` > 0, with siblings) """
+        self._classes: set[bytes] = set()
+        """ With blends: digests of the classes blocked so far (a blend must be new) """
 
     def open(self) -> int:
         """Make the first check, if not made yet; return the run's N.
@@ -198,6 +206,8 @@ class Enumerator:
                         quota=self.config.siblings,
                         extra=() if self._cube_clause is None else (self._cube_clause,),
                     )
+                if self._siblings is not None and self.config.siblings and self.config.blends:
+                    self._blends = _blends(enc, proj, self.config, self._cube_clause)
                 if self.config.quick_checks:
                     self._checker = QuickChecker(solver)
                 self._has_model = True
@@ -427,6 +437,8 @@ class Enumerator:
         # after z3's context, and a z3 call then crashes. Its cell stays open, unused, until
         # the next one opens (the run draws from it only with ``config.siblings``).
         self._siblings.open(model, quota=n, within=within)
+        if self._blends is not None:
+            self._blends.close()  # its models are another cell's
         while (found := self._siblings.next()) is not None:
             sibling = self._model_scenario(enc, proj, solver, steered=None, model=found)
             self.stats.siblings += 1
@@ -469,6 +481,10 @@ class Enumerator:
                 if not self._held_back(sc):
                     return sc
                 continue
+            blend = self._blends.next(self._new_class) if self._blends is not None else None
+            if blend is not None:
+                self.stats.blends += 1
+                return self._blend_scenario(enc, proj, solver, *blend)
             answer, steered = self._answer(proj, solver)
             self.stats.seconds = time.perf_counter() - start
             if answer != z3.sat:
@@ -540,6 +556,11 @@ class Enumerator:
         self._last = truth
         if self._siblings is not None and not sibling and self.config.siblings:
             self._siblings.open(model)
+        if self._blends is not None:
+            if sibling:
+                self._blends.add(values)
+            else:
+                self._blends.open(values)
         if self.cells:
             self._models[key] = model
             while len(self._models) > KEPT_CELLS:
@@ -551,6 +572,32 @@ class Enumerator:
             enc, model, seed=self.config.seed, class_key=key, features=features, values=values
         )
 
+    def _blend_scenario(
+        self,
+        enc: ScenarioEncoding,
+        proj: FeatureEncoding,
+        solver: z3.Solver,
+        truth: list[bool],
+        values: PointValues,
+    ) -> ConcreteScenario:
+        """The scenario of a blend (``tscenv.solve.blend``), its class blocked."""
+        key, features = proj.key(truth)
+        self._block_class(proj, solver, truth, steered=None)
+        self._last = truth
+        return concrete_from_model(
+            enc,
+            values.model,
+            seed=self.config.seed,
+            class_key=key,
+            features=features,
+            values=values,
+        )
+
+    def _new_class(self, truth: list[bool]) -> bool:
+        """Whether a class and its behaviour are new to the run (a blend's test)."""
+        assert self._steering is not None
+        return _digest(truth) not in self._classes and self._steering.is_new(truth)
+
     def _block_class(
         self,
         proj: FeatureEncoding,
@@ -561,6 +608,8 @@ class Enumerator:
     ) -> None:
         """Block a class (its literals' ``truth``) in the solver, the steering and the cells."""
         assert self._steering is not None
+        if self._blends is not None:
+            self._classes.add(_digest(truth))
         blocking = proj.blocking(truth)
         solver.add(blocking, *self._steering.found(truth, steered=steered))
         if self._siblings is not None:
@@ -749,6 +798,34 @@ class _Verification:
                 job.cancel()
         if self.pool is not None:
             self.pool.shutdown(wait=finished, cancel_futures=True)
+
+
+def _digest(truth: list[bool]) -> bytes:
+    """16 bytes that tell a class (its literals' truth) from another."""
+    return hashlib.blake2b(bytes(truth), digest_size=16).digest()
+
+
+def _blends(
+    enc: ScenarioEncoding,
+    proj: FeatureEncoding,
+    config: SolverConfig,
+    cube_clause: z3.BoolRef | None,
+) -> Blends | None:
+    """The run's blends, or None when a definition is not linear (none are made then)."""
+    points = [
+        term for actor in enc.actors.values() for sv in actor.slices for term in (*sv.x, *sv.y)
+    ]
+    try:
+        return Blends(
+            proj.definitions,
+            proj.literals,
+            points,
+            seed=config.seed,
+            quota=config.blends,
+            extra=() if cube_clause is None else (cube_clause,),
+        )
+    except Unsupported:
+        return None
 
 
 def _accept(spec: ScenarioSpec, sc: ConcreteScenario, samples: int) -> bool:

@@ -117,6 +117,10 @@ class Steering:
         literals = tuple(tuple(ks) for i in self.behaviour.features for ks in values[i][1])
         return hashlib.blake2b(repr(literals).encode(), digest_size=16).digest()
 
+    def is_new(self, truth: Sequence[bool]) -> bool:
+        """Whether a class (its literals' ``truth``) moves unlike every model found so far."""
+        return self.behaviour is None or self._signature(truth) not in self._seen
+
     def assumptions(self, group: Group | None = None) -> tuple[z3.BoolRef, ...]:
         """The literals that ask for novelty in ``group`` (None: in no group) and the behaviour."""
         own = () if group is None else (group.literal,)

@@ -343,6 +343,7 @@ def _totals(stats: EnumerationStats, states: list[_Cube]) -> None:
     stats.over_budget = sum(s.over_budget for s in known)
     stats.held = sum(s.held for s in known)
     stats.siblings = sum(s.siblings for s in known)
+    stats.blends = sum(s.blends for s in known)
     stats.complete = len(known) == len(states) and all(
         s.exhausted and s.stats is not None and (s.stats.complete or s.stats.n_slices == 0)
         for s in states

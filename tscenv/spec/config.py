@@ -126,17 +126,29 @@ class SolverConfig:
     sound and deterministic; another library than the default 0 (which the environment
     libraries are made with) """
 
+    blends: int = 0
+    """ Enumeration, with siblings: after each cell's siblings, up to this many more classes
+    blended from the cell's models, convex combinations that need no check
+    (``tscenv.solve.blend``): the same scenes and scene timing, speeds, gaps and lanes over
+    time between the models' """
+
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise SpecError(f"must be a non-negative integer, got {self.seed!r}", key="seed")
-        if (
-            not isinstance(self.siblings, int)
-            or isinstance(self.siblings, bool)
-            or not 0 <= self.siblings <= MAX_SIBLINGS
-        ):
+        for key, value in (("siblings", self.siblings), ("blends", self.blends)):
+            if (
+                not isinstance(value, int)
+                or isinstance(value, bool)
+                or not 0 <= value <= MAX_SIBLINGS
+            ):
+                raise SpecError(
+                    f"must be an integer from 0 to {MAX_SIBLINGS}, got {value!r}", key=key
+                )
+        if self.blends and not self.siblings:
             raise SpecError(
-                f"must be an integer from 0 to {MAX_SIBLINGS}, got {self.siblings!r}",
-                key="siblings",
+                f"blends mix a cell's models: {self.blends} blends need siblings (give "
+                "--siblings K with K >= 1 as well)",
+                key="blends",
             )
         if not self.timeout > 0:
             raise SpecError(f"must be positive, got {self.timeout!r}", key="timeout")
