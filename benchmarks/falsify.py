@@ -1,6 +1,7 @@
 """Distinct failures per minute: falsification, library evaluation and cross-entropy sampling.
 
-Run: ``python -m benchmarks.falsify [--budget 120] [--agent overtaker] [--seed 0] [-o DIR]``.
+Run: ``python -m benchmarks.falsify [--budget 120] [--agent overtaker] [--seed 0]
+[--neighbourhoods box|cell|adaptive] [--blends B] [-o DIR]``.
 
 For one agent on the bundled overtaking and one time budget each, three ways to find scenarios
 the agent fails, counted in distinct failures (``tscenv.scenario.behaviour``: behaviours, not
@@ -106,8 +107,10 @@ def agent_factory(agent: str) -> Any:
     return lambda env, seed: agents.make_agent(agent, env, seed=seed)
 
 
-def run_falsify(agent: str, budget: float, seed: int, out: Path) -> MethodResult:
-    """Run ``tscenv falsify`` and check its failures with the verifier and a replay.
+def run_falsify(
+    agent: str, budget: float, seed: int, out: Path, options: Sequence[str] = ()
+) -> MethodResult:
+    """Run ``tscenv falsify`` (with ``options``) and check its failures: verifier, replay.
 
     Raises:
         TscenvError: A command failed.
@@ -116,7 +119,7 @@ def run_falsify(agent: str, budget: float, seed: int, out: Path) -> MethodResult
     from tscenv.scenario.io import read_library
 
     argv = ["falsify", SCENARIO, "--agent", agent, "--budget", f"{budget:g}"]
-    argv += ["--seed", str(seed), "-o", str(out), "-q"]
+    argv += ["--seed", str(seed), "-o", str(out), "-q", *options]
     if tscenv_main(argv) != 0:
         raise TscenvError("tscenv falsify failed")
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
@@ -293,6 +296,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=LIBRARY_SIZE,
         help=f"scenarios of the library method's library ({LIBRARY_SIZE})",
     )
+    parser.add_argument(
+        "--neighbourhoods",
+        choices=("box", "cell", "adaptive"),
+        default="box",
+        help="falsify's neighbourhoods (tscenv falsify --neighbourhoods; box)",
+    )
+    parser.add_argument(
+        "--blends", type=int, default=0, help="blends per cell neighbourhood (tscenv falsify)"
+    )
     parser.add_argument("-o", "--output", type=Path, default=RESULTS / "falsify")
     args = parser.parse_args(argv)
     if not args.budget > 0:
@@ -303,7 +315,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     spec = resolve_spec(SCENARIO)
     try:
         results = [
-            run_falsify(args.agent, args.budget, args.seed, args.output),
+            run_falsify(
+                args.agent,
+                args.budget,
+                args.seed,
+                args.output,
+                ["--neighbourhoods", args.neighbourhoods, "--blends", str(args.blends)],
+            ),
             run_library(args.agent, args.budget, args.seed, spec, args.library_size),
             run_cross_entropy(args.agent, args.budget, args.seed, spec),
         ]
@@ -322,6 +340,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "agent": args.agent,
         "budget_s": args.budget,
         "seed": args.seed,
+        "neighbourhoods": args.neighbourhoods,
+        "blends": args.blends,
         "rows": rows,
         "falsify_over_library": ratio,
     }

@@ -367,6 +367,37 @@ def test_cell_neighbourhoods_are_siblings_of_a_failure_and_are_counted(
     assert len({o.scenario.class_key for o in report.outcomes}) == EVALUATIONS
 
 
+def test_cell_neighbourhoods_play_blends_of_a_failure_and_its_siblings(
+    spec: ScenarioSpec, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tscenv.solve.enumerate import Enumerator
+
+    blended: list[str] = []
+    original = Enumerator._blend_scenario
+
+    def record(self: Enumerator, *args: Any) -> ConcreteScenario:
+        sc = original(self, *args)
+        blended.append(sc.class_key)
+        return sc
+
+    monkeypatch.setattr(Enumerator, "_blend_scenario", record)
+    evaluations = 24
+    config = FalsifyConfig(
+        budget=600.0, seed=0, max_evaluations=evaluations, kinds="cell", blends=6
+    )
+    report = Falsifier(spec, no_agent, config, play=fake_play).run()
+    assert len(report.outcomes) == evaluations
+    played = {o.scenario.class_key: o for o in report.outcomes}
+    blends = [played[k] for k in blended if k in played]
+    assert blends and all(o.phase == "exploit" for o in blends)
+    failures = [o.scenario for o in report.outcomes if o.mode is not None]
+    # A blend keeps the scene timing and labels of the failure whose cell it blends.
+    assert all(any(_labels(f) == _labels(o.scenario) for f in failures) for o in blends)
+    assert len({o.scenario.class_key for o in report.outcomes}) == evaluations
+    with pytest.raises(ValueError, match="blends"):
+        FalsifyConfig(blends=-1)
+
+
 def test_falsify_refuses_an_unknown_kind_of_neighbourhood() -> None:
     with pytest.raises(ValueError, match="kinds"):
         FalsifyConfig(kinds="sphere")  # type: ignore[arg-type]

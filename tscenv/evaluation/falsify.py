@@ -81,6 +81,9 @@ class FalsifyConfig:
     kinds: Literal["box", "cell", "adaptive"] = "box"
     """ The neighbourhoods searched (module doc): ``box``, ``cell``, or ``adaptive`` (either,
     by the failure rates so far: ``Falsifier._next_kind``) """
+    blends: int = 0
+    """ A ``cell`` neighbourhood's blends of the failure and its siblings, after them
+    (``tscenv.solve.blend``: convex combinations of the cell's models, with no solver check) """
     traffic: str = "replay"
     """ The environment's traffic: ``replay`` or ``reactive`` """
     workers: int = 1
@@ -92,6 +95,8 @@ class FalsifyConfig:
             raise ValueError(f"budget must be positive, got {self.budget!r}")
         if self.explore_every < 1 or self.neighbourhood < 1 or self.workers < 1:
             raise ValueError("explore_every, neighbourhood and workers must be >= 1")
+        if self.blends < 0:
+            raise ValueError(f"blends must be >= 0, got {self.blends!r}")
         if self.kinds not in KINDS:
             raise ValueError(f"kinds must be one of {', '.join(KINDS)}, got {self.kinds!r}")
 
@@ -405,17 +410,19 @@ class Falsifier:
 
         A ``cell`` neighbourhood is the failure's siblings (``Enumerator.siblings_of``: new
         behaviours in its convex cell, with its scene timing and heading labels, on a small
-        solver of their own), then the box for the rest; a ``box`` one, the box, searched on
-        the explore enumeration's own solver under a literal that holds it
-        (``Enumerator.near``). Every class played so far is blocked on both already, and no
-        encoding is made afresh. A box on which z3 gives up is left (neither searched nor
-        proved empty).
+        solver of their own) and, with ``blends``, their blends, then the box for the rest; a
+        ``box`` one, the box, searched on the explore enumeration's own solver under a literal
+        that holds it (``Enumerator.near``). Every class played so far is blocked on both
+        already, and no encoding is made afresh. A box on which z3 gives up is left (neither
+        searched nor proved empty).
         """
         wanted = self.config.neighbourhood
         if kind == "cell":
-            for sibling in explore.siblings_of(failure, wanted):
-                wanted -= 1
-                yield sibling
+            blends = self.config.blends
+            for near in explore.siblings_of(failure, wanted, blends=blends):
+                if wanted:
+                    wanted -= 1
+                yield near
             if not wanted:
                 return
         literal = explore.near(failure.features, hold=self._traffic_lanes)

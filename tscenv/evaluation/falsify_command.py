@@ -31,7 +31,13 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tscenv.arguments import episode_count, non_negative_int, positive_float, worker_count
+from tscenv.arguments import (
+    episode_count,
+    non_negative_int,
+    positive_float,
+    sibling_count,
+    worker_count,
+)
 from tscenv.errors import SpecError
 
 if TYPE_CHECKING:
@@ -89,6 +95,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="box",
         help="around a failure: its binned features within a bin (box, default), its "
         "siblings with its scene timing (cell), or either by their failure rates (adaptive)",
+    )
+    parser.add_argument(
+        "--blends",
+        type=sibling_count,
+        default=0,
+        metavar="B",
+        help="a cell neighbourhood (cell, adaptive) also plays up to B blends of the failure "
+        "and its siblings, convex combinations that need no solver check (default 0)",
     )
     parser.add_argument(
         "--max-evaluations",
@@ -270,6 +284,7 @@ def run(args: argparse.Namespace) -> int:
         traffic=args.traffic,
         workers=args.workers,
         kinds=args.neighbourhoods,
+        blends=args.blends,
     )
     out.mkdir(parents=True, exist_ok=True)
     if model:

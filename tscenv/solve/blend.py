@@ -251,16 +251,22 @@ class Blends:
         self._vertices: list[_Vertex] = []
         self._cell: ModelValues | None = None
         self._cells = 0
+        self._cell_quota = quota
+        self._left = 0
         self._queue: list[tuple[list[int], list[int], list[bool]]] | None = None
 
     # -- cells ---------------------------------------------------------------------------
 
-    def open(self, cell: ModelValues) -> None:
-        """Start a cell at the run's model (its values): blends come after its siblings."""
+    def open(self, cell: ModelValues, quota: int | None = None) -> None:
+        """Start a cell at a model (its values): blends come after its siblings.
+
+        ``quota``: blends it may give (None: the run's).
+        """
         self._cell = cell
         self._vertices = [self._vertex(cell)]
         self._queue = None
         self._cells += 1
+        self._cell_quota = self.quota if quota is None else quota
 
     def close(self) -> None:
         """Forget the open cell (its models give no more blends)."""
@@ -289,7 +295,7 @@ class Blends:
             return None
         if self._queue is None:
             self._queue = self._candidates(cell)
-            self._left = self.quota
+            self._left = self._cell_quota
         while self._left and self._queue:
             chosen, weights, truth = self._queue.pop()
             if not is_new(truth):
@@ -306,7 +312,8 @@ class Blends:
         """The cell's valid candidate blends, last to be taken first (the draw's order kept)."""
         rng = np.random.default_rng([self.seed, self._cells])
         m = len(self._vertices)
-        draws = [_draw(rng, m) for _ in range(max(MIN_DRAWS, TRIES_PER_BLEND * self.quota))]
+        count = max(MIN_DRAWS, TRIES_PER_BLEND * self._cell_quota)
+        draws = [_draw(rng, m) for _ in range(count)]
         weights = np.zeros((m, len(draws)))
         for c, (chosen, w) in enumerate(draws):
             weights[chosen, c] = np.array(w) / DENOMINATOR

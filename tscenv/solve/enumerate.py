@@ -206,7 +206,8 @@ class Enumerator:
                         quota=self.config.siblings,
                         extra=() if self._cube_clause is None else (self._cube_clause,),
                     )
-                if self._siblings is not None and self.config.siblings and self.config.blends:
+                blends = bool(self.config.siblings and self.config.blends) or self.cells
+                if self._siblings is not None and blends:
                     self._blends = _blends(enc, proj, self.config, self._cube_clause)
                 if self.config.quick_checks:
                     self._checker = QuickChecker(solver)
@@ -418,7 +419,7 @@ class Enumerator:
             self.stats.rejected += 1
 
     def siblings_of(
-        self, sc: ConcreteScenario, n: int, within: z3.BoolRef | None = None
+        self, sc: ConcreteScenario, n: int, within: z3.BoolRef | None = None, blends: int = 0
     ) -> Iterator[ConcreteScenario]:
         """Up to ``n`` verified scenarios of new classes in ``sc``'s cell (``tscenv.solve.cell``).
 
@@ -427,7 +428,8 @@ class Enumerator:
         heading labels and move otherwise (speeds, gaps, lanes over time); each is a new
         behaviour. Fewer than ``n`` come when the cell has no further new behaviour within
         the checks' work budget. ``within`` (from :meth:`near_constraint`) holds them inside
-        a box as well.
+        a box as well. Then, without ``within``, up to ``blends`` blends of ``sc`` and its
+        siblings (``tscenv.solve.blend``), verified as well.
         """
         model = self._models.get(sc.class_key)
         if model is None or self._siblings is None:
@@ -438,16 +440,32 @@ class Enumerator:
         # the next one opens (the run draws from it only with ``config.siblings``).
         self._siblings.open(model, quota=n, within=within)
         if self._blends is not None:
-            self._blends.close()  # its models are another cell's
+            if blends and within is None:
+                self._blends.open(ModelValues(model, self._index), quota=blends)
+            else:
+                self._blends.close()  # its models are another cell's
         while (found := self._siblings.next()) is not None:
             sibling = self._model_scenario(enc, proj, solver, steered=None, model=found)
             self.stats.siblings += 1
-            if not _accept(self.spec, sibling, self.samples):
-                self.stats.rejected += 1
-                continue
-            index = self.stats.found
-            self.stats.found += 1
-            yield dataclasses.replace(sibling, id=f"{self.spec.name}-{index:07d}", index=index)
+            if (accepted := self._accepted(sibling)) is not None:
+                yield accepted
+        while self._blends is not None and blends:
+            blend = self._blends.next(self._new_class)
+            if blend is None:
+                break
+            self.stats.blends += 1
+            accepted = self._accepted(self._blend_scenario(enc, proj, solver, *blend))
+            if accepted is not None:
+                yield accepted
+
+    def _accepted(self, sc: ConcreteScenario) -> ConcreteScenario | None:
+        """``sc`` verified and monitored, with its index and id (None: rejected, counted)."""
+        if not _accept(self.spec, sc, self.samples):
+            self.stats.rejected += 1
+            return None
+        index = self.stats.found
+        self.stats.found += 1
+        return dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
 
     def _next(
         self,
@@ -481,7 +499,9 @@ class Enumerator:
                 if not self._held_back(sc):
                     return sc
                 continue
-            blend = self._blends.next(self._new_class) if self._blends is not None else None
+            blend = None
+            if self._blends is not None and self.config.blends:
+                blend = self._blends.next(self._new_class)
             if blend is not None:
                 self.stats.blends += 1
                 return self._blend_scenario(enc, proj, solver, *blend)
@@ -559,12 +579,10 @@ class Enumerator:
         if self._blends is not None:
             if sibling:
                 self._blends.add(values)
-            else:
+            elif self.config.blends:
                 self._blends.open(values)
         if self.cells:
-            self._models[key] = model
-            while len(self._models) > KEPT_CELLS:
-                self._models.popitem(last=False)
+            self._keep(key, model)
         if self.recenter:
             model = self._recentred(enc, proj, model)
             values = ModelValues(model, self._index)
@@ -580,10 +598,16 @@ class Enumerator:
         truth: list[bool],
         values: PointValues,
     ) -> ConcreteScenario:
-        """The scenario of a blend (``tscenv.solve.blend``), its class blocked."""
+        """The scenario of a blend (``tscenv.solve.blend``), its class blocked.
+
+        With ``cells``, its cell is that of the model it was blended from (its siblings are
+        that cell's).
+        """
         key, features = proj.key(truth)
         self._block_class(proj, solver, truth, steered=None)
         self._last = truth
+        if self.cells:
+            self._keep(key, values.model)
         return concrete_from_model(
             enc,
             values.model,
@@ -592,6 +616,12 @@ class Enumerator:
             features=features,
             values=values,
         )
+
+    def _keep(self, key: str, model: z3.ModelRef) -> None:
+        """Keep the model of a class's cell (``cells``: the last :data:`KEPT_CELLS`)."""
+        self._models[key] = model
+        while len(self._models) > KEPT_CELLS:
+            self._models.popitem(last=False)
 
     def _new_class(self, truth: list[bool]) -> bool:
         """Whether a class and its behaviour are new to the run (a blend's test)."""
