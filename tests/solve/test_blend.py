@@ -156,5 +156,13 @@ def test_sample_takes_blends(
     assert len({sc.class_key for sc in library}) == len(library) == SMALL_CLASSES
     assert "blends" in capsys.readouterr().out
     code = main(["sample", str(spec), "-n", "2", "--blends", "5", "-o", str(out), "-q"])
-    assert code != 0
+    assert code == 2
     assert "--siblings" in capsys.readouterr().err
+    code = main([*args, "--recenter", "-q"])
+    assert code == 2
+    assert "--recenter" in capsys.readouterr().err
+
+
+def test_siblings_are_refused_with_recentring(small: object) -> None:
+    with pytest.raises(SpecError, match="recenter"):
+        Enumerator(small, config=SolverConfig(siblings=2), recenter=True)  # type: ignore[arg-type]

@@ -144,6 +144,13 @@ def run(args: argparse.Namespace) -> int:
     from tscenv.solve.library import sample_library
     from tscenv.spec.config import SolverConfig
 
+    if args.recenter and args.siblings:
+        from tscenv.errors import SpecError
+
+        raise SpecError(
+            "--siblings and --blends take each model's cell as the solver gives it, and "
+            "--recenter moves every model into its class's interior: give one or the other"
+        )
     spec, slices = with_slices(load_named_scenario(args.scenario), args.slices)
     features = parse_features(spec, args.feature)
     parallel = parallel_of(args)

@@ -27,7 +27,7 @@ import z3
 
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
-from tscenv.errors import SolverTimeout, UnsatisfiableError, is_interrupt
+from tscenv.errors import SolverTimeout, SpecError, UnsatisfiableError, is_interrupt
 from tscenv.parallel import process_pool
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.solve.blend import Blends, PointValues, Unsupported
@@ -112,7 +112,8 @@ class Enumerator:
         slices: A fixed N instead of the first satisfiable N of the spec's range.
         samples_per_slice: Samples per slice of the verifier and the monitor.
         recenter: Move each model into the interior of its class before it is emitted
-            (``tscenv.solve.recenter``; a few LPs per model, several times slower).
+            (``tscenv.solve.recenter``; a few LPs per model, several times slower; not with
+            siblings).
         cube: Enumerate only this cube of the class space (``tscenv.solve.cube``; None: all).
         cells: Keep the cells of the last :data:`KEPT_CELLS` scenarios, for :meth:`siblings_of`
             (without recentring). With ``config.siblings`` > 0 every model's cell also gives
@@ -134,6 +135,11 @@ class Enumerator:
         self.spec = spec
         self.cells = cells
         self.recenter = recenter
+        if recenter and config is not None and config.siblings:
+            raise SpecError(
+                "siblings and blends come from each model's cell as the solver gives it, and "
+                "--recenter moves every model into its class's interior: give one or the other"
+            )
         self.cube = cube
         self.features = features if features is not None else spec.features()
         self.config = config or SolverConfig()
