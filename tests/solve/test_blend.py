@@ -130,9 +130,9 @@ def test_a_definition_that_is_not_linear_turns_blends_off() -> None:
     ctx = z3.Context()
     x, y, b = z3.Real("x", ctx), z3.Real("y", ctx), z3.Bool("b", ctx)
     with pytest.raises(Unsupported, match="not linear"):
-        Blends([b == (x * y >= 1)], [b], [x, y], seed=0, quota=3)
+        Blends([b == (x * y >= 1)], [b], seed=0, quota=3)
     with pytest.raises(Unsupported, match="pseudo-Boolean"):
-        Blends([z3.PbEq([(b, 1)], 1)], [b], [x], seed=0, quota=3)
+        Blends([z3.PbEq([(b, 1)], 1)], [b], seed=0, quota=3)
 
 
 @pytest.mark.parametrize(

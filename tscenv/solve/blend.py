@@ -191,7 +191,6 @@ class Blends:
     Args:
         definitions: The feature definitions.
         literals: The projection's literals, in the order of a truth.
-        points: The terms a scenario is read from (the control points).
         seed: The run's seed.
         quota: Blends per cell at most.
         extra: Constraints every class of the run meets (a cube's).
@@ -204,7 +203,6 @@ class Blends:
         self,
         definitions: Sequence[z3.BoolRef],
         literals: Sequence[z3.BoolRef],
-        points: Sequence[z3.ExprRef],
         *,
         seed: int,
         quota: int,
@@ -216,9 +214,6 @@ class Blends:
         self.quota = quota
         self.seed = seed
         forms = _Forms()
-        for p in points:
-            if z3.is_const(p) and p.decl().kind() == z3.Z3_OP_UNINTERPRETED:
-                forms.leaf(p)
         self._rows: list[tuple[dict[int, Fraction], Fraction]] = []
         self._atom_nodes: list[int] = []
         strict: list[bool] = []

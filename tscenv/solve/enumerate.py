@@ -214,7 +214,7 @@ class Enumerator:
                     )
                 blends = bool(self.config.siblings and self.config.blends) or self.cells
                 if self._siblings is not None and blends:
-                    self._blends = _blends(enc, proj, self.config, self._cube_clause)
+                    self._blends = _blends(proj, self.config, self._cube_clause)
                 if self.config.quick_checks:
                     self._checker = QuickChecker(solver)
                 self._has_model = True
@@ -842,20 +842,15 @@ def _digest(truth: list[bool]) -> bytes:
 
 
 def _blends(
-    enc: ScenarioEncoding,
     proj: FeatureEncoding,
     config: SolverConfig,
     cube_clause: z3.BoolRef | None,
 ) -> Blends | None:
     """The run's blends, or None when a definition is not linear (none are made then)."""
-    points = [
-        term for actor in enc.actors.values() for sv in actor.slices for term in (*sv.x, *sv.y)
-    ]
     try:
         return Blends(
             proj.definitions,
             proj.literals,
-            points,
             seed=config.seed,
             quota=config.blends,
             extra=() if cube_clause is None else (cube_clause,),
