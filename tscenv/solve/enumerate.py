@@ -417,12 +417,9 @@ class Enumerator:
                 reason = give_up_reason(solver, self._check_seconds, self.config)
                 self.stats.stopped_by = "interrupted" if is_interrupt(reason) else "timeout"
                 return None
-            sc = self._model_scenario(enc, proj, solver, steered=None)
-            if _accept(self.spec, sc, self.samples):
-                index = self.stats.found
-                self.stats.found += 1
-                return dataclasses.replace(sc, id=f"{self.spec.name}-{index:07d}", index=index)
-            self.stats.rejected += 1
+            accepted = self._accepted(self._model_scenario(enc, proj, solver, steered=None))
+            if accepted is not None:
+                return accepted
 
     def siblings_of(
         self, sc: ConcreteScenario, n: int, within: z3.BoolRef | None = None, blends: int = 0
@@ -459,7 +456,6 @@ class Enumerator:
             blend = self._blends.next(self._new_class)
             if blend is None:
                 break
-            self.stats.blends += 1
             accepted = self._accepted(self._blend_scenario(enc, proj, solver, *blend))
             if accepted is not None:
                 yield accepted
@@ -509,7 +505,6 @@ class Enumerator:
             if self._blends is not None and self.config.blends:
                 blend = self._blends.next(self._new_class)
             if blend is not None:
-                self.stats.blends += 1
                 return self._blend_scenario(enc, proj, solver, *blend)
             answer, steered = self._answer(proj, solver)
             self.stats.seconds = time.perf_counter() - start
@@ -604,11 +599,12 @@ class Enumerator:
         truth: list[bool],
         values: PointValues,
     ) -> ConcreteScenario:
-        """The scenario of a blend (``tscenv.solve.blend``), its class blocked.
+        """The scenario of a blend (``tscenv.solve.blend``), its class blocked (and counted).
 
         With ``cells``, its cell is that of the model it was blended from (its siblings are
         that cell's).
         """
+        self.stats.blends += 1
         key, features = proj.key(truth)
         self._block_class(proj, solver, truth, steered=None)
         self._last = truth
