@@ -5,12 +5,13 @@ bundled overtaking (300 scenarios) and the left turn (60), it enumerates with ea
 a sibling count K (``tscenv sample --siblings K``, ``SolverConfig.siblings``; K = 0 is the
 default search) or K+B, K siblings and up to B blends per cell (``--siblings K --blends B``,
 ``tscenv.solve.blend``), the configurations taking turns within each round so that a busy machine
-slows them alike, and reports per configuration
-the whole run's time (the first check included, verification on a second process as ``tscenv
-sample`` does it), scenarios per second and its ratio to K = 0 (median over rounds), and the
-spread of what was found, computed from the trajectories (``tscenv.scenario.behaviour``):
-distinct behaviours, lane patterns (every vehicle's lane at every second), combinations of
-initial-speed and gap bins, and scene timings. Writes ``benchmarks/results/siblings.json``.
+slows them alike, and reports per configuration the whole run's time (the first check included,
+verification on other processes as ``tscenv sample`` does it:
+``tscenv.parallel.verifier_processes``), scenarios per second and its ratio to K = 0 (median over
+rounds), and the spread of what was found, computed from the trajectories
+(``tscenv.scenario.behaviour``): distinct behaviours, lane patterns (every vehicle's lane at every
+second), combinations of initial-speed and gap bins, and scene timings. Writes
+``benchmarks/results/siblings.json``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import Any
 
 from benchmarks.common import median, write_json
 from tscenv.data import bundled_scenario
+from tscenv.parallel import verifier_processes
 from tscenv.scenario.behaviour import scenario_behaviour
 from tscenv.solve.enumerate import Enumerator
 from tscenv.spec.config import SolverConfig
@@ -47,7 +49,7 @@ def run_one(name: str, n: int, siblings: int, seed: int, blends: int = 0) -> dic
     spec = load_scenario(bundled_scenario(name))
     start = time.perf_counter()
     e = Enumerator(spec, config=SolverConfig(seed=seed, siblings=siblings, blends=blends))
-    found = list(e.run(n, verify_workers=1))
+    found = list(e.run(n, verify_workers=verifier_processes()))
     seconds = time.perf_counter() - start
     behaviours = [scenario_behaviour(sc, spec.quantities) for sc in found]
     return {

@@ -167,6 +167,27 @@ class Workers:
             self._started = False
 
 
+VERIFIERS = 4
+""" Verifier processes of a single-solver run at most (:func:`verifier_processes`) """
+
+
+def verifier_processes() -> int:
+    """Verifier processes for a single-solver enumeration: one per usable core, 1 to VERIFIERS.
+
+    A model takes the verifier and the monitor about 20 ms (an overtaking, N = 20), the solver
+    as little as 10 ms when it draws siblings and blends: one verifier then holds the solver up.
+    On the 2-core machine, 300 overtakings at ``--siblings 29 --blends 300`` took 8.2 and 8.3 s
+    with two verifiers against 11.8 and 10.7 s with one; without siblings, 16.0 and 15.2 s
+    against 18.2 and 16.1 s (the solver's own checks then take the time). The results are
+    taken in model order, so the library does not depend on the count.
+    """
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(VERIFIERS, cores))
+
+
 def process_pool(workers: int) -> ProcessPoolExecutor | None:
     """A pool of ``workers`` processes that end with this one, or None (0 workers, or a daemon).
 

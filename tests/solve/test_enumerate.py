@@ -14,6 +14,7 @@ import pytest
 
 from tscenv.cli import main
 from tscenv.data import bundled_scenario
+from tscenv.parallel import VERIFIERS, verifier_processes
 from tscenv.scenario.io import iter_library, read_library
 from tscenv.solve import solver as solver_module
 from tscenv.solve.enumerate import Enumerator
@@ -260,3 +261,15 @@ def test_the_first_model_is_found_before_the_labels_and_features_are_added(
     definitions = len(enumerator._proj.definitions)
     assert sizes[0] < sizes[1] == with_labels  # first without the labels, then with them
     assert sizes[2] == with_labels + definitions  # and only then the feature definitions
+
+
+def test_the_library_does_not_depend_on_the_verifier_processes(small: object) -> None:
+    # Results are taken in model order: 0 (in this process), 1 or 2 verifier processes, with
+    # siblings and blends (the solver then outruns one verifier), give the same scenarios.
+    config = SolverConfig(seed=3, siblings=2, blends=2)
+    runs = [
+        list(Enumerator(small, config=config).run(8, verify_workers=w))  # type: ignore[arg-type]
+        for w in (0, 1, 2)
+    ]
+    assert len(runs[0]) == 8 and runs[0] == runs[1] == runs[2]
+    assert 1 <= verifier_processes() <= VERIFIERS

@@ -21,6 +21,7 @@ models and the seed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -165,9 +166,14 @@ class PointValues(ModelValues):
 
     def rational(self, term: z3.ExprRef) -> tuple[int, int]:
         """The exact value of an arithmetic term at the blend: the blend of its values."""
-        total = sum((values.fraction(term) * w for values, w in self.parts), Fraction(0))
-        value = total / DENOMINATOR
-        return value.numerator, value.denominator
+        # In integers (a Fraction per part normalises at every step: 5 times slower).
+        num, den = 0, 1
+        for values, w in self.parts:
+            n, d = values.rational(term)
+            num, den = num * d + w * n * den, den * d
+        den *= DENOMINATOR
+        common = math.gcd(num, den)
+        return num // common, den // common
 
     def bool_of(self, term: z3.ExprRef) -> bool:
         """The Boolean's value in the cell's model (the cell fixes it)."""

@@ -65,10 +65,18 @@ class ModelValues:
         self.index = index if index is not None else TermIndex()
         self._ctx = model.ctx.ref()
         self._bools: dict[int, bool] = {}
+        self._rationals: dict[int, tuple[int, int]] = {}
+        """ Values read so far, by the term's id (the index holds the term: the id stays its) """
 
     def rational(self, term: z3.ExprRef) -> tuple[int, int]:
         """Return the value of an arithmetic term as (numerator, denominator), in lowest terms."""
-        leaf = self.index.leaf(term)
+        leaf = self.index.leaf(term)  # holds ``term``: its id stays unique for the cache
+        hit = self._rationals.get(id(term))
+        if hit is None:
+            hit = self._rationals[id(term)] = self._read_rational(term, leaf)
+        return hit
+
+    def _read_rational(self, term: z3.ExprRef, leaf: Leaf | None) -> tuple[int, int]:
         if leaf is not None:
             interp = z3core.Z3_model_get_const_interp(self._ctx, self.model.model, leaf[0])
             if interp:  # a NULL pointer when the model does not interpret the constant

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tscenv.errors import FormatError
-from tscenv.parallel import Backend
+from tscenv.parallel import Backend, verifier_processes
 from tscenv.scenario.concrete import ConcreteScenario
 from tscenv.scenario.io import atomic_write_bytes
 from tscenv.solve.cube import DEFAULT_CUBES
@@ -137,7 +137,10 @@ def _models(
             spec, features=features, config=config, slices=slices, recenter=recenter
         )
         enumerator.block(sc.features for sc in existing)
-        return enumerator.run(wanted, first_index=first_index, on_check=tick), enumerator.stats
+        models = enumerator.run(
+            wanted, first_index=first_index, on_check=tick, verify_workers=verifier_processes()
+        )
+        return models, enumerator.stats
     from tscenv.solve.workers import run_cubes
 
     stats = EnumerationStats(resumed=len(existing))

@@ -11,6 +11,7 @@ arrays; the replay stage builds them from simulated states.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -157,19 +158,44 @@ def road_margin(actor: SampledActor, road: RoadSpec) -> FloatArray:
     against every corner disc (the distance of the segment from the disc's centre must be at least
     the radius). The discs lie off the road entirely, so that part of the test is exact.
     """
+    boxes, fillets = _road_shapes(road)
     corners = actor.corners()
     nxt = np.roll(corners, -1, axis=1)
-    f = np.arange(EDGE_POINTS) / EDGE_POINTS
-    points = corners[:, :, None, :] + f[:, None] * (nxt - corners)[:, :, None, :]
+    edge = nxt - corners
+    points = corners[:, :, None, :] + _EDGE_FRACTIONS[:, None] * edge[:, :, None, :]
     points = points.reshape(len(actor), -1, 2)
-    boxes = list(road.drivable_boxes()) + [fillet.box for fillet in road.fillets()]
-    depth = np.max([box_depth(points, box) for box in boxes], axis=0)
+    depth = box_depth(points, boxes[0])
+    for box in boxes[1:]:
+        depth = np.maximum(depth, box_depth(points, box))
     margin = depth.min(axis=-1)
-    for fillet in road.fillets():
-        centre = np.array([fillet.cx, fillet.cy])
-        edge = nxt - corners
-        u = np.einsum("mkd,mkd->mk", centre - corners, edge) / np.einsum("mkd,mkd->mk", edge, edge)
+    if fillets:
+        squared = np.einsum("mkd,mkd->mk", edge, edge)
+    for centre, radius in fillets:
+        u = np.einsum("mkd,mkd->mk", centre - corners, edge) / squared
         closest = corners + np.clip(u, 0.0, 1.0)[..., None] * edge
         distance = np.linalg.norm(closest - centre, axis=-1).min(axis=-1)
-        margin = np.minimum(margin, distance - fillet.radius)
+        margin = np.minimum(margin, distance - radius)
     return np.asarray(margin, dtype=np.float64)
+
+
+_EDGE_FRACTIONS = np.arange(EDGE_POINTS) / EDGE_POINTS
+""" Where :func:`road_margin`'s points lie along each body edge, as fractions of the edge """
+
+
+@lru_cache(maxsize=64)
+def _road_shapes(road: RoadSpec) -> tuple[tuple[Box, ...], tuple[tuple[FloatArray, float], ...]]:
+    """The boxes of :func:`road_margin` and each corner disc's centre and radius, once per road.
+
+    The boxes are the drivable ones, then the fillets'.
+
+    :func:`road_margin` takes the boxes one at a time: stacking them made one array of every
+    box's depths, past the 128 KiB above which glibc hands freed memory back to the system, so
+    that every call paid for fresh pages (12 ns per element against 0.6 on the 2-core machine).
+    """
+    boxes = (*road.drivable_boxes(), *(fillet.box for fillet in road.fillets()))
+    discs = []
+    for f in road.fillets():
+        centre = np.array([f.cx, f.cy])
+        centre.setflags(write=False)
+        discs.append((centre, f.radius))
+    return boxes, tuple(discs)
