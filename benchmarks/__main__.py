@@ -2,10 +2,12 @@
 
 Run: ``python -m benchmarks [--quick] [--only NAME ...] [--no-readme]`` (or ``tscenv bench`` in
 a checkout). Each benchmark writes ``benchmarks/results/NAME.json`` with the machine
-description; the README section between ``<!-- bench:start -->`` and ``<!-- bench:end -->`` is
-rebuilt from those files, so it always shows the last measured figures and where they came from
-(the agent table, between ``<!-- agents:start -->`` and ``<!-- agents:end -->``, is rewritten by
-a full run of ``benchmarks.agents``).
+description. In the README section between ``<!-- bench:start -->`` and ``<!-- bench:end -->``,
+each benchmark has a part between ``<!-- bench:NAME:start -->`` and ``<!-- bench:NAME:end -->``;
+the parts whose result file exists are rebuilt from it, so that they show the last measured
+figures and where they came from, while the other parts and the notes written between parts
+stay (the agent table, between ``<!-- agents:start -->`` and ``<!-- agents:end -->``, is
+rewritten by a full run of ``benchmarks.agents``).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.common import read_results, replace_section, training_summary
+from tscenv.scenario.io import atomic_write
 
 BENCHMARKS = (
     "solve_paper",
@@ -55,14 +58,23 @@ def _f(v: Any, digits: int = 2) -> str:
     return "-" if v is None else f"{v:.{digits}f}"
 
 
-def render() -> str:
-    """Return the README's performance section, built from the result files."""
-    out = [START, "", "## Performance", ""]
+def part_markers(name: str) -> tuple[str, str]:
+    """The markers around one benchmark's part of the performance section."""
+    return f"<!-- bench:{name}:start -->", f"<!-- bench:{name}:end -->"
+
+
+def parts() -> dict[str, list[str]]:
+    """Each benchmark's part of the performance section, for the result files there are.
+
+    A benchmark without a result file has no part: :func:`update_readme` then leaves its part
+    of the README as it is.
+    """
+    out: dict[str, list[str]] = {}
     machine = None
     d = read_results("solve_paper")
     if d:
         machine = d["machine"]
-        out += [
+        out["solve_paper"] = [
             "First solution of the paper's four demonstrations, median over "
             f"{d['rows'][0]['seeds']} seeds (`python -m benchmarks.solve_paper`; the paper "
             f"reports < {d['paper_seconds']:g} s each with Z3 4.8). The first solution is "
@@ -74,62 +86,58 @@ def render() -> str:
             "| labels after s | ratio |",
             "|---|---|---|---|---|---|---|---|---|",
         ]
-        out += [
+        out["solve_paper"] += [
             f"| {r['scenario']} | {r['n_slices']} | {r['variables']} | {r['assertions']} | "
             f"{_f(r['encode_s'])} | {_f(r['check_s'])} | {_f(r['first_solution_s'])} | "
             f"{_f(r.get('labels_after_s'))} | "
             f"{_f(r.get('labels_after_over_first'))} |"
             for r in d["rows"]
         ]
-        out.append("")
     d = read_results("enumerate")
     if d:
         marks = ", ".join(f"{k}: {v:.1f} s" for k, v in d["time_to"].items())
-        out += [
+        out["enumerate"] = [
             f"All-SMT enumeration of the overtaking (`python -m benchmarks.enumerate`): {d['n']} "
             f"verified, monitored scenarios, {d['distinct_classes']} distinct classes; time to "
             f"model {marks}; sustained {_f(d['sustained_rate'], 1)} scenarios/s; time per model "
             f"at the end / at 50: {_f(d['time_per_model_end_over_50'])}; peak RSS "
             f"{d['peak_rss_mb']:.0f} MB.",
-            "",
         ]
         q = d.get("quick_checks")
         if q:
-            out += [
+            out["enumerate"] += [
+                "",
                 f"With `tscenv sample --quick-checks` (another search, so another library), "
                 f"same run: sustained {_f(q['sustained_rate'], 1)} scenarios/s "
                 f"({_f(d['quick_over_default'])} times the default), time per model at the "
                 f"end / at 50: {_f(q['time_per_model_end_over_50'])}.",
-                "",
             ]
-    d = read_results("siblings")
-    if d:
-        out += _siblings_section(d)
-    d = read_results("workers")
-    if d:
-        out += _workers_section(d)
-    d = read_results("peers")
-    if d:
-        out += _peers_section(d)
+    for name, section in (
+        ("siblings", _siblings_section),
+        ("workers", _workers_section),
+        ("peers", _peers_section),
+    ):
+        d = read_results(name)
+        if d:
+            out[name] = _trimmed(section(d))
     d = read_results("scaling")
     if d:
-        out += [
+        out["scaling"] = [
             "Scaling (`python -m benchmarks.scaling`, plot in `benchmarks/results/scaling.png`):",
             "",
             "| variant | first solution s | models / s |",
             "|---|---|---|",
         ]
         for items in d["groups"].values():
-            out += [
+            out["scaling"] += [
                 f"| {r['variant']} | {_f(r['first_solution_s'])} | {_f(r['models_per_s'], 1)} |"
                 for r in items
             ]
-        out.append("")
     d = read_results("tracking")
     if d:
         units = d.get("units", {})
         metrics = list(d.get("max", {}))
-        out += [
+        out["tracking"] = [
             "Follower tracking error, maximum over the replayed scenarios "
             "(`python -m benchmarks.tracking`; the paper's Table 3 in brackets):",
             "",
@@ -137,39 +145,53 @@ def render() -> str:
             "|---|" + "---|" * len(metrics),
         ]
         paper = d.get("paper_carla_max", {})
-        out.append(
+        out["tracking"].append(
             "| all | "
             + " | ".join(f"{_f(d['max'][m], 3)} [{paper.get(m, '-')}]" for m in metrics)
             + " |"
         )
-        out.append("")
     d = read_results("env_speed")
     if d:
         med = d["median_steps_per_second"]
-        parts = ", ".join(f"{k}: {v:.0f} steps/s" for k, v in med.items())
+        speeds = ", ".join(f"{k}: {v:.0f} steps/s" for k, v in med.items())
         ratio = d.get("ratio")
-        out += [
-            f"Environment speed (`python -m benchmarks.env_speed`): {parts}"
+        out["env_speed"] = [
+            f"Environment speed (`python -m benchmarks.env_speed`): {speeds}"
             + (f"; ratio {ratio:.2f}." if isinstance(ratio, (int, float)) else "."),
-            "",
         ]
     d = read_results("agents")
     if d and d.get("training"):
         trained = training_summary(d["training"], "; ")
-        out += [
+        out["agents"] = [
             f"Agent training (`python -m benchmarks.agents`{' --quick' if d.get('quick') else ''}"
             f"): {trained}; the agent table is in [Environments](#environments).",
-            "",
         ]
     if machine:
-        out += [
+        out["machine"] = [
             f"Measured with Python {machine['python']}, z3 {machine['z3']}, on {machine['cpus']} "
             f"CPUs ({machine['platform']}). Regenerate with `python -m benchmarks` "
             "(`--quick`: about three minutes).",
-            "",
         ]
-    out.append(END)
-    return "\n".join(out)
+    return out
+
+
+def _trimmed(lines: list[str]) -> list[str]:
+    """``lines`` without the blank lines at their end."""
+    while lines and not lines[-1]:
+        lines = lines[:-1]
+    return lines
+
+
+def _wrapped(name: str, lines: list[str]) -> str:
+    """One part between its markers."""
+    start, end = part_markers(name)
+    return "\n".join([start, "", *lines, "", end])
+
+
+def render() -> str:
+    """Return the README's whole performance section, built from the result files."""
+    body = [_wrapped(name, lines) for name, lines in parts().items()]
+    return "\n\n".join([START + "\n\n## Performance", *body, END])
 
 
 PEER_SCENARIOS = {
@@ -345,9 +367,9 @@ def _siblings_section(d: dict[str, Any]) -> list[str]:
         "siblings-k)). K+B adds up to B blends per cell (`--blends B`): convex combinations "
         "of the cell's models, with no solver check "
         "([docs/encoding.md](docs/encoding.md#blends-convex-combinations-of-a-cells-models---"
-        "blends-b)). Whole runs, verification on a second process, the configurations in turn "
-        "in one run; behaviours, lane patterns, speed-gap bins and scene timings are counted "
-        "from the trajectories:",
+        "blends-b)). Whole runs, verification on other processes as `tscenv sample` does it "
+        "(one per core, here 2), the configurations in turn in one run; behaviours, lane "
+        "patterns, speed-gap bins and scene timings are counted from the trajectories:",
         "",
     ]
     for name, rows in d["scenarios"].items():
@@ -406,8 +428,31 @@ def _workers_section(d: dict[str, Any]) -> list[str]:
 
 
 def update_readme(path: Path = README) -> bool:
-    """Replace the README's performance section (or append one); return whether it changed."""
-    return replace_section(path, START, END, render(), append=True)
+    """Renew the parts of the README's performance section that have results; say if it changed.
+
+    Each part (one benchmark's, between :func:`part_markers`) whose result file exists is
+    replaced; a part the section lacks is added at its end. Parts without a result file, and
+    whatever is written between the parts (notes on a run, by hand), stay as they are. A README
+    without the section gets the whole of it appended.
+    """
+    text = path.read_text(encoding="utf-8")
+    if START not in text or END not in text:
+        return replace_section(path, START, END, render(), append=True)
+    head, rest = text.split(START, 1)
+    section, tail = rest.split(END, 1)
+    for name, lines in parts().items():
+        start, end = part_markers(name)
+        part = _wrapped(name, lines)
+        if start in section and end in section:
+            before, after = section.split(start, 1)
+            section = before + part + after.split(end, 1)[1]
+        else:
+            section = section.rstrip("\n") + "\n\n" + part + "\n\n"
+    new = head + START + section + END + tail
+    if new == text:
+        return False
+    atomic_write(path, new)
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,8 +9,10 @@ On the bundled overtaking (seed 0), each repeat runs, in turn:
   ``FeatureEncoding``), one incremental solver, its first check in the enumerator's steps, then
   check, read the projection's literals, add the blocking clause, ``n`` times: no steering, no
   trajectory extraction, no verification. The pace of z3 on this encoding, nothing around it.
-- ``one solver``: ``tscenv sample``'s default search (``Enumerator.run``, its verifier in a
-  second process), every model verified and monitored.
+- ``one solver``: ``tscenv sample``'s default search (``Enumerator.run``), its verifier in one
+  second process (``tscenv sample`` takes one per core, ``tscenv.parallel.verifier_processes``;
+  by default the solver is the slower, so one is kept here as in the earlier runs), every model
+  verified and monitored.
 - ``cubes, K workers`` for K = 1 and 2: ``tscenv sample --workers K`` (``tscenv.solve.workers``,
   ``--cubes`` cubes), each worker verifying its own models; the two write the same library
   (checked: their digests are compared).
@@ -82,7 +84,7 @@ def _digest(scenarios: list[ConcreteScenario]) -> str:
 def one_solver(spec: ScenarioSpec, n: int, seed: int) -> tuple[float, str]:
     """Seconds for ``n`` models of the default search, and the library's digest."""
     start = time.perf_counter()
-    scenarios = list(Enumerator(spec, config=SolverConfig(seed=seed)).run(n))
+    scenarios = list(Enumerator(spec, config=SolverConfig(seed=seed)).run(n, verify_workers=1))
     return time.perf_counter() - start, _digest(scenarios)
 
 

@@ -1,8 +1,11 @@
-"""The README renderer of ``benchmarks``: the peers' section."""
+"""The README renderer of ``benchmarks``: the peers' section, the parts it renews."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
+
+import pytest
 
 from benchmarks.__main__ import _peers_section
 
@@ -92,3 +95,58 @@ def test_peers_section_of_old_results_is_empty() -> None:
     s = _scenario("overtake: 20 slices of 2 s")
     del s["grid_key"]
     assert "Grid key" not in "\n".join(_peers_section({"scenarios": {"overtake": s}}))
+
+
+def test_update_readme_renews_the_parts_with_results_and_keeps_the_rest(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import benchmarks.__main__ as bench
+
+    old = [
+        "# Title",
+        "",
+        bench.START,
+        "",
+        "## Performance",
+        "",
+        bench.part_markers("siblings")[0],
+        "",
+        "| old siblings table |",
+        "",
+        bench.part_markers("siblings")[1],
+        "",
+        "A note on that run, written by hand.",
+        "",
+        bench.part_markers("scaling")[0],
+        "",
+        "| old scaling table |",
+        "",
+        bench.part_markers("scaling")[1],
+        "",
+        bench.END,
+        "",
+        "## After",
+        "",
+    ]
+    readme = tmp_path / "README.md"
+    readme.write_text("\n".join(old), encoding="utf-8")
+    fresh = {"siblings": ["| new siblings table |"], "tracking": ["| new tracking table |"]}
+    monkeypatch.setattr(bench, "parts", lambda: fresh)
+    assert bench.update_readme(readme)
+    text = readme.read_text(encoding="utf-8")
+    assert "| new siblings table |" in text and "| old siblings table |" not in text
+    # No scaling results: its part stays; the note between the parts stays.
+    assert "| old scaling table |" in text
+    assert "A note on that run, written by hand." in text
+    # A part the section lacked is added at its end, inside the section.
+    assert text.index("| new tracking table |") < text.index(bench.END)
+    assert text.index("A note on that run") < text.index("| new tracking table |")
+    assert text.startswith("# Title\n") and text.endswith("## After\n")
+    assert not bench.update_readme(readme)  # nothing new: unchanged
+
+    bare = tmp_path / "BARE.md"
+    bare.write_text("no section\n", encoding="utf-8")
+    assert bench.update_readme(bare)
+    appended = bare.read_text(encoding="utf-8")
+    assert appended.startswith("no section\n") and bench.START in appended
+    assert bench._wrapped("siblings", ["| new siblings table |"]) in appended
