@@ -26,6 +26,7 @@ BENCHMARKS = (
     "solve_paper",
     "enumerate",
     "siblings",
+    "verify_speed",
     "workers",
     "peers",
     "scaling",
@@ -41,6 +42,7 @@ QUICK_ARGS: dict[str, list[str]] = {
     "solve_paper": ["--seeds", "3"],
     "enumerate": ["-n", "100"],
     "siblings": ["--quick"],
+    "verify_speed": ["--quick"],
     "workers": [],
     "peers": ["--quick"],
     "scaling": ["--quick"],
@@ -114,6 +116,7 @@ def parts() -> dict[str, list[str]]:
             ]
     for name, section in (
         ("siblings", _siblings_section),
+        ("verify_speed", _verify_speed_section),
         ("workers", _workers_section),
         ("peers", _peers_section),
     ):
@@ -375,6 +378,25 @@ def _siblings_section(d: dict[str, Any]) -> list[str]:
     for name, rows in d["scenarios"].items():
         out += [f"**{name}**:", "", *table_lines(rows), ""]
     return out
+
+
+def _repeats(count: int) -> str:
+    """``one run`` or ``medians of K repeats``."""
+    return "one run" if count == 1 else f"medians of {count} repeats"
+
+
+def _verify_speed_section(d: dict[str, Any]) -> list[str]:
+    """The verifier's and the monitor's time per scenario (``benchmarks.verify_speed``)."""
+    from benchmarks.verify_speed import table_lines
+
+    return [
+        "The independent checks per scenario (`python -m benchmarks.verify_speed`): the "
+        "verifier, the scene monitor, and both (`tscenv.verify.accepts`, what every emitted "
+        f"scenario passes), on the first {d['n']} scenarios of each shipped library (at most "
+        f"the library), {_repeats(d['repeats'])}, one process:",
+        "",
+        *table_lines(d["rows"]),
+    ]
 
 
 def _workers_section(d: dict[str, Any]) -> list[str]:
