@@ -14,8 +14,9 @@ constraints, but not the same models: the guided variant would change every libr
 ones and what is measured on them included, so it is not the enumerator's (the closing note of
 2026-12-25 asks whether to make it so).
 
-For each bundled scenario and seed, both run on fresh solvers in turn; reported are z3's resource
-units (deterministic: the same on every machine and load) and seconds of each, the guided one's
+For each bundled scenario and seed, both run on fresh solvers in turn (the steps are the
+enumerator's own first check); reported are z3's resource units (deterministic: the same on every
+machine and load) and seconds of each, the encoding included, the guided one's
 path (``held`` or ``held, then free``), and the medians of steps / guided. Writes
 ``benchmarks/results/first_check.json``.
 """
@@ -33,6 +34,7 @@ from benchmarks.common import median, write_json
 from tscenv.data import bundled_names, bundled_scenario
 from tscenv.encoding.features import FeatureEncoding
 from tscenv.encoding.scenario import ScenarioEncoding
+from tscenv.solve.enumerate import Enumerator
 from tscenv.solve.scenario import slice_range
 from tscenv.solve.solver import make_solver, rlimit_count
 from tscenv.spec.config import SolverConfig
@@ -44,30 +46,33 @@ CONTROL_POINT = re.compile(r"\.p\d+\.[xy]$")
 
 
 def first_check(spec: ScenarioSpec, seed: int, *, guided: bool) -> dict[str, Any]:
-    """One first check, in steps or guided (module doc): its answer, work, time and path."""
-    enc = ScenarioEncoding(spec, slice_range(spec)[0], canonical=False)
-    solver = make_solver(enc, SolverConfig(seed=seed))
-    solver.add(*enc.assertions())
-    solver.push()  # as the enumerator does: its later clauses come in scopes
+    """One first check, in steps or guided (module doc): its answer, work, time and path.
+
+    In steps it is the enumerator's own (``Enumerator.open``); the time includes the encoding.
+    """
     start = time.perf_counter()
-    answer = solver.check()
-    path = "steps"
-    if answer == z3.sat and guided:
-        model = solver.model()
-        held = [
-            d() == model[d]
-            for d in model.decls()
-            if d.arity() == 0 and CONTROL_POINT.search(d.name())
-        ]
-        solver.add(*enc.add_canonical(), *FeatureEncoding(enc, spec.features()).definitions)
-        answer, path = solver.check(*held), "held"
-        if answer == z3.unsat:
-            answer, path = solver.check(), "held, then free"
-    elif answer == z3.sat:
-        solver.add(*enc.add_canonical())
-        if solver.check() == z3.sat:
-            solver.add(*FeatureEncoding(enc, spec.features()).definitions)
-            answer = solver.check()
+    if not guided:
+        enumerator = Enumerator(spec, config=SolverConfig(seed=seed))
+        enumerator.open()
+        _, _, solver = enumerator._open()  # the solver its first check left
+        answer, path = z3.sat, "steps"
+    else:
+        enc = ScenarioEncoding(spec, slice_range(spec)[0], canonical=False)
+        solver = make_solver(enc, SolverConfig(seed=seed))
+        solver.add(*enc.assertions())
+        solver.push()  # as the enumerator does: its later clauses come in scopes
+        answer, path = solver.check(), "held"
+        if answer == z3.sat:
+            model = solver.model()
+            held = [
+                d() == model[d]
+                for d in model.decls()
+                if d.arity() == 0 and CONTROL_POINT.search(d.name())
+            ]
+            solver.add(*enc.add_canonical(), *FeatureEncoding(enc, spec.features()).definitions)
+            answer = solver.check(*held)
+            if answer == z3.unsat:
+                answer, path = solver.check(), "held, then free"
     return {
         "answer": str(answer),
         "units": rlimit_count(solver),
