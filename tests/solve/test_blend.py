@@ -14,9 +14,7 @@ from tscenv.scenario.behaviour import behaviour_digests
 from tscenv.scenario.io import dumps_scenario, read_library
 from tscenv.solve.blend import DENOMINATOR, Blends, PointValues, Unsupported
 from tscenv.solve.cell import CompiledFormula
-from tscenv.solve.cube import cube_split
-from tscenv.solve.enumerate import EnumerationStats, Enumerator
-from tscenv.solve.workers import run_cubes
+from tscenv.solve.enumerate import Enumerator
 from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.verify import accepts
@@ -101,29 +99,6 @@ def test_blends_keep_the_enumeration_complete(small: object) -> None:
     assert e.stats.complete and e.stats.rejected == 0
     assert seen and e.stats.blends == len(seen)
     assert len({sc.class_key for sc in scenarios}) == len(scenarios) == SMALL_CLASSES
-
-
-@pytest.mark.slow
-def test_blends_stay_in_their_cube_and_the_library_is_the_same_for_one_and_two_workers() -> None:
-    spec = load_scenario(bundled_scenario("overtake"))
-    # Cube 0 of 2 holds every other bin: a blend across a bin outside it is dropped.
-    config = SolverConfig(seed=0, siblings=6, blends=8)
-    stats = EnumerationStats()
-    runs = {
-        k: list(
-            run_cubes(spec, 24, cubes=2, workers=k, config=config, stats=stats if k == 2 else None)
-        )
-        for k in (1, 2)
-    }
-    assert [dumps_scenario(sc) for sc in runs[1]] == [dumps_scenario(sc) for sc in runs[2]]
-    assert stats.blends > 0 and stats.rejected == 0
-    ((feature, radix),) = cube_split(spec.features(), 2)
-    f = spec.features()[feature]
-    cubes = []
-    for sc in runs[1]:
-        low, _ = sc.features[f.text]
-        cubes.append((0 if low is None else 1 + round((low - f.lo) / f.width)) % radix)
-    assert cubes == [0, 1] * 12  # each cube's blends meet its constraint
 
 
 def test_a_definition_that_is_not_linear_turns_blends_off() -> None:

@@ -43,22 +43,33 @@ def test_the_library_is_the_same_for_one_and_two_workers_and_takes_the_cubes_in_
     assert cubes == [0, 1, 0, 1, 0, 1]
 
 
-def test_siblings_stay_in_their_cube_and_the_library_is_the_same_for_one_and_two_workers() -> None:
+@pytest.mark.parametrize(
+    ("n", "config", "made"),
+    [
+        (8, SolverConfig(seed=0, siblings=3), "siblings"),
+        # Cube 0 of 2 holds every other bin: a blend across a bin outside it is dropped.
+        pytest.param(
+            24, SolverConfig(seed=0, siblings=6, blends=8), "blends", marks=pytest.mark.slow
+        ),
+    ],
+)
+def test_siblings_and_blends_stay_in_their_cube_and_one_and_two_workers_agree(
+    n: int, config: SolverConfig, made: str
+) -> None:
     spec = load_scenario(bundled_scenario("overtake"))
-    config = SolverConfig(seed=0, siblings=3)
     stats = EnumerationStats()
     runs = {
         k: list(
-            run_cubes(spec, 8, cubes=2, workers=k, config=config, stats=stats if k == 2 else None)
+            run_cubes(spec, n, cubes=2, workers=k, config=config, stats=stats if k == 2 else None)
         )
         for k in (1, 2)
     }
     assert [dumps_scenario(sc) for sc in runs[1]] == [dumps_scenario(sc) for sc in runs[2]]
-    assert stats.siblings > 0 and stats.rejected == 0
+    assert getattr(stats, made) > 0 and stats.rejected == 0
     ((feature, radix),) = cube_split(spec.features(), 2)
     f = spec.features()[feature]
     cubes = [_bin_index(sc, f.text, f.lo, f.width) % radix for sc in runs[1]]
-    assert cubes == [0, 1] * 4  # each cube's siblings meet its constraint
+    assert cubes == [0, 1] * (n // 2)  # each cube's siblings and blends meet its constraint
 
 
 def test_cubes_with_empty_ones_find_every_class_and_prove_completeness(small: object) -> None:
