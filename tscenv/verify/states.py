@@ -160,8 +160,7 @@ def road_margin(actor: SampledActor, road: RoadSpec) -> FloatArray:
     """
     boxes, fillets = _road_shapes(road)
     corners = actor.corners()
-    nxt = np.roll(corners, -1, axis=1)
-    edge = nxt - corners
+    edge = np.roll(corners, -1, axis=1) - corners
     points = corners[:, :, None, :] + _EDGE_FRACTIONS[:, None] * edge[:, :, None, :]
     points = points.reshape(len(actor), -1, 2)
     depth = box_depth(points, boxes[0])
