@@ -24,8 +24,9 @@ from tscenv.spec.coverage import Feature, parse_feature
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.spec.scene import Linear
 from tscenv.verify.monitor import sample_slice
+from tscenv.verify.overlap import separation
 from tscenv.verify.semantics import evaluate_formula, formula_text
-from tscenv.verify.states import SampledActor, attribute, road_margin, separation
+from tscenv.verify.states import SampledActor, attribute, road_margin
 
 
 @dataclass(frozen=True, slots=True)

@@ -25,8 +25,9 @@ from tscenv.scenario.library import Library
 from tscenv.scenario.state import actor_state
 from tscenv.spec.road import RoadSpec
 from tscenv.spec.scenario import ScenarioSpec
+from tscenv.verify.overlap import separation
 from tscenv.verify.semantics import SceneTracker
-from tscenv.verify.states import SampledActor, road_margin, separation
+from tscenv.verify.states import SampledActor, road_margin
 
 
 def check_keys(config: dict[str, Any], known: dict[str, Any]) -> None:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -29,11 +30,12 @@ import numpy as np
 from tscenv.errors import FormatError
 from tscenv.scenario.concrete import ActorTrajectory, ConcreteScenario, SliceCurve
 from tscenv.spec.scenario import ScenarioSpec, SceneSpec
-from tscenv.spec.scene import Formula, Linear
+from tscenv.spec.scene import Formula, Linear, Reversing, atoms_of
 from tscenv.spec.vehicle import VehicleParams
+from tscenv.verify.overlap import separation
 from tscenv.verify.sampling import wrap_angle
 from tscenv.verify.semantics import DEFAULT_TOL, BoolArray, evaluate_units
-from tscenv.verify.states import FloatArray, SampledActor, attribute, road_margin, separation
+from tscenv.verify.states import FloatArray, SampledActor, attribute, road_margin
 
 FailureKind = Literal["scene", "always", "constraint", "road", "collision", "order"]
 
@@ -108,9 +110,37 @@ class MonitorReport:
 
 
 def _bernstein(n: int, s: FloatArray) -> FloatArray:
+    if s is _UNIFORM.get(len(s)):
+        return _uniform_bernstein(n, len(s))
+    return _bernstein_at(n, s)
+
+
+def _bernstein_at(n: int, s: FloatArray) -> FloatArray:
     k = np.arange(n + 1)
     binomial = np.array([math.comb(n, int(i)) for i in k], dtype=np.float64)
     return np.asarray(binomial * (1.0 - s[:, None]) ** (n - k) * s[:, None] ** k, np.float64)
+
+
+_UNIFORM: dict[int, FloatArray] = {}
+""" The parameters ``linspace(0, 1, m)`` of :func:`sample_actor`, by m, read-only """
+
+
+def _uniform(m: int) -> FloatArray:
+    """``linspace(0, 1, m)``, the same array every time (its Bernstein bases are cached)."""
+    s = _UNIFORM.get(m)
+    if s is None:
+        s = np.linspace(0.0, 1.0, m)
+        s.setflags(write=False)
+        s = _UNIFORM.setdefault(m, s)
+    return s
+
+
+@lru_cache(maxsize=256)
+def _uniform_bernstein(n: int, m: int) -> FloatArray:
+    """The degree-``n`` Bernstein basis at ``_uniform(m)``, computed once, read-only."""
+    basis = _bernstein_at(n, _uniform(m))
+    basis.setflags(write=False)
+    return basis
 
 
 def sample_slice(
@@ -168,7 +198,7 @@ def sample_actor(
     speed_tol: float = DEFAULT_TOL,
 ) -> SampledActor:
     """Sample every slice of a trajectory; slice i owns samples [i m, (i + 1) m)."""
-    s = np.linspace(0.0, 1.0, samples_per_slice)
+    s = _uniform(samples_per_slice)
     parts = [
         sample_slice(
             curve,
@@ -279,7 +309,16 @@ def _slice_failures(
     vtol: float,
     margins: dict[str, float],
 ) -> list[MonitorFailure]:
-    """Every slice's checks on its ``m`` samples that fail somewhere (margins noted)."""
+    """Every slice's checks on its ``m`` samples that fail somewhere (margins noted).
+
+    The checks are first made on longer windows (:func:`_run_checks`); only if one of them
+    fails somewhere are they made again slice by slice, to tell where.
+    """
+    whole = _run_checks(spec, sc, actors, m, tol, vtol)
+    if all(check.holds.all() for check in whole):
+        for check in whole:
+            _note(margins, check.kind, check.margin)
+        return []
     scenes = {s.name: s for s in spec.scenes}
     failures = []
     for i in range(sc.n_slices):
@@ -304,6 +343,62 @@ def _slice_failures(
                 )
             )
     return failures
+
+
+def _run_checks(
+    spec: ScenarioSpec,
+    sc: ConcreteScenario,
+    actors: Mapping[str, SampledActor],
+    m: int,
+    tol: float,
+    vtol: float,
+) -> list[_Check]:
+    """The checks of :func:`_slice_checks` on fewer, longer windows: the same verdicts.
+
+    Every check but ``reversing`` is judged sample by sample, so a window of several slices
+    gives each sample the verdict and margin it has on its own slice. The road and overlap
+    checks take the whole run at once, a formula every run of slices in the same scene, one
+    slice at a time only when it has a ``reversing`` atom (its window is the slice). Each call
+    to numpy then covers many samples; a scenario of 14 slices and 4 actors is checked several
+    times faster.
+    """
+    n = sc.n_slices
+    scenes = {s.name: s for s in spec.scenes}
+    labels = [sc.scene_of_slice[i] if i < len(sc.scene_of_slice) else "" for i in range(n)]
+    windows: list[tuple[int, int, SceneSpec | None]] = []
+    start = 0
+    for stop in range(1, n + 1):
+        if stop == n or labels[stop] != labels[start]:
+            scene = scenes.get(labels[start])
+            windows += [(lo, hi, scene) for lo, hi in _windows(spec, scene, start, stop)]
+            start = stop
+    formulas = [
+        _formula_checks(
+            spec, {name: a.window(lo * m, hi * m) for name, a in actors.items()}, scene, tol, vtol
+        )
+        for lo, hi, scene in windows
+    ]
+    # In the order the slice-by-slice checks note their margins' kinds first.
+    out = formulas[0] if formulas else []
+    if spec.on_road:
+        out += _road_checks(spec, actors, tol)
+    if not spec.collisions:
+        out += _overlap_checks(actors, tol)
+    return out + [check for checks in formulas[1:] for check in checks]
+
+
+def _windows(
+    spec: ScenarioSpec, scene: SceneSpec | None, start: int, stop: int
+) -> list[tuple[int, int]]:
+    """The windows (first slice, slice past the last) that judge slices ``start`` to ``stop``.
+
+    One window of them all, or one per slice if the scene or an ``always`` formula has a
+    ``reversing`` atom (true on a window only if the actor moves backwards somewhere in it).
+    """
+    formulas = [*spec.always, *([scene.formula] if scene is not None else [])]
+    if any(isinstance(atom, Reversing) for f in formulas for atom in atoms_of(f)):
+        return [(i, i + 1) for i in range(start, stop)]
+    return [(start, stop)]
 
 
 @dataclass(frozen=True, slots=True)

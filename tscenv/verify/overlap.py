@@ -43,17 +43,35 @@ def separation(corners_a: FloatArray, corners_b: FloatArray) -> FloatArray:
         corners_a: Corners of rectangle A, shape (..., 4, 2), in order around the rectangle.
         corners_b: Corners of rectangle B, same shape.
     """
-    best = np.full(corners_a.shape[:-2], -np.inf)
-    for corners in (corners_a, corners_b):
+    shape = corners_a.shape[:-2]
+    xa, ya = _corner_major(corners_a)
+    xb, yb = _corner_major(corners_b)
+    best = np.full(shape, -np.inf).reshape(-1)
+    for x, y in ((xa, ya), (xb, yb)):
         for edge in (0, 1):
-            direction = corners[..., edge + 1, :] - corners[..., edge, :]
-            norm = np.linalg.norm(direction, axis=-1, keepdims=True)
-            axis = direction / np.where(norm > 0, norm, 1.0)
-            pa = np.einsum("...kd,...d->...k", corners_a, axis)
-            pb = np.einsum("...kd,...d->...k", corners_b, axis)
-            gap = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
+            dx, dy = x[edge + 1] - x[edge], y[edge + 1] - y[edge]
+            norm = np.sqrt(dx * dx + dy * dy)
+            norm = np.where(norm > 0, norm, 1.0)
+            ux, uy = dx / norm, dy / norm
+            pa = xa * ux + ya * uy
+            pb = xb * ux + yb * uy
+            gap = np.maximum(pb.min(axis=0) - pa.max(axis=0), pa.min(axis=0) - pb.max(axis=0))
             best = np.maximum(best, gap)
-    return best
+    return best.reshape(shape)
+
+
+def _corner_major(corners: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The x and y of corners (..., 4, 2) as two contiguous (4, n) arrays, samples flattened.
+
+    :func:`separation` projects and reduces over the four corners: along the first axis of a
+    contiguous array numpy does that for all samples at once, along the last axis of (n, 4) it
+    loops over the samples (about 9 times slower for 1400 samples on the 2-core machine).
+    """
+    flat = corners.reshape(-1, 4, 2)
+    return (
+        np.ascontiguousarray(flat[:, :, 0].T),
+        np.ascontiguousarray(flat[:, :, 1].T),
+    )
 
 
 def check_overlaps(

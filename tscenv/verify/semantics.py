@@ -42,13 +42,8 @@ from tscenv.spec.scene import (
     actors_of,
     atoms_of,
 )
-from tscenv.verify.states import (
-    FloatArray,
-    SampledActor,
-    attribute,
-    box_depth,
-    separation,
-)
+from tscenv.verify.overlap import separation
+from tscenv.verify.states import FloatArray, SampledActor, attribute, box_depth
 
 BoolArray = NDArray[np.bool_]
 

@@ -83,7 +83,7 @@ class SampledActor:
     def window(self, start: int, stop: int) -> SampledActor:
         """Return the samples ``start`` to ``stop - 1``."""
         part = slice(start, stop)
-        return SampledActor(
+        window = SampledActor(
             params=self.params,
             t=self.t[part],
             x=self.x[part],
@@ -92,6 +92,9 @@ class SampledActor:
             speed=self.speed[part],
             signed_speed=self.signed_speed[part],
         )
+        if self._corners is not None:  # the same corners, not computed again
+            object.__setattr__(window, "_corners", self._corners[part])
+        return window
 
     def corners(self) -> FloatArray:
         """Return the body's corners, shape (m, 4, 2), counter-clockwise from rear right.
@@ -122,24 +125,6 @@ def attribute(actor: SampledActor, name: str) -> FloatArray:
     raise ValueError(f"unknown attribute {name!r}")
 
 
-def separation(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Separating-axis gap of two rectangles given by corners (m, 4, 2), in order around them.
-
-    Positive: apart by at least that much; 0: touching; negative: overlapping (minus the value is
-    the penetration depth along the best axis).
-    """
-    best = np.full(a.shape[0], -np.inf)
-    for rect in (a, b):
-        for edge in (0, 1):
-            d = rect[:, edge + 1] - rect[:, edge]
-            axis = d / np.linalg.norm(d, axis=-1, keepdims=True)
-            pa = np.einsum("mkd,md->mk", a, axis)
-            pb = np.einsum("mkd,md->mk", b, axis)
-            gap = np.maximum(pb.min(-1) - pa.max(-1), pa.min(-1) - pb.max(-1))
-            best = np.maximum(best, gap)
-    return best
-
-
 def box_depth(points: FloatArray, box: Box) -> FloatArray:
     """How deep points (..., 2) lie inside ``box`` (negative: outside by that much) [m]."""
     x, y = points[..., 0], points[..., 1]
@@ -160,21 +145,56 @@ def road_margin(actor: SampledActor, road: RoadSpec) -> FloatArray:
     """
     boxes, fillets = _road_shapes(road)
     corners = actor.corners()
-    edge = np.roll(corners, -1, axis=1) - corners
-    points = corners[:, :, None, :] + _EDGE_FRACTIONS[:, None] * edge[:, :, None, :]
-    points = points.reshape(len(actor), -1, 2)
-    depth = box_depth(points, boxes[0])
+    parts = [
+        _road_margin_of(corners[lo : lo + _ROAD_CHUNK], boxes, fillets)
+        for lo in range(0, len(actor), _ROAD_CHUNK)
+    ]
+    return np.asarray(np.concatenate(parts) if parts else np.zeros(0), dtype=np.float64)
+
+
+_ROAD_CHUNK = 200
+""" Samples :func:`road_margin` takes at a time: its temporary arrays (32 points per body for
+each sample) then stay below the 128 KiB above which glibc hands freed memory back to the
+system, after which every call pays for fresh pages (12 ns per element against 0.6 on the
+2-core machine) """
+
+
+def _road_margin_of(
+    corners: FloatArray,
+    boxes: tuple[Box, ...],
+    fillets: tuple[tuple[FloatArray, float], ...],
+) -> FloatArray:
+    """:func:`road_margin` of the bodies with ``corners`` (n, 4, 2), points first in memory.
+
+    Each coordinate is a (corner or point, sample) array, so that the least over a body's
+    points is one reduction over the first axis for all samples at once.
+    """
+    x, y = (np.ascontiguousarray(corners[:, :, d].T) for d in (0, 1))
+    ex, ey = np.roll(x, -1, axis=0) - x, np.roll(y, -1, axis=0) - y
+    fractions = _EDGE_FRACTIONS[None, :, None]
+    px = (x[:, None, :] + fractions * ex[:, None, :]).reshape(-1, x.shape[1])
+    py = (y[:, None, :] + fractions * ey[:, None, :]).reshape(-1, x.shape[1])
+    depth = _box_depth_xy(px, py, boxes[0])
     for box in boxes[1:]:
-        depth = np.maximum(depth, box_depth(points, box))
-    margin = depth.min(axis=-1)
+        depth = np.maximum(depth, _box_depth_xy(px, py, box))
+    margin = depth.min(axis=0)
     if fillets:
-        squared = np.einsum("mkd,mkd->mk", edge, edge)
+        squared = ex * ex + ey * ey
     for centre, radius in fillets:
-        u = np.einsum("mkd,mkd->mk", centre - corners, edge) / squared
-        closest = corners + np.clip(u, 0.0, 1.0)[..., None] * edge
-        distance = np.linalg.norm(closest - centre, axis=-1).min(axis=-1)
+        u = ((centre[0] - x) * ex + (centre[1] - y) * ey) / squared
+        u = np.clip(u, 0.0, 1.0)
+        dx, dy = x + u * ex - centre[0], y + u * ey - centre[1]
+        distance = np.sqrt(dx * dx + dy * dy).min(axis=0)
         margin = np.minimum(margin, distance - radius)
     return np.asarray(margin, dtype=np.float64)
+
+
+def _box_depth_xy(x: FloatArray, y: FloatArray, box: Box) -> FloatArray:
+    """:func:`box_depth` of the points with coordinates ``x`` and ``y``."""
+    return np.asarray(
+        np.minimum(np.minimum(x - box.xlo, box.xhi - x), np.minimum(y - box.ylo, box.yhi - y)),
+        dtype=np.float64,
+    )
 
 
 _EDGE_FRACTIONS = np.arange(EDGE_POINTS) / EDGE_POINTS
