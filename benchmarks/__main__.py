@@ -393,7 +393,8 @@ def _verify_speed_section(d: dict[str, Any]) -> list[str]:
         "The independent checks per scenario (`python -m benchmarks.verify_speed`): the "
         "verifier, the scene monitor, and both (`tscenv.verify.accepts`, what every emitted "
         f"scenario passes), on the first {d['n']} scenarios of each shipped library (at most "
-        f"the library), {_repeats(d['repeats'])}, one process:",
+        f"the library) and on {d['n']} enumerated ones of the four-vehicle hard case "
+        f"(`overtake_oncoming`, see the peers below), {_repeats(d['repeats'])}, one process:",
         "",
         *table_lines(d["rows"]),
     ]

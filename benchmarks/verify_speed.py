@@ -9,7 +9,10 @@ siblings tables). For the first ``n`` scenarios of each bundled scenario's shipp
 times, in turn within each repeat, ``verify_scenario`` alone, ``monitor_scenario`` alone and
 ``accepts``, and reports the median over the repeats of the milliseconds per scenario, and the
 scenarios per second one process checks. Every scenario must pass (a failure is an error: the
-libraries are shipped verified). Writes ``benchmarks/results/verify_speed.json``.
+libraries are shipped verified). Beside them, the benchmark's hard case with four vehicles
+(``benchmarks/scenarios/overtake_oncoming.yaml``, six pairs of bodies to keep apart): ``n`` of
+its scenarios are enumerated first (``--siblings 29 --blends 300``, seed 0; not timed). Writes
+``benchmarks/results/verify_speed.json``.
 """
 
 from __future__ import annotations
@@ -17,12 +20,15 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from benchmarks.common import median, write_json
 from tscenv.data import bundled_names, bundled_scenario
 from tscenv.envs.library import default_library, shipped_size
 from tscenv.scenario.concrete import ConcreteScenario
+from tscenv.solve.enumerate import Enumerator
+from tscenv.spec.config import SolverConfig
 from tscenv.spec.loader import load_scenario
 from tscenv.spec.scenario import ScenarioSpec
 from tscenv.verify import accepts, verify_scenario
@@ -40,13 +46,26 @@ def _checks(spec: ScenarioSpec) -> dict[str, Callable[[ConcreteScenario], bool]]
     }
 
 
-def measure(name: str, n: int, repeats: int) -> dict[str, Any]:
-    """Milliseconds per scenario of each check on bundled ``name``'s first ``n`` scenarios.
+ONCOMING = Path(__file__).parent / "scenarios" / "overtake_oncoming.yaml"
+""" The four-vehicle case, enumerated here (it ships no library) """
 
-    At most the shipped library's scenarios (parking ships 50): none is enumerated.
-    """
-    spec = load_scenario(bundled_scenario(name))
-    library = default_library(name, min(n, shipped_size(name)))
+
+def shipped(name: str, n: int) -> tuple[ScenarioSpec, list[ConcreteScenario]]:
+    """Bundled ``name`` and its shipped library's first ``n`` scenarios (parking ships 50)."""
+    return load_scenario(bundled_scenario(name)), default_library(name, min(n, shipped_size(name)))
+
+
+def enumerated(path: Path, n: int) -> tuple[ScenarioSpec, list[ConcreteScenario]]:
+    """The scenario at ``path`` and ``n`` of its scenarios, enumerated with siblings and blends."""
+    spec = load_scenario(path)
+    config = SolverConfig(seed=0, siblings=29, blends=300)
+    return spec, list(Enumerator(spec, config=config).run(n, verify_workers=0))
+
+
+def measure(
+    name: str, spec: ScenarioSpec, library: list[ConcreteScenario], repeats: int
+) -> dict[str, Any]:
+    """Milliseconds per scenario of each check on ``library``, scenarios of ``spec``."""
     times: dict[str, list[float]] = {check: [] for check in _checks(spec)}
     for _ in range(repeats):
         for check, fn in _checks(spec).items():
@@ -95,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
         args.n, args.repeats = QUICK_N, 1
     if args.n < 1 or args.repeats < 1:
         parser.error("-n and --repeats must be at least 1")
-    rows = [measure(name, args.n, args.repeats) for name in bundled_names()]
+    cases = {name: shipped(name, args.n) for name in bundled_names()}
+    cases[ONCOMING.stem] = enumerated(ONCOMING, args.n)
+    rows = [measure(name, *case, args.repeats) for name, case in cases.items()]
     print("\n".join(table_lines(rows)))
     data = {"n": args.n, "repeats": args.repeats, "rows": rows}
     print(f"wrote {write_json('verify_speed', data)}")

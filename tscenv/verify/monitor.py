@@ -15,6 +15,10 @@ the previous one or the next), every slice's scene at every sample of the slice 
 window of ``reversing``), every ``always`` formula, the time constraints, the drivable area (if
 ``on_road``) and pairwise body overlap (unless ``collisions``). Tolerances default to 1e-6 m and
 1e-6 m/s: solver output is exact rationals rounded to floats.
+
+Every check but ``reversing`` is judged sample by sample, so the monitor judges them on long
+windows first (the whole run, or a run of slices in one scene) and slice by slice only when one
+fails, to report where: the verdicts and margins are the same, in fewer numpy calls.
 """
 
 from __future__ import annotations
