@@ -52,7 +52,8 @@ ONCOMING = Path(__file__).parent / "scenarios" / "overtake_oncoming.yaml"
 
 def shipped(name: str, n: int) -> tuple[ScenarioSpec, list[ConcreteScenario]]:
     """Bundled ``name`` and its shipped library's first ``n`` scenarios (parking ships 50)."""
-    return load_scenario(bundled_scenario(name)), default_library(name, min(n, shipped_size(name)))
+    spec = load_scenario(bundled_scenario(name))
+    return spec, list(default_library(name, min(n, shipped_size(name))))
 
 
 def enumerated(path: Path, n: int) -> tuple[ScenarioSpec, list[ConcreteScenario]]:
