@@ -141,3 +141,24 @@ def test_sample_takes_blends(
 def test_siblings_are_refused_with_recentring(small: object) -> None:
     with pytest.raises(SpecError, match="recenter"):
         Enumerator(small, config=SolverConfig(siblings=2), recenter=True)  # type: ignore[arg-type]
+
+
+def test_an_atoms_sign_at_a_blend_is_that_of_its_exact_slack() -> None:
+    # Near 0, an atom's truth at a blend is decided by its slacks at the blended models: their
+    # common sign where they agree, else the exact weighted sum. Every combination of negative,
+    # zero and positive slacks, with tiny magnitudes, against the sum computed in full.
+    from fractions import Fraction
+    from itertools import product
+
+    values = [Fraction(-3, 10**9), Fraction(-1, 7 * 10**12), Fraction(0), Fraction(1, 10**12)]
+    values += [Fraction(2, 3 * 10**9)]
+    blends = object.__new__(Blends)
+    checked = 0
+    for slacks in product(values, repeat=3):
+        table = dict(enumerate(slacks))
+        blends._exact_slack = lambda row, v, table=table: table[v]  # type: ignore[method-assign]
+        for weights in ([1, 1, DENOMINATOR - 2], [500, 24, 500], [341, 341, 342]):
+            exact = sum((s * w for s, w in zip(slacks, weights, strict=True)), Fraction(0))
+            assert blends._blend_sign(0, [0, 1, 2], weights) == (exact > 0) - (exact < 0)
+            checked += 1
+    assert checked == 3 * len(values) ** 3

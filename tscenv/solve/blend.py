@@ -347,12 +347,30 @@ class Blends:
         truth = np.where(self._strict[:, None], slack > 0, slack >= 0)
         for r, c in zip(*np.nonzero(np.abs(slack) <= TOLERANCE), strict=True):
             chosen, weights = draws[c]
-            exact = sum(
-                (self._exact_slack(r, v) * w for v, w in zip(chosen, weights, strict=True)),
-                Fraction(0),
-            )
-            truth[r, c] = exact > 0 if self._strict[r] else exact >= 0
+            sign = self._blend_sign(r, chosen, weights)
+            truth[r, c] = sign > 0 if self._strict[r] else sign >= 0
         return truth
+
+    def _blend_sign(self, row: int, chosen: Sequence[int], weights: Sequence[int]) -> int:
+        """The sign of an atom's exact slack at a blend (weights positive): -1, 0 or 1.
+
+        Where the blended models' slacks agree in sign (the common case near 0: an atom tight
+        at every model of the cell) it is theirs; else the weighted sum's, in exact arithmetic.
+        """
+        signs = [self._exact_sign(row, v) for v in chosen]
+        low, high = min(signs), max(signs)
+        if low >= 0 or high <= 0:
+            return high if low >= 0 else low
+        exact = sum(
+            (self._exact_slack(row, v) * w for v, w in zip(chosen, weights, strict=True)),
+            Fraction(0),
+        )
+        return (exact > 0) - (exact < 0)
+
+    def _exact_sign(self, row: int, vertex: int) -> int:
+        """The sign of an atom's exact slack at one of the cell's models."""
+        slack = self._exact_slack(row, vertex)
+        return (slack > 0) - (slack < 0)
 
     def _exact_slack(self, row: int, vertex: int) -> Fraction:
         """An atom's exact slack at one of the cell's models (kept once computed)."""
