@@ -152,11 +152,15 @@ def test_an_atoms_sign_at_a_blend_is_that_of_its_exact_slack() -> None:
 
     values = [Fraction(-3, 10**9), Fraction(-1, 7 * 10**12), Fraction(0), Fraction(1, 10**12)]
     values += [Fraction(2, 3 * 10**9)]
+    import numpy as np
+
+    from tscenv.solve.blend import _Vertex
+
     blends = object.__new__(Blends)
     checked = 0
     for slacks in product(values, repeat=3):
-        table = dict(enumerate(slacks))
-        blends._exact_slack = lambda row, v, table=table: table[v]  # type: ignore[method-assign]
+        # Each model's exact slack of atom 0 as if computed before (no model needed).
+        blends._vertices = [_Vertex(None, [], np.zeros(0), {0: v}) for v in slacks]  # type: ignore[arg-type]
         for weights in ([1, 1, DENOMINATOR - 2], [500, 24, 500], [341, 341, 342]):
             exact = sum((s * w for s, w in zip(slacks, weights, strict=True)), Fraction(0))
             assert blends._blend_sign(0, [0, 1, 2], weights) == (exact > 0) - (exact < 0)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
@@ -149,6 +149,8 @@ class _Vertex:
     slack: np.ndarray
     exact_slack: dict[int, Fraction]
     """ Atoms' exact slacks, computed when a blend needs one """
+    exact_sign: dict[int, int] = field(default_factory=dict)
+    """ Their signs (-1, 0, 1), kept as computed """
 
 
 class PointValues(ModelValues):
@@ -368,9 +370,13 @@ class Blends:
         return (exact > 0) - (exact < 0)
 
     def _exact_sign(self, row: int, vertex: int) -> int:
-        """The sign of an atom's exact slack at one of the cell's models."""
-        slack = self._exact_slack(row, vertex)
-        return (slack > 0) - (slack < 0)
+        """The sign of an atom's exact slack at one of the cell's models (kept once computed)."""
+        signs = self._vertices[vertex].exact_sign
+        sign = signs.get(row)
+        if sign is None:
+            slack = self._exact_slack(row, vertex)
+            sign = signs[row] = (slack > 0) - (slack < 0)
+        return sign
 
     def _exact_slack(self, row: int, vertex: int) -> Fraction:
         """An atom's exact slack at one of the cell's models (kept once computed)."""
