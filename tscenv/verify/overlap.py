@@ -44,8 +44,8 @@ def separation(corners_a: FloatArray, corners_b: FloatArray) -> FloatArray:
         corners_b: Corners of rectangle B, same shape.
     """
     shape = corners_a.shape[:-2]
-    xa, ya = _corner_major(corners_a)
-    xb, yb = _corner_major(corners_b)
+    xa, ya = corner_major(corners_a)
+    xb, yb = corner_major(corners_b)
     best = np.full(shape, -np.inf).reshape(-1)
     for x, y in ((xa, ya), (xb, yb)):
         for edge in (0, 1):
@@ -60,12 +60,12 @@ def separation(corners_a: FloatArray, corners_b: FloatArray) -> FloatArray:
     return best.reshape(shape)
 
 
-def _corner_major(corners: FloatArray) -> tuple[FloatArray, FloatArray]:
+def corner_major(corners: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The x and y of corners (..., 4, 2) as two contiguous (4, n) arrays, samples flattened.
 
-    :func:`separation` projects and reduces over the four corners: along the first axis of a
-    contiguous array numpy does that for all samples at once, along the last axis of (n, 4) it
-    loops over the samples (about 9 times slower for 1400 samples on the 2-core machine).
+    :func:`separation` and the road test reduce over a body's corners: along the first axis
+    of a contiguous array numpy does that for all samples at once, along the last axis of
+    (n, 4) it loops over the samples (9 times slower for 1400 samples on the 2-core machine).
     """
     flat = corners.reshape(-1, 4, 2)
     return (

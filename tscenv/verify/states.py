@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tscenv.spec.road import Box, RoadSpec
 from tscenv.spec.vehicle import VehicleParams
-from tscenv.verify.overlap import body_corners
+from tscenv.verify.overlap import body_corners, corner_major
 
 FloatArray = NDArray[np.float64]
 
@@ -127,11 +127,7 @@ def attribute(actor: SampledActor, name: str) -> FloatArray:
 
 def box_depth(points: FloatArray, box: Box) -> FloatArray:
     """How deep points (..., 2) lie inside ``box`` (negative: outside by that much) [m]."""
-    x, y = points[..., 0], points[..., 1]
-    return np.asarray(
-        np.minimum(np.minimum(x - box.xlo, box.xhi - x), np.minimum(y - box.ylo, box.yhi - y)),
-        dtype=np.float64,
-    )
+    return _box_depth_xy(points[..., 0], points[..., 1], box)
 
 
 def road_margin(actor: SampledActor, road: RoadSpec) -> FloatArray:
@@ -169,7 +165,7 @@ def _road_margin_of(
     Each coordinate is a (corner or point, sample) array, so that the least over a body's
     points is one reduction over the first axis for all samples at once.
     """
-    x, y = (np.ascontiguousarray(corners[:, :, d].T) for d in (0, 1))
+    x, y = corner_major(corners)
     ex, ey = np.roll(x, -1, axis=0) - x, np.roll(y, -1, axis=0) - y
     fractions = _EDGE_FRACTIONS[None, :, None]
     px = (x[:, None, :] + fractions * ex[:, None, :]).reshape(-1, x.shape[1])
