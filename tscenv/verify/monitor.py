@@ -114,7 +114,7 @@ class MonitorReport:
 
 
 def _bernstein(n: int, s: FloatArray) -> FloatArray:
-    if s is _UNIFORM.get(len(s)):
+    if s is _uniform(len(s)):
         return _uniform_bernstein(n, len(s))
     return _bernstein_at(n, s)
 
@@ -125,17 +125,11 @@ def _bernstein_at(n: int, s: FloatArray) -> FloatArray:
     return np.asarray(binomial * (1.0 - s[:, None]) ** (n - k) * s[:, None] ** k, np.float64)
 
 
-_UNIFORM: dict[int, FloatArray] = {}
-""" The parameters ``linspace(0, 1, m)`` of :func:`sample_actor`, by m, read-only """
-
-
+@lru_cache(maxsize=256)
 def _uniform(m: int) -> FloatArray:
-    """``linspace(0, 1, m)``, the same array every time (its Bernstein bases are cached)."""
-    s = _UNIFORM.get(m)
-    if s is None:
-        s = np.linspace(0.0, 1.0, m)
-        s.setflags(write=False)
-        s = _UNIFORM.setdefault(m, s)
+    """``linspace(0, 1, m)``, the same read-only array every time (its bases are cached)."""
+    s = np.linspace(0.0, 1.0, m)
+    s.setflags(write=False)
     return s
 
 
