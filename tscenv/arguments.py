@@ -11,7 +11,14 @@ import argparse
 import math
 from collections.abc import Callable
 
-from tscenv.spec.limits import MAX_EPISODES, MAX_SIBLINGS, MAX_SLICES, MAX_WORKERS
+from tscenv.spec.limits import (
+    MAX_EPISODES,
+    MAX_EXPLORE_EVERY,
+    MAX_NEIGHBOURHOOD,
+    MAX_SIBLINGS,
+    MAX_SLICES,
+    MAX_WORKERS,
+)
 
 
 def _integer(text: str) -> int:
@@ -92,3 +99,9 @@ worker_count = bounded_int(MAX_WORKERS, "MAX_WORKERS")
 
 episode_count = bounded_int(MAX_EPISODES, "MAX_EPISODES")
 """ ``--episodes``: 1 .. MAX_EPISODES """
+
+neighbourhood_size = bounded_int(MAX_NEIGHBOURHOOD, "MAX_NEIGHBOURHOOD")
+""" ``tscenv falsify --neighbourhood-size``: 1 .. MAX_NEIGHBOURHOOD """
+
+explore_turn = bounded_int(MAX_EXPLORE_EVERY, "MAX_EXPLORE_EVERY")
+""" ``tscenv falsify --explore-every``: 1 .. MAX_EXPLORE_EVERY """

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import shlex
 import signal
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -132,6 +133,35 @@ def test_without_failures_every_step_explores(spec: ScenarioSpec) -> None:
     assert run.failures == [] and run.distinct_failures(spec.quantities) == 0
     keys = {o.scenario.class_key for o in run.outcomes}
     assert len(keys) == EVALUATIONS  # the enumeration never repeats a class
+
+
+def test_the_turns_and_the_neighbourhood_size_shape_the_search(
+    spec: ScenarioSpec, report: FalsifyReport
+) -> None:
+    # The default turns: one explore step in three, four scenarios near each failure.
+    assert {o.phase for o in report.outcomes} == {"explore", "exploit"}
+    assert max(_runs(report, "exploit")) <= 2 * FalsifyConfig().neighbourhood
+
+    def run(**options: int) -> FalsifyReport:
+        config = FalsifyConfig(budget=600.0, max_evaluations=EVALUATIONS, **options)
+        return Falsifier(spec, no_agent, config, play=fake_play).run()
+
+    explore_only = run(explore_every=1)
+    assert explore_only.failures  # failures waited, and still every step explored
+    assert {o.phase for o in explore_only.outcomes} == {"explore"}
+    small = run(neighbourhood=1)
+    assert small.failures and "exploit" in {o.phase for o in small.outcomes}
+    # Two exploit steps (one scenario each) between explore steps, at most.
+    assert max(_runs(small, "exploit")) <= 2
+
+
+def _runs(report: FalsifyReport, phase: str) -> list[int]:
+    """The lengths of the runs of consecutive episodes of ``phase``."""
+    runs, length = [0], 0
+    for o in report.outcomes:
+        length = length + 1 if o.phase == phase else 0
+        runs.append(length)
+    return runs
 
 
 def test_one_seed_one_run(spec: ScenarioSpec, report: FalsifyReport) -> None:
@@ -307,6 +337,46 @@ def test_bad_input_exits_2_before_any_work(
     assert message in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
     assert not (tmp_path / "run").exists()  # nothing was started
+
+
+def test_a_run_records_its_settings_and_the_command_that_repeats_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    options = ["--explore-every", "1", "--neighbourhood-size", "2", "--blends", "3"]
+    assert _falsify(out, *options, "--max-evaluations", "2", "-q", agent="idle") == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"] == {
+        "neighbourhoods": "box",
+        "neighbourhood_size": 2,
+        "blends": 3,
+        "explore_every": 1,
+        "workers": 1,
+        "max_evaluations": 2,
+    }
+    assert summary["evaluated"] == summary["explored"] == 2  # explore only
+    report = (out / "report.md").read_text()
+    command = report.split("The same search again: `", 1)[1].split("`", 1)[0]
+    argv = shlex.split(command.replace("DIR", str(tmp_path / "again")))
+    assert argv[:3] == ["tscenv", "falsify", "overtake"]  # as the command line named it
+    capsys.readouterr()
+    assert main([*argv[1:], "-q"]) == 0
+    again = json.loads((tmp_path / "again" / "summary.json").read_text())
+    assert again["settings"] == summary["settings"] and again["seed"] == summary["seed"]
+    assert again["evaluated"] == summary["evaluated"]
+
+
+@pytest.mark.parametrize("flag", ["--neighbourhood-size", "--explore-every"])
+@pytest.mark.parametrize("value", ["0", "-2", "1000000", "many"])
+def test_search_settings_must_be_small_positive_numbers(
+    flag: str, value: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["falsify", "overtake", "--agent", "idle", "--budget", "5", flag, value]
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "-o", str(tmp_path / "run")])
+    assert info.value.code == 2
+    assert flag in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
 
 
 @pytest.mark.parametrize("workers", ["0", "-1", "100000", "two"])

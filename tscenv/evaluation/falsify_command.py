@@ -33,6 +33,8 @@ from typing import TYPE_CHECKING, Any
 
 from tscenv.arguments import (
     episode_count,
+    explore_turn,
+    neighbourhood_size,
     non_negative_int,
     positive_float,
     sibling_count,
@@ -58,6 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the arguments of ``tscenv falsify`` to ``parser``.
 
     Destinations: ``scenario``, ``agent``, ``budget``, ``output`` (Path), ``seed``, ``traffic``,
+    ``neighbourhoods``, ``blends``, ``neighbourhood_size``, ``explore_every``,
     ``max_evaluations``, ``workers``, ``quiet``.
     """
     parser.add_argument(
@@ -105,6 +108,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "and its siblings, convex combinations that need no solver check (default 0)",
     )
     parser.add_argument(
+        "--neighbourhood-size",
+        type=neighbourhood_size,
+        default=None,
+        metavar="N",
+        help="scenarios searched near each failure, besides a cell's blends (default 4)",
+    )
+    parser.add_argument(
+        "--explore-every",
+        type=explore_turn,
+        default=None,
+        metavar="K",
+        help="while failures wait, one step in K explores the whole scenario and the others "
+        "search near failures (default 3; 1: explore only)",
+    )
+    parser.add_argument(
         "--max-evaluations",
         type=episode_count,
         default=None,
@@ -148,9 +166,18 @@ def check_output(out: Path) -> None:
 
 
 def write_results(
-    report: FalsifyReport, spec: ScenarioSpec, out: Path, *, agent: str, config: FalsifyConfig
+    report: FalsifyReport,
+    spec: ScenarioSpec,
+    out: Path,
+    *,
+    agent: str,
+    config: FalsifyConfig,
+    scenario: str | None = None,
 ) -> dict[str, Any]:
     """Write the report's files into ``out``, each atomically; return the summary.
+
+    ``scenario``: the scenario as the command line named it (for the command that repeats the
+    run; None: the spec's file, or its name).
 
     The files are written into a hidden folder inside ``out`` and each is renamed into place,
     so a file is either the old one or the new one, never cut off (the PNG included, which
@@ -161,7 +188,9 @@ def write_results(
     with tempfile.TemporaryDirectory(prefix=".falsify.", dir=out) as tmp:
         with warnings.catch_warnings():  # a map without failures has an empty legend
             warnings.filterwarnings("ignore", "No artists with labels", UserWarning)
-            summary = write_falsify(report, spec, Path(tmp), agent=agent, config=config)
+            summary = write_falsify(
+                report, spec, Path(tmp), agent=agent, config=config, scenario=scenario
+            )
         for name in OUTPUT_FILES:
             os.replace(Path(tmp) / name, out / name)
     return summary
@@ -285,6 +314,7 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         kinds=args.neighbourhoods,
         blends=args.blends,
+        **_given(neighbourhood=args.neighbourhood_size, explore_every=args.explore_every),
     )
     out.mkdir(parents=True, exist_ok=True)
     if model:
@@ -303,7 +333,9 @@ def run(args: argparse.Namespace) -> int:
             report = falsifier.run(progress, should_stop=should_stop)
     finally:
         progress.close()
-    summary = write_results(report, spec, out, agent=agent, config=config)
+    summary = write_results(
+        report, spec, out, agent=agent, config=config, scenario=str(args.scenario)
+    )
     modes = ", ".join(f"{m} {n}" for m, n in sorted(summary["failure_modes"].items()))
     print(
         f"{agent} on {spec.name}: {summary['evaluated']} scenarios played in "
@@ -318,6 +350,11 @@ def run(args: argparse.Namespace) -> int:
         print("tscenv: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def _given(**options: int | None) -> dict[str, int]:
+    """The options given on the command line (None: left to ``FalsifyConfig``'s default)."""
+    return {name: value for name, value in options.items() if value is not None}
 
 
 def _probe_agent(

@@ -2,15 +2,17 @@
 
 ``failures.jsonl`` holds every failure as a verified concrete scenario, its failure under
 ``extra["failure"]`` (``mode``, ``detail``, ``time``, ``phase``); ``summary.json`` the counts
-(scenarios played, failures, distinct failure behaviours, neighbourhoods proved empty, time);
-``failures.png`` every played scenario over the first two binned features, failures by mode,
-the neighbourhoods proved empty hatched; ``report.md`` links them.
+(scenarios played, failures, distinct failure behaviours, neighbourhoods proved empty, time)
+and the search's settings; ``failures.png`` every played scenario over the first two binned
+features, failures by mode, the neighbourhoods proved empty hatched; ``report.md`` links them
+and gives the command that runs the same search again.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import shlex
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,8 +23,27 @@ from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
 
 
+def rerun_command(scenario: str, agent: str, config: FalsifyConfig) -> str:
+    """The ``tscenv falsify`` command line of a run with ``config`` (output folder ``DIR``)."""
+    parts = ["tscenv falsify", shlex.quote(scenario)]
+    parts += ["--agent", shlex.quote(agent), "--budget", f"{config.budget:g}", "-o DIR"]
+    parts += ["--seed", str(config.seed), "--traffic", config.traffic]
+    parts += ["--neighbourhoods", config.kinds, "--neighbourhood-size", str(config.neighbourhood)]
+    parts += ["--blends", str(config.blends), "--explore-every", str(config.explore_every)]
+    parts += ["--workers", str(config.workers)]
+    if config.max_evaluations is not None:
+        parts += ["--max-evaluations", str(config.max_evaluations)]
+    return " ".join(parts)
+
+
 def write_falsify(
-    report: FalsifyReport, spec: ScenarioSpec, out: Path, *, agent: str, config: FalsifyConfig
+    report: FalsifyReport,
+    spec: ScenarioSpec,
+    out: Path,
+    *,
+    agent: str,
+    config: FalsifyConfig,
+    scenario: str | None = None,
 ) -> dict[str, Any]:
     """Write ``failures.jsonl``, ``summary.json``, ``failures.png`` and ``report.md`` to ``out``.
 
@@ -51,6 +72,14 @@ def write_falsify(
         "seed": config.seed,
         "budget_s": config.budget,
         "traffic": config.traffic,
+        "settings": {
+            "neighbourhoods": config.kinds,
+            "neighbourhood_size": config.neighbourhood,
+            "blends": config.blends,
+            "explore_every": config.explore_every,
+            "workers": config.workers,
+            "max_evaluations": config.max_evaluations,
+        },
         "seconds": round(report.seconds, 2),
         "stopped_by": report.stopped_by,
         "evaluated": len(report.outcomes),
@@ -67,12 +96,17 @@ def write_falsify(
     }
     atomic_write(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     plot_failures(report, spec, out / "failures.png")
+    rerun = rerun_command(scenario or spec.source or spec.name, agent, config)
     md = [
         f"# Falsification of {agent} on {spec.name}",
         "",
         f"{summary['evaluated']} scenarios played in {summary['seconds']:.0f} s "
         f"({summary['explored']} explored, the rest near failures; seed {config.seed}, "
         f"traffic {config.traffic}); stopped by {report.stopped_by}.",
+        "",
+        f"The same search again: `{rerun}`"
+        " (the same seed, settings and workers give the same run, up to where its time budget "
+        "stops it).",
         "",
         f"**{summary['failures']} failures, {summary['distinct_failure_behaviours']} distinct by "
         "behaviour** (each vehicle's lane at every second, initial speeds and gaps); modes: "

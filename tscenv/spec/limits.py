@@ -113,6 +113,12 @@ worker while the run lasts, all of them in one process with one worker """
 MAX_EPISODES: Final = 1_000_000
 """ Most episodes one command plays (``--episodes``, ``--episodes-per-cell``) """
 
+MAX_NEIGHBOURHOOD: Final = 10_000
+""" Most scenarios a falsification searches near one failure (``--neighbourhood-size``) """
+
+MAX_EXPLORE_EVERY: Final = 10_000
+""" Longest falsification turn: one explore step in this many (``--explore-every``) """
+
 # --------------------------------------------------------------------------- magnitudes
 
 MAX_MAGNITUDE: Final = 1e9
@@ -177,6 +183,7 @@ __all__ = [
     "MAX_DEGREE",
     "MAX_DURATION",
     "MAX_EPISODES",
+    "MAX_EXPLORE_EVERY",
     "MAX_EXPORT_SAMPLES",
     "MAX_FEATURES",
     "MAX_FORMULA_ATOMS",
@@ -187,6 +194,7 @@ __all__ = [
     "MAX_LANES",
     "MAX_MAGNITUDE",
     "MAX_NAME_LENGTH",
+    "MAX_NEIGHBOURHOOD",
     "MAX_QUANTITIES",
     "MAX_REGIONS",
     "MAX_ROAD_LENGTH",
