@@ -23,16 +23,29 @@ from tscenv.spec.coverage import Feature
 from tscenv.spec.scenario import ScenarioSpec
 
 
+def search_settings(config: FalsifyConfig) -> dict[str, Any]:
+    """The settings a run depends on besides its seed and traffic (``summary.json``).
+
+    Each key is the ``tscenv falsify`` option of the same name (``_`` read as ``-``).
+    """
+    return {
+        "neighbourhoods": config.kinds,
+        "neighbourhood_size": config.neighbourhood,
+        "blends": config.blends,
+        "explore_every": config.explore_every,
+        "workers": config.workers,
+        "max_evaluations": config.max_evaluations,
+    }
+
+
 def rerun_command(scenario: str, agent: str, config: FalsifyConfig) -> str:
     """The ``tscenv falsify`` command line of a run with ``config`` (output folder ``DIR``)."""
     parts = ["tscenv falsify", shlex.quote(scenario)]
     parts += ["--agent", shlex.quote(agent), "--budget", f"{config.budget:g}", "-o DIR"]
     parts += ["--seed", str(config.seed), "--traffic", config.traffic]
-    parts += ["--neighbourhoods", config.kinds, "--neighbourhood-size", str(config.neighbourhood)]
-    parts += ["--blends", str(config.blends), "--explore-every", str(config.explore_every)]
-    parts += ["--workers", str(config.workers)]
-    if config.max_evaluations is not None:
-        parts += ["--max-evaluations", str(config.max_evaluations)]
+    for name, value in search_settings(config).items():
+        if value is not None:
+            parts += [f"--{name.replace('_', '-')}", str(value)]
     return " ".join(parts)
 
 
@@ -72,14 +85,7 @@ def write_falsify(
         "seed": config.seed,
         "budget_s": config.budget,
         "traffic": config.traffic,
-        "settings": {
-            "neighbourhoods": config.kinds,
-            "neighbourhood_size": config.neighbourhood,
-            "blends": config.blends,
-            "explore_every": config.explore_every,
-            "workers": config.workers,
-            "max_evaluations": config.max_evaluations,
-        },
+        "settings": search_settings(config),
         "seconds": round(report.seconds, 2),
         "stopped_by": report.stopped_by,
         "evaluated": len(report.outcomes),
