@@ -471,3 +471,13 @@ def test_cell_neighbourhoods_play_blends_of_a_failure_and_its_siblings(
 def test_falsify_refuses_an_unknown_kind_of_neighbourhood() -> None:
     with pytest.raises(ValueError, match="kinds"):
         FalsifyConfig(kinds="sphere")  # type: ignore[arg-type]
+
+
+def test_the_help_names_the_configs_defaults(capsys: pytest.CaptureFixture[str]) -> None:
+    # The command line leaves unset options to FalsifyConfig; its help states their defaults.
+    with pytest.raises(SystemExit):
+        main(["falsify", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    defaults = FalsifyConfig()
+    assert f"besides a cell's blends (default {defaults.neighbourhood})" in text
+    assert f"search near failures (default {defaults.explore_every};" in text
